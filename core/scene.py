@@ -28,6 +28,7 @@ class Sensor:
     sensor_diagonal_mm: float = 6.0
     aspect_ratio: float = 16 / 9
     resolution_px: tuple[int, int] = (1920, 1080)
+    extra: dict[str, Any] = field(default_factory=dict, compare=False)  # unknown file keys, kept
 
     @property
     def sensor_width_mm(self) -> float:

@@ -1,0 +1,238 @@
+"""Walking a parsed JSON document with a location, so every complaint names its field.
+
+Readers wrap the document in a `Node` and ask it for typed values; each check raises
+`VantageInputError` carrying the file and a JSON-path-like field such as `paths[3].start[1]`.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from vantage.core.io.errors import VantageInputError
+
+TOP_LEVEL = "(top level)"
+
+# Walks shorter than this have no direction and a d0 of zero: they would divide by zero downstream.
+MIN_WALK_LENGTH_M = 1e-6
+# Polygons with less area than this (m²) are degenerate: a line or a point drawn by mistake.
+MIN_POLYGON_AREA_M2 = 1e-12
+
+KNOWN_FORMATS = ("vantage-scene", "vantage-placements", "vantage-paths", "vantage-calibration")
+
+
+def describe(value: Any) -> str:
+    """A short, user-facing name of a JSON value's type (bool before int: bool is an int)."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return f"a boolean ({'true' if value else 'false'})"
+    if isinstance(value, int | float):
+        return f"a number ({value!r})"
+    if isinstance(value, str):
+        shown = value if len(value) <= 30 else value[:27] + "..."
+        return f"a string ({shown!r})"
+    if isinstance(value, list | tuple):
+        return f"a list of {len(value)}" if value else "an empty list"
+    if isinstance(value, Mapping):
+        return "an object"
+    return type(value).__name__
+
+
+@dataclass(frozen=True)
+class Node:
+    """A JSON value together with where it sits (file and field path)."""
+
+    value: Any
+    field: str
+    file: str | None
+
+    def error(self, problem: str, hint: str | None = None) -> VantageInputError:
+        return VantageInputError(self.file, self.field, problem, hint)
+
+    def key_path(self, name: str) -> str:
+        return name if self.field == TOP_LEVEL else f"{self.field}.{name}"
+
+    def key(self, name: str) -> Node:
+        return Node(self.value[name], self.key_path(name), self.file)
+
+    def items(self) -> Iterator[Node]:
+        """The elements of a list node, each with its index in the field path."""
+        for i, item in enumerate(as_list(self)):
+            yield Node(item, f"{self.field}[{i}]", self.file)
+
+
+def root(data: Any, file: str | None) -> Node:
+    return Node(data, TOP_LEVEL, file)
+
+
+def as_object(node: Node) -> Mapping[str, Any]:
+    if not isinstance(node.value, Mapping):
+        raise node.error(f"expected an object, got {describe(node.value)}")
+    return node.value
+
+
+def as_list(node: Node) -> list[Any] | tuple[Any, ...]:
+    if not isinstance(node.value, list | tuple):
+        raise node.error(f"expected a list, got {describe(node.value)}")
+    return node.value
+
+
+def required(node: Node, name: str, hint: str | None = None) -> Node:
+    if name not in as_object(node):
+        raise VantageInputError(node.file, node.key_path(name), "missing required field", hint)
+    return node.key(name)
+
+
+def optional(node: Node, name: str) -> Node | None:
+    """The child node, or None when the key is absent (explicit null counts as present)."""
+    return node.key(name) if name in as_object(node) else None
+
+
+def extras(node: Node, known: frozenset[str] | set[str]) -> dict[str, Any]:
+    """Unknown keys of an object, copied, so they survive a round trip untouched."""
+    return {k: copy.deepcopy(v) for k, v in as_object(node).items() if k not in known}
+
+
+def as_number(
+    node: Node, *, minimum: float | None = None, positive: bool = False, hint: str | None = None
+) -> float:
+    """A finite number as float; `minimum` is inclusive, `positive` means strictly above zero."""
+    value = node.value
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise node.error(f"expected a number, got {describe(value)}", hint)
+    try:
+        number = float(value)
+    except OverflowError:
+        raise node.error("number is too large", hint) from None
+    if not math.isfinite(number):
+        raise node.error(
+            f"expected a finite number, got {value!r}", "NaN and Infinity are not allowed"
+        )
+    if positive and not number > 0:
+        raise node.error(f"must be greater than 0, got {value!r}", hint)
+    if minimum is not None and number < minimum:
+        raise node.error(f"must be at least {minimum:g}, got {value!r}", hint)
+    return number
+
+
+def as_int(node: Node, *, minimum: int | None = None, maximum: int | None = None) -> int:
+    value = node.value
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise node.error(f"expected a whole number, got {describe(value)}")
+    if minimum is not None and value < minimum:
+        raise node.error(f"must be at least {minimum}, got {value}")
+    if maximum is not None and value > maximum:
+        raise node.error(f"must be at most {maximum}, got {value}")
+    return value
+
+
+def as_string(node: Node, *, nonempty: bool = False) -> str:
+    if not isinstance(node.value, str):
+        raise node.error(f"expected a string, got {describe(node.value)}")
+    if nonempty and not node.value.strip():
+        raise node.error("must not be empty")
+    return node.value
+
+
+def as_choice(node: Node, choices: tuple[str, ...]) -> str:
+    value = as_string(node)
+    if value not in choices:
+        listed = " or ".join(f'"{c}"' for c in choices)
+        raise node.error(f"unknown value {value!r}", f"expected {listed}")
+    return value
+
+
+def as_point(
+    node: Node, dims: int, hint: str | None = None, *, names: str | None = None
+) -> tuple[float, ...]:
+    items = as_list(node)
+    if len(items) != dims:
+        names = names or ("[x, y]" if dims == 2 else "[x, y, z]")
+        raise node.error(f"expected {names} ({dims} numbers), got {describe(items)}", hint)
+    return tuple(as_number(item) for item in node.items())
+
+
+def as_point2(node: Node) -> tuple[float, float]:
+    x, y = as_point(node, 2)
+    return (x, y)
+
+
+def polygon_area(points: tuple[tuple[float, float], ...]) -> float:
+    """Signed shoelace area, taken about the first point.
+
+    Far from the origin (map coordinates) the textbook sum cancels catastrophically; relative
+    coordinates keep a small room's area exact.
+    """
+    x0, y0 = points[0]
+    rel = [(x - x0, y - y0) for x, y in points]
+    twice = sum(rel[i][0] * rel[i + 1][1] - rel[i + 1][0] * rel[i][1] for i in range(len(rel) - 1))
+    return twice / 2.0
+
+
+def as_polygon(node: Node) -> tuple[tuple[float, float], ...]:
+    """At least three points enclosing some area (orientation and closure are free)."""
+    items = as_list(node)
+    if len(items) < 3:
+        raise node.error(
+            f"a polygon needs at least 3 points, got {len(items)}", "list corners as [[x, y], ...]"
+        )
+    points = tuple(as_point2(item) for item in node.items())
+    if not abs(polygon_area(points)) > MIN_POLYGON_AREA_M2:
+        raise node.error("polygon has zero area", "its points must not all lie on one line")
+    return points
+
+
+def reject_non_finite(node: Node) -> None:
+    """Find NaN/Infinity anywhere, extras included: JSON cannot carry them, so we never write them.
+
+    Python's json module accepts the non-standard tokens NaN, Infinity and -Infinity, and turns
+    1e999 into inf, so a document can hold them even though no other JSON reader would accept it.
+    """
+    value = node.value
+    if isinstance(value, float) and not math.isfinite(value):
+        raise node.error(
+            f"expected a finite number, got {value!r}", "NaN and Infinity are not allowed"
+        )
+    if isinstance(value, Mapping):
+        for name in value:
+            reject_non_finite(node.key(name))
+    elif isinstance(value, list | tuple):
+        for item in node.items():
+            reject_non_finite(item)
+
+
+def check_header(node: Node, expected_format: str, supported_version: int) -> int:
+    """Check `format` and `version` first: on a wrong file every later message would mislead."""
+    as_object(node)
+    fmt_node = required(
+        node, "format", f'a {expected_format} file has "format": "{expected_format}"'
+    )
+    fmt = as_string(fmt_node)
+    if fmt != expected_format:
+        if fmt in KNOWN_FORMATS:
+            raise fmt_node.error(
+                f"this is a {fmt} file, not a {expected_format} file",
+                f"pass a {expected_format} file here",
+            )
+        raise fmt_node.error(f"unknown format {fmt!r}", f'expected "{expected_format}"')
+    version_node = required(node, "version", f'add "version": {supported_version}')
+    version = as_int(version_node, minimum=1)
+    if version > supported_version:
+        raise version_node.error(
+            f"version {version} is from a newer Vantage; this one reads up to version "
+            f"{supported_version}",
+            "upgrade Vantage to open this file",
+        )
+    return version
+
+
+def check_unique_ids(nodes: list[Node], ids: list[str], what: str) -> None:
+    seen: dict[str, str] = {}
+    for node, ident in zip(nodes, ids, strict=True):
+        if ident in seen:
+            raise node.error(f"duplicate {what} id {ident!r}", f"{seen[ident]} has the same id")
+        seen[ident] = node.field
