@@ -1,0 +1,99 @@
+"""Trajectory files (ETH, UCY, MOT) -> floor tracks."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from vantage.core.video.errors import TrackFileError
+from vantage.core.video.tracks import load_tracks, tracks_to_dicts
+from vantage.core.video.walks import walks_from_tracks
+
+
+def require(rel: str) -> Path:
+    """A file of the shared real data (outside the repo), or skip."""
+    env = os.environ.get("VANTAGE_SHARED_DATA")
+    root = Path(env) if env else Path(__file__).resolve().parents[1].parent / "shared" / "data"
+    if not (root / rel).exists():
+        pytest.skip(f"shared data {root / rel} not present (set VANTAGE_SHARED_DATA)")
+    return root / rel
+
+
+def test_eth_uses_x_and_y_not_z(tmp_path) -> None:
+    p = tmp_path / "obsmat.txt"
+    # frame id x z y vx vz vy; z is a decoy: must not be read as y.
+    rows = [(780 + 6 * k, 1, 1.0 + 0.5 * k, 99.0, 2.0, 1.25, 0.0, 0.0) for k in range(10)]
+    rows += [(800 + 6 * k, 2, 5.0, 0.0, 1.0 - 0.4 * k, 0.0, 0.0, -1.0) for k in range(5)]
+    p.write_text("\n".join("  ".join(f"{v:.7e}" for v in r) for r in rows))
+    tracks = {t.id: t for t in load_tracks(p, "eth")}
+    assert set(tracks) == {"1", "2"}
+    t1 = tracks["1"]
+    assert np.allclose(t1.xy[:, 1], 2.0)
+    # 6 frames per sample at 2.5 Hz: 0.4 s apart, so 0.5 m per step is 1.25 m/s.
+    assert np.allclose(np.diff(t1.points[:, 0]), 0.4)
+    speed = np.linalg.norm(np.diff(t1.xy, axis=0), axis=1) / np.diff(t1.points[:, 0])
+    assert np.allclose(speed, 1.25)
+
+
+def test_ucy_and_mot_columns(tmp_path) -> None:
+    u = tmp_path / "u.txt"
+    u.write_text("0\t1\t0.0\t0.0\n10\t1\t1.0\t0.0\n20\t1\t2.0\t0.5\n0\t2\t3\t3\n")
+    tr = load_tracks(u, "ucy", min_points=2)
+    assert [t.id for t in tr] == ["1"]  # track 2 has one point
+    assert np.allclose(tr[0].points[:, 0], [0.0, 0.4, 0.8])
+    m = tmp_path / "gt.txt"
+    m.write_text("1,9,499,158,31,75,1,-4.5,-7.25,0\n2,9,497,158,31,75,1,-4.0,-7.0,0\n")
+    tm = load_tracks(m, "mot", fps=10)
+    assert np.allclose(tm[0].xy, [[-4.5, -7.25], [-4.0, -7.0]])
+    assert np.allclose(tm[0].points[:, 0], [0.0, 0.1])
+    d = tracks_to_dicts(tm)
+    assert d[0]["id"] == "9" and d[0]["points"][1] == [0.1, -4.0, -7.0]
+
+
+@pytest.mark.parametrize(
+    ("text", "fmt", "field"),
+    [
+        ("1 2 3\n", "ucy", "line 1"),
+        ("1 2 x 4\n", "ucy", "line 1"),
+        ("0 1 2 3\n\n5 1 2 nan\n", "ucy", "data row 2"),
+        ("", "eth", "(file)"),
+        ("1,1,0,0,1,1,1,-1,-1,0\n2,1,0,0,1,1,1,-1,-1,0\n", "mot", "x_m"),
+    ],
+)
+def test_bad_track_files_name_file_and_field(tmp_path, text: str, fmt: str, field: str) -> None:
+    p = tmp_path / "t.txt"
+    p.write_text(text)
+    with pytest.raises(TrackFileError) as ei:
+        load_tracks(p, fmt)
+    msg = str(ei.value)
+    assert str(p) in msg and field in msg and "\n" not in msg
+
+
+def test_missing_file_and_unknown_format(tmp_path) -> None:
+    with pytest.raises(TrackFileError, match="cannot read"):
+        load_tracks(tmp_path / "nope.txt", "ucy")
+    with pytest.raises(TrackFileError, match="format"):
+        load_tracks(tmp_path / "nope.txt", "csv")  # type: ignore[arg-type]
+
+
+def test_real_eth_walking_speed_and_walks() -> None:
+    p = require("trajectories/eth-univ/obsmat.txt")
+    tracks = load_tracks(p, "eth")
+    assert len(tracks) > 300
+    sp = np.concatenate(
+        [np.linalg.norm(np.diff(t.xy, axis=0), axis=1) / np.diff(t.points[:, 0]) for t in tracks]
+    )
+    assert 1.0 < float(np.median(sp)) < 1.8  # people walk ~1.3 m/s: the 2.5 Hz rule holds
+    walks = walks_from_tracks(tracks)
+    assert 20 < len(walks) < len(tracks)
+    assert all(w.length >= 2.0 and w.source == "video" for w in walks)
+    assert max(w.weight for w in walks) >= 5  # the crowd's main walks merge
+
+
+def test_real_mot_pets_ground_truth() -> None:
+    p = require("pets09-s2l1/gt.txt")
+    tracks = load_tracks(p, "mot")
+    assert len(tracks) == 19
+    assert all(np.all(np.diff(t.points[:, 0]) > 0) for t in tracks)

@@ -1,0 +1,85 @@
+"""Tracks -> straight pieces -> merged, weighted walks."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from vantage.core.video.tracks import Track
+from vantage.core.video.walks import (
+    fit_piece,
+    merge_pieces,
+    pieces_from_tracks,
+    split_points,
+    walks_from_tracks,
+)
+
+
+def _track(xy: np.ndarray, tid: str = "a", dt: float = 0.1) -> Track:
+    return Track(id=tid, points=np.column_stack([np.arange(len(xy)) * dt, xy]))
+
+
+def _line(a, b, n: int) -> np.ndarray:
+    return np.linspace(a, b, n)
+
+
+def test_l_shape_splits_at_the_corner() -> None:
+    xy = np.vstack([_line((0, 0), (5, 0), 51), _line((5, 0), (5, 4), 41)[1:]])
+    assert split_points(xy, 0.3) == [(0, 50), (50, 90)]
+
+
+def test_out_and_back_splits_at_the_reversal() -> None:
+    xy = np.vstack([_line((0, 0), (6, 0), 61), _line((6, 0), (1, 0), 51)[1:]])
+    pieces = pieces_from_tracks([_track(xy)])
+    assert len(pieces) == 2
+    assert np.allclose(pieces[0].end, (6, 0), atol=1e-9)
+    assert pieces[1].direction[0] < -0.99  # the way back is walked towards -x
+
+
+def test_vertical_walk_fit_is_total_least_squares() -> None:
+    rng = np.random.default_rng(0)
+    y = np.linspace(1, 7, 60)
+    xy = np.column_stack([3 + rng.normal(0, 0.03, 60), y])
+    p = fit_piece(np.column_stack([np.arange(60.0), xy]))
+    # y-on-x regression would give a nearly horizontal line here.
+    assert abs(p.start[0] - 3) < 0.05 and abs(p.end[0] - 3) < 0.05
+    assert abs(p.start[1] - 1) < 0.05 and abs(p.end[1] - 7) < 0.05
+    assert math.degrees(math.acos(abs(p.direction[1]))) < 1.5
+
+
+def test_short_pieces_are_dropped() -> None:
+    xy = _line((0, 0), (1.5, 0), 20)
+    assert pieces_from_tracks([_track(xy)], min_length_m=2.0) == []
+    assert len(pieces_from_tracks([_track(xy)], min_length_m=1.0)) == 1
+
+
+def test_near_duplicates_merge_with_weight() -> None:
+    rng = np.random.default_rng(2)
+    tracks = []
+    for k in range(3):
+        a, b = (
+            np.array([0.0, 2.0]) + rng.normal(0, 0.1, 2),
+            np.array([6.0, 2.5]) + rng.normal(0, 0.1, 2),
+        )
+        if k == 1:
+            a, b = b, a  # walked the other way: same walk for placement purposes
+        tracks.append(_track(_line(a, b, 40), f"p{k}"))
+    tracks.append(_track(_line((2, -3), (2, 3), 40), "cross"))
+    tracks.append(_track(_line((1, 2.2), (3.5, 2.3), 20), "short"))  # same line, much shorter
+    walks = walks_from_tracks(tracks)
+    by_weight = sorted(walks, key=lambda w: -w.weight)
+    assert [w.weight for w in by_weight] == [3.0, 1.0, 1.0]
+    w = by_weight[0]
+    assert set(w.extra["tracks"]) == {"p0", "p1", "p2"}
+    assert abs(w.length - math.dist((0, 2), (6, 2.5))) < 0.3
+    c = np.array(w.centre)
+    assert np.linalg.norm(c - (3, 2.25)) < 0.15
+    assert all(x.source == "video" for x in walks)
+    unmerged = walks_from_tracks(tracks, merge=False)
+    assert len(unmerged) == 5
+
+
+def test_merge_rejects_crossing_lines() -> None:
+    p1 = fit_piece(np.column_stack([np.arange(30.0), _line((0, 0), (4, 0), 30)]), "a")
+    p2 = fit_piece(np.column_stack([np.arange(30.0), _line((2, -2), (2, 2), 30)]), "b")
+    assert len(merge_pieces([p1, p2])) == 2  # same centre, perpendicular
