@@ -1,0 +1,230 @@
+"""`vantage paths`: a video (with a calibration) or a trajectory file -> a vantage-paths file.
+
+    vantage paths VIDEO --calibration CALIB [-o PATHS]
+    vantage paths VIDEO --chessboard 9x6 --square-m 0.3 [--board-origin X,Y] [-o PATHS]
+    vantage paths TRACKFILE --format eth|ucy|mot [--fps HZ] [-o PATHS]
+
+JSON goes to stdout without -o; logs and progress go to stderr. Exit 0 on success, 2 on bad input
+with one line naming the file and field.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+import cv2
+from vantage.core.video import (
+    MAX_VIDEO_BYTES,
+    TRACK_FORMATS,
+    AnalysisCancelled,
+    CalibrationError,
+    TrackFileError,
+    VideoError,
+    analyze_video,
+    calibrate_from_chessboard,
+    load_calibration,
+    load_tracks,
+    probe_video,
+    tracks_to_dicts,
+    walks_from_tracks,
+)
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register `paths` on an argparse subparsers object; its handler is `run`."""
+    p = subparsers.add_parser(
+        "paths",
+        help="video or trajectory file -> walked paths",
+        description="Turn a video (with a floor calibration) or a trajectory file into walks.",
+    )
+    p.add_argument("input", metavar="VIDEO|TRACKFILE")
+    p.add_argument("--calibration", metavar="CALIB", help="vantage-calibration JSON (for a video)")
+    p.add_argument("--chessboard", metavar="COLSxROWS",
+                   help="calibrate from a chessboard on the floor in the first frame, e.g. 9x6 "
+                   "inner corners")  # fmt: skip
+    p.add_argument("--square-m", type=float, help="chessboard square size in metres")
+    p.add_argument("--board-origin", default="0,0", metavar="X,Y",
+                   help="floor position of the board's origin corner (default 0,0)")  # fmt: skip
+    p.add_argument("--board-yaw-deg", type=float, default=0.0, help="board x axis direction")
+    p.add_argument("--format", choices=TRACK_FORMATS, help="trajectory file format")
+    p.add_argument("--fps", type=float, help="frame rate (video: overrides the file's; "
+                   "trajectories: annotation rate, default 2.5 Hz eth/ucy, 7 Hz mot)")  # fmt: skip
+    p.add_argument("--min-length-m", type=float, default=2.0, help="shortest walk kept (2 m)")
+    p.add_argument("--tolerance-m", type=float, default=0.3,
+                   help="split a track where it strays this far from straight (0.3 m)")  # fmt: skip
+    p.add_argument("--no-merge", action="store_true", help="keep every straight piece")
+    p.add_argument("--no-tracks", action="store_true", help="do not keep the raw tracks")
+    p.add_argument("--max-video-mb", type=float, default=MAX_VIDEO_BYTES / 1024 / 1024,
+                   help="refuse larger videos (default 500)")  # fmt: skip
+    p.add_argument("-o", "--output", metavar="PATHS", help="output file (default stdout)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=run)
+    return p
+
+
+def _log(args: argparse.Namespace, msg: str) -> None:
+    if not args.quiet:
+        print(msg, file=sys.stderr, flush=True)
+
+
+def _bad(msg: str) -> int:
+    print(f"error: {' '.join(str(msg).split())}", file=sys.stderr)
+    return 2
+
+
+def _write(doc: dict[str, Any], output: str | None) -> None:
+    text = json.dumps(doc, indent=1) + "\n"
+    if output:
+        # Atomic write via the io package's writer when it is there; plain write otherwise.
+        try:
+            from vantage.core.io._jsonfile import write_json_atomic
+
+            write_json_atomic(doc, output)
+        except ImportError:
+            with open(output, "w", encoding="utf-8") as f:
+                f.write(text)
+    else:
+        sys.stdout.write(text)
+
+
+def _document(walks, source: dict[str, Any], tracks) -> dict[str, Any]:
+    try:
+        from vantage.core.io.paths_file import paths_to_dict
+    except ImportError:  # the io package is optional for this command
+        paths_to_dict = None
+    tdicts = None if tracks is None else tracks_to_dicts(tracks)
+    if paths_to_dict is not None:
+        return paths_to_dict(walks, source=source, tracks=tdicts)
+    doc: dict[str, Any] = {
+        "format": "vantage-paths",
+        "version": 1,
+        "source": source,
+        "paths": [
+            {
+                "id": w.id,
+                "start": list(w.start),
+                "end": list(w.end),
+                "weight": w.weight,
+                "source": w.source,
+            }  # fmt: skip
+            for w in walks
+        ],
+    }
+    if tdicts is not None:
+        doc["tracks"] = tdicts
+    return doc
+
+
+def _pair(text: str, name: str) -> tuple[float, float]:
+    try:
+        a, b = (float(v) for v in text.split(","))
+    except ValueError:
+        raise CalibrationError(f"must be X,Y, got {text!r}", field=name) from None
+    return a, b
+
+
+def _video_calibration(args: argparse.Namespace):
+    if args.calibration:
+        return load_calibration(args.calibration)
+    cols_rows = args.chessboard.lower().split("x")
+    if len(cols_rows) != 2 or not all(c.isdigit() for c in cols_rows):
+        raise CalibrationError(f"must be COLSxROWS, got {args.chessboard!r}", field="--chessboard")
+    if not args.square_m:
+        raise CalibrationError("is required with --chessboard", field="--square-m")
+    cap = cv2.VideoCapture(args.input)
+    ok, frame = cap.read()
+    cap.release()
+    if not ok:
+        raise VideoError("has no decodable frames", file=args.input, field="(file)")
+    try:
+        return calibrate_from_chessboard(
+            frame,
+            inner_corners=(int(cols_rows[0]), int(cols_rows[1])),
+            square_m=args.square_m,
+            origin_m=_pair(args.board_origin, "--board-origin"),
+            yaw_deg=args.board_yaw_deg,
+        )
+    except CalibrationError as e:
+        raise e.located(f"{args.input} (first frame)") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    """The `paths` command; returns the exit code."""
+    try:
+        if args.format:
+            tracks = load_tracks(args.input, args.format, fps=args.fps)
+            _log(args, f"{args.input}: {len(tracks)} tracks")
+            source: dict[str, Any] = {"kind": "trajectories", "file": args.input,
+                                      "format": args.format}  # fmt: skip
+            if args.fps:
+                source["fps"] = args.fps
+        else:
+            if not args.calibration and not args.chessboard:
+                return _bad(
+                    f"{args.input}: --calibration: required for a video "
+                    "(or --chessboard, or --format for a trajectory file)"
+                )
+            w, h, _, n = probe_video(args.input)
+            cal = _video_calibration(args)
+            _log(args, f"{args.input}: {w}x{h}, {n} frames; calibration {cal.method}")
+            step = max(1, n // 20) if n else 100
+
+            def progress(done: int, total: int) -> None:
+                if not args.quiet and (done % step < 10 or done == total):
+                    print(f"  frame {done}/{total or '?'}", file=sys.stderr, flush=True)
+
+            res = analyze_video(
+                args.input,
+                cal,
+                fps=args.fps,
+                max_bytes=int(args.max_video_mb * 1024 * 1024),
+                min_length_m=args.min_length_m,
+                tolerance_m=args.tolerance_m,
+                progress=progress,
+            )
+            tracks = res.tracks
+            _log(args, f"{res.frames} frames in {res.seconds:.1f} s "
+                       f"({res.frames_per_second:.0f}/s), {len(tracks)} tracks")  # fmt: skip
+            source = {"kind": "video", "file": args.input, "frames": res.frames,
+                      "fps": res.fps, "image_size": list(res.image_size),
+                      "calibration": args.calibration or f"chessboard {args.chessboard}",
+                      "calibration_method": cal.method}  # fmt: skip
+            if cal.reprojection_error_m is not None:
+                source["calibration_error_m"] = round(cal.reprojection_error_m, 4)
+        walks = walks_from_tracks(
+            tracks,
+            min_length_m=args.min_length_m,
+            tolerance_m=args.tolerance_m,
+            merge=not args.no_merge,
+        )
+        _log(args, f"{len(walks)} walks")
+        doc = _document(walks, source, None if args.no_tracks else tracks)
+        _write(doc, args.output)
+        return 0
+    except CalibrationError as e:
+        return _bad(str(e.located(args.calibration)))
+    except (TrackFileError, VideoError) as e:
+        return _bad(str(e))
+    except AnalysisCancelled:
+        return _bad(f"{args.input}: cancelled")
+    except cv2.error as e:
+        return _bad(f"{args.input}: (file): OpenCV failed: {str(e).strip().splitlines()[-1]}")
+    except OSError as e:
+        return _bad(f"{e.filename or args.output}: (file): {e.strerror}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run `paths` alone (for tests and when the dispatcher is absent)."""
+    ap = argparse.ArgumentParser(prog="vantage")
+    add_parser(ap.add_subparsers(dest="command", required=True))
+    args = ap.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,191 @@
+"""Video analysis: quality against ground truth and speed. Prints medians and ratios.
+
+Real: PETS 2009 S2L1 View_001 (vtest.avi) against its world ground truth (gt.txt). The benchmark's
+homography is fitted from the ground truth itself (bottom-centre of each gt box <-> its world x, y),
+so it measures detection + tracking + walk fitting, not calibration.
+  - tracking: motmetrics MOTA, IDF1, ID switches, distance in world metres, 1 m threshold;
+  - walks: gt tracks and ours are split by the same rule into straight pieces >= 2 m and matched
+    one-to-one (centre <= 1.5 m, angle <= 30 deg): share matched, median centre and angle error.
+Synthetic: rendered clips with known walks, true and chessboard calibration; speed at 640x480 and
+1280x720 from synthetic videos written to a temporary file (decode included).
+
+Usage: python bench/bench_video.py [--quick] [--data DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+from vantage.core.video.calibration import (
+    Calibration,
+    calibrate_from_chessboard,
+    homography_from_correspondences,
+)
+from vantage.core.video.evaluation import match_segments
+from vantage.core.video.pipeline import analyze_frames, analyze_video
+from vantage.core.video.synthetic import make_synthetic_video
+from vantage.core.video.tracks import load_tracks
+from vantage.core.video.walks import pieces_from_tracks
+
+
+def shared_data(arg: str | None) -> Path:
+    if arg:
+        return Path(arg)
+    env = os.environ.get("VANTAGE_SHARED_DATA")
+    return Path(env) if env else Path(__file__).resolve().parents[1].parent / "shared" / "data"
+
+
+def pets_calibration(gt: np.ndarray) -> Calibration:
+    foot = np.column_stack([gt[:, 2] + gt[:, 4] / 2, gt[:, 3] + gt[:, 5]])
+    return homography_from_correspondences(foot, gt[:, 7:9], image_size=(768, 576))
+
+
+def mot_scores(gt: np.ndarray, tracks, frame_offset: int = 1) -> dict[str, float]:
+    import motmetrics as mm
+
+    acc = mm.MOTAccumulator(auto_id=False)
+    ours: dict[int, list[tuple[str, float, float]]] = {}
+    for t in tracks:
+        for f, (_, x, y) in zip(t.frames, t.points, strict=True):
+            ours.setdefault(int(f) + frame_offset, []).append((t.id, x, y))
+    for f in np.unique(gt[:, 0]).astype(int):
+        g = gt[gt[:, 0] == f]
+        o = ours.get(f, [])
+        gx = g[:, 7:9]
+        ox = np.array([[x, y] for _, x, y in o]).reshape(-1, 2)
+        d = np.linalg.norm(gx[:, None] - ox[None], axis=2) if len(o) else np.zeros((len(g), 0))
+        d = np.where(d <= 1.0, d**2, np.nan)
+        acc.update(g[:, 1].astype(int).tolist(), [i for i, _, _ in o], d, frameid=f)
+    mh = mm.metrics.create()
+    s = mh.compute(acc, metrics=["mota", "idf1", "num_switches", "precision", "recall"], name="a")
+    return {k: float(s[k].iloc[0]) for k in s.columns}
+
+
+def bench_pets(data: Path) -> dict[str, float] | None:
+    video, gtp = data / "pets09-s2l1" / "vtest.avi", data / "pets09-s2l1" / "gt.txt"
+    if not video.exists() or not gtp.exists():
+        print(f"PETS data not found under {data}: skipped", file=sys.stderr)
+        return None
+    gt = np.loadtxt(gtp, delimiter=",")
+    cal = pets_calibration(gt)
+    times = []
+    for _ in range(3):
+        res = analyze_video(video, cal, fps=7.0)
+        times.append(res.seconds)
+    out = {"frames": res.frames, "seconds_median": statistics.median(times)}
+    out["frames_per_s"] = res.frames / out["seconds_median"]
+    out.update(mot_scores(gt, res.tracks))
+    gt_tracks = load_tracks(gtp, "mot", fps=7.0)
+    gp = pieces_from_tracks(gt_tracks)
+    m = match_segments([(p.start, p.end) for p in gp], [(p.start, p.end) for p in res.pieces])
+    s = m.summary()
+    out.update(
+        {
+            "gt_pieces": len(gp),
+            "our_pieces": len(res.pieces),
+            "walks": len(res.walks),
+            "walk_matched_share": s["matched_share"],
+            "walk_centre_err_m": s["median_centre_err_m"],
+            "walk_angle_err_deg": s["median_angle_err_deg"],
+        }
+    )
+    return out
+
+
+def bench_synthetic(seeds: range) -> dict[str, float]:
+    rows: dict[str, list[float]] = {
+        k: [] for k in ("true_end", "true_ang", "board_end", "board_ang")
+    }
+    share = []
+    for seed in seeds:
+        v = make_synthetic_video(seed=seed)
+        frames = list(v.frames())
+        board = v.extra["chessboard"]
+        cals = {
+            "true": Calibration(homography=v.camera.homography),
+            "board": calibrate_from_chessboard(
+                v.background,
+                inner_corners=board["inner_corners"],
+                square_m=board["square_m"],
+                origin_m=board["origin_m"],
+            ),
+        }
+        for name, cal in cals.items():
+            res = analyze_frames(frames, cal, fps=v.fps, total_frames=len(frames))
+            m = match_segments(
+                [(w.start, w.end) for w in v.walks], [(w.start, w.end) for w in res.walks]
+            )
+            rows[f"{name}_end"].extend(m.endpoint_err_m.tolist())
+            rows[f"{name}_ang"].extend(m.angle_err_deg.tolist())
+            share.append(m.matched_share)
+    out = {k: statistics.median(v) for k, v in rows.items()}
+    out["matched_share_min"] = min(share)
+    return out
+
+
+def bench_speed(size: tuple[int, int], seconds: float = 20.0) -> float:
+    """Frames/s end to end on a synthetic clip of `size` written as MJPG (decode included)."""
+    fps = 10.0
+    v = make_synthetic_video(image_size=size, n_frames=int(seconds * fps), fps=fps)
+    cal = Calibration(homography=v.camera.homography)
+    with tempfile.TemporaryDirectory() as d:
+        p = os.path.join(d, "clip.avi")
+        wr = cv2.VideoWriter(p, cv2.VideoWriter_fourcc(*"MJPG"), fps, size)
+        for f in v.frames():
+            wr.write(f)
+        wr.release()
+        ts = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            res = analyze_video(p, cal)
+            ts.append(time.perf_counter() - t0)
+    return res.frames / statistics.median(ts)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer synthetic seeds, no speed sweep")
+    ap.add_argument("--data", help="shared data directory (default ../shared/data)")
+    a = ap.parse_args()
+    print(f"machine: {os.cpu_count()} cores, OpenCV {cv2.__version__}")
+    pets = bench_pets(shared_data(a.data))
+    if pets:
+        print("PETS09 S2L1 (homography fitted from gt foot points):")
+        for k, v in pets.items():
+            print(f"  {k:22s} {v:10.3f}")
+        print(
+            "  ratios vs target: MOTA {:.2f} (>= 0.75), matched {:.2f} (>= 0.90), "
+            "centre {:.2f} (<= 0.35 m), angle {:.2f} (<= 2.5 deg), speed {:.2f} (>= 40 fps)".format(
+                pets["mota"] / 0.75,
+                pets["walk_matched_share"] / 0.9,
+                pets["walk_centre_err_m"] / 0.35,
+                pets["walk_angle_err_deg"] / 2.5,
+                pets["frames_per_s"] / 40,
+            )
+        )
+    syn = bench_synthetic(range(2 if a.quick else 6))
+    print("synthetic (median over walks of all seeds):")
+    for k, v in syn.items():
+        print(f"  {k:22s} {v:10.4f}")
+    print(
+        "  ratios vs target: true endpoint {:.2f} (<= 0.05 m), true angle {:.2f} (<= 0.5 deg), "
+        "board endpoint {:.2f} (<= 0.12 m)".format(
+            syn["true_end"] / 0.05, syn["true_ang"] / 0.5, syn["board_end"] / 0.12
+        )
+    )
+    if not a.quick:
+        for size in ((640, 480), (1280, 720)):
+            print(f"speed {size[0]}x{size[1]}: {bench_speed(size):.1f} frames/s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,299 @@
+"""Video (or frames) + calibration -> tracks -> walks: the one call the CLI and the UI make.
+
+UI-friendly by design: `progress(frames_done, frames_total)` is called as frames are processed
+(frames_total may be 0 when unknown), `should_cancel()` is polled every frame and raises
+`AnalysisCancelled`, and the result is a plain dataclass.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from ..scene import Walk
+from .calibration import Calibration, check_homography
+from .detection import DEFAULT_WORKING_WIDTH, Detection, PersonDetector
+from .errors import AnalysisCancelled, CalibrationError, VideoError, VideoTooLargeError
+from .tracking import FloorTracker, TrackerSettings
+from .tracks import Track
+from .walks import (
+    DEFAULT_MIN_LENGTH_M,
+    DEFAULT_TOLERANCE_M,
+    Piece,
+    merge_pieces,
+    pieces_from_tracks,
+)
+
+__all__ = [
+    "MAX_VIDEO_BYTES",
+    "VideoAnalysis",
+    "analyze_frames",
+    "analyze_video",
+    "check_video_size",
+    "median_background",
+    "probe_video",
+]
+
+MAX_VIDEO_BYTES = 500 * 1024 * 1024  # the app's upload limit (viser uploads arrive whole in memory)
+
+Progress = Callable[[int, int], None]
+CancelCheck = Callable[[], bool]
+
+
+@dataclass
+class VideoAnalysis:
+    """What a video (or trajectory file) yields.
+
+    Attributes:
+        walks: merged, weighted straight walks (source "video").
+        tracks: the confirmed, smoothed floor tracks they come from.
+        pieces: the straight pieces before merging (for display / diagnostics).
+        frames: frames processed.
+        fps: frame rate used for time stamps and the tracker.
+        image_size: (width, height) of the video.
+        seconds: wall-clock time of the analysis.
+        detections: foot points found over all frames.
+    """
+
+    walks: list[Walk]
+    tracks: list[Track]
+    pieces: list[Piece]
+    frames: int
+    fps: float
+    image_size: tuple[int, int]
+    seconds: float
+    detections: int
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def frames_per_second(self) -> float:
+        return self.frames / self.seconds if self.seconds > 0 else math.inf
+
+
+def check_video_size(
+    source: str | os.PathLike[str] | bytes | int, *, limit: int = MAX_VIDEO_BYTES, name: str = ""
+) -> int:
+    """Raise `VideoTooLargeError` if a video (path, bytes or a byte count) is over `limit`.
+
+    Returns the size in bytes.
+    """
+    if isinstance(source, int):
+        size = source
+    elif isinstance(source, bytes | bytearray | memoryview):
+        size = len(source)
+    else:
+        name = name or os.fspath(source)
+        try:
+            size = Path(source).stat().st_size
+        except OSError as e:
+            raise VideoError(f"cannot read ({e.strerror})", file=name, field="(file)") from None
+    if size > limit:
+        raise VideoTooLargeError(
+            f"{size / 1e6:.0f} MB is over the {limit / 1e6:.0f} MB limit",
+            file=name or None,
+            field="(file)",
+        )
+    return size
+
+
+def probe_video(path: str | os.PathLike[str]) -> tuple[int, int, float, int]:
+    """(width, height, fps, frame count) of a video, or `VideoError` if OpenCV cannot decode it."""
+    name = os.fspath(path)
+    if not Path(name).is_file():
+        raise VideoError("no such file", file=name, field="(file)")
+    cap = cv2.VideoCapture(name)
+    try:
+        if not cap.isOpened():
+            raise VideoError("cannot be opened as a video", file=name, field="(file)")
+        ok, frame = cap.read()
+        if not ok or frame is None:
+            raise VideoError("has no decodable frames", file=name, field="(file)")
+        fps = float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
+        n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+        return frame.shape[1], frame.shape[0], fps, max(n, 0)
+    finally:
+        cap.release()
+
+
+def median_background(path: str | os.PathLike[str], *, samples: int = 25) -> np.ndarray | None:
+    """Median of frames spread over the video: the empty scene, if people keep moving."""
+    cap = cv2.VideoCapture(os.fspath(path))
+    try:
+        n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+        if n < 2 * samples:
+            return None
+        frames = []
+        for k in np.linspace(0, n - 1, samples).astype(int):
+            cap.set(cv2.CAP_PROP_POS_FRAMES, int(k))
+            ok, f = cap.read()
+            if ok:
+                frames.append(f)
+        if len(frames) < samples // 2:
+            return None
+        return np.median(np.stack(frames), axis=0).astype(np.uint8)
+    finally:
+        cap.release()
+
+
+def _video_frames(cap: cv2.VideoCapture) -> Iterator[np.ndarray]:
+    while True:
+        ok, frame = cap.read()
+        if not ok:
+            return
+        yield frame
+
+
+def _measurement_cov(
+    cal: Calibration, dets: list[Detection], settings: TrackerSettings
+) -> tuple[np.ndarray, np.ndarray]:
+    z = np.array([d.floor for d in dets], dtype=float).reshape(-1, 2)
+    if not dets:
+        return z, np.zeros((0, 2, 2))
+    J = cal.jacobian(np.array([d.foot_px for d in dets]))
+    R = settings.meas_sigma_px**2 * J @ J.transpose(0, 2, 1)
+    R += settings.meas_sigma_m**2 * np.eye(2)[None]
+    return z, R
+
+
+def analyze_frames(
+    frames: Iterable[np.ndarray],
+    calibration: Calibration,
+    *,
+    fps: float,
+    total_frames: int = 0,
+    background: np.ndarray | None = None,
+    min_length_m: float = DEFAULT_MIN_LENGTH_M,
+    tolerance_m: float = DEFAULT_TOLERANCE_M,
+    working_width: int = DEFAULT_WORKING_WIDTH,
+    tracker: TrackerSettings | None = None,
+    progress: Progress | None = None,
+    should_cancel: CancelCheck | None = None,
+    progress_every: int = 10,
+) -> VideoAnalysis:
+    """Detect, track and fit walks over BGR (or grey) frames.
+
+    Args:
+        frames: the frames in order.
+        calibration: image pixels -> floor metres.
+        fps: frame rate (time stamps, tracker dynamics).
+        total_frames: for progress reports (0 = unknown).
+        background: an empty-scene frame to start the background model from (optional).
+        min_length_m: shortest straight piece kept.
+        tolerance_m: how far a track may stray from a straight piece before it is split.
+        working_width: detection runs at this width (pixels) for speed.
+        progress: called with (frames_done, frames_total) every `progress_every` frames and at
+            the end.
+        should_cancel: polled every frame; True raises `AnalysisCancelled`.
+    """
+    t0 = time.perf_counter()
+    settings = tracker or TrackerSettings()
+    it = iter(frames)
+    detector: PersonDetector | None = None
+    trk = FloorTracker(fps, settings)
+    n = 0
+    ndet = 0
+    size = (0, 0)
+    for frame in it:
+        if should_cancel is not None and should_cancel():
+            raise AnalysisCancelled(f"cancelled after {n} frames")
+        if detector is None:
+            size = (int(frame.shape[1]), int(frame.shape[0]))
+            # Now the image size is known, the homography can be checked where it is used.
+            try:
+                check_homography(calibration.homography, image_size=size, field="homography")
+            except CalibrationError as e:
+                raise e.located(calibration.extra.get("file")) from None
+            detector = PersonDetector(
+                calibration, size, working_width=working_width, background=background
+            )
+        dets = detector.detect(frame)
+        ndet += len(dets)
+        z, R = _measurement_cov(calibration, dets, settings)
+        trk.step(n, z, R)
+        n += 1
+        if progress is not None and n % progress_every == 0:
+            progress(n, total_frames)
+    tracks = trk.finish()
+    pieces = pieces_from_tracks(tracks, min_length_m=min_length_m, tolerance_m=tolerance_m)
+    walks = merge_pieces(pieces)
+    if progress is not None:
+        progress(n, total_frames or n)
+    return VideoAnalysis(
+        walks=walks,
+        tracks=tracks,
+        pieces=pieces,
+        frames=n,
+        fps=float(fps),
+        image_size=size,
+        seconds=time.perf_counter() - t0,
+        detections=ndet,
+    )
+
+
+def analyze_video(
+    path: str | os.PathLike[str],
+    calibration: Calibration,
+    *,
+    fps: float | None = None,
+    max_bytes: int = MAX_VIDEO_BYTES,
+    init_background: bool = True,
+    min_length_m: float = DEFAULT_MIN_LENGTH_M,
+    tolerance_m: float = DEFAULT_TOLERANCE_M,
+    working_width: int = DEFAULT_WORKING_WIDTH,
+    tracker: TrackerSettings | None = None,
+    progress: Progress | None = None,
+    should_cancel: CancelCheck | None = None,
+) -> VideoAnalysis:
+    """A video file -> walks on the floor (see `analyze_frames`).
+
+    Args:
+        fps: override the container's frame rate (some files carry a wrong one).
+        max_bytes: refuse larger files (`VideoTooLargeError`).
+        init_background: start the background model from the median of ~25 sampled frames
+            (costs one seek per sample; avoids ghosts of people standing in the first frame).
+
+    Raises:
+        VideoError: unreadable or undecodable video; VideoTooLargeError: over `max_bytes`.
+        CalibrationError: the homography is implausible for this video's image.
+        AnalysisCancelled: `should_cancel()` returned True.
+    """
+    t0 = time.perf_counter()
+    name = os.fspath(path)
+    check_video_size(name, limit=max_bytes)
+    w, h, file_fps, n = probe_video(name)
+    rate = float(fps) if fps else (file_fps if file_fps > 0 else 25.0)
+    bg = median_background(name) if init_background else None
+    cap = cv2.VideoCapture(name)
+    try:
+        res = analyze_frames(
+            _video_frames(cap),
+            calibration,
+            fps=rate,
+            total_frames=n,
+            background=bg,
+            min_length_m=min_length_m,
+            tolerance_m=tolerance_m,
+            working_width=working_width,
+            tracker=tracker,
+            progress=progress,
+            should_cancel=should_cancel,
+        )
+    except cv2.error as e:
+        raise VideoError(
+            f"decoding failed ({str(e).splitlines()[-1][:80]})", file=name, field="(file)"
+        ) from None
+    finally:
+        cap.release()
+    if res.frames == 0:
+        raise VideoError("has no decodable frames", file=name, field="(file)")
+    res.seconds = time.perf_counter() - t0
+    res.extra["video"] = name
+    return res

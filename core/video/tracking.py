@@ -1,0 +1,162 @@
+"""Foot points per frame -> tracks on the floor (metres).
+
+One constant-velocity Kalman filter per person (filterpy), state (x, y, vx, vy). Each frame:
+predict, gate detections by Mahalanobis distance, assign by the Hungarian method
+(scipy's linear_sum_assignment) on the negative log-likelihood, update. A new track is tentative
+until `confirm_hits` hits and is dropped at its first `tentative_misses` misses; a confirmed track
+ends after `max_misses_s` of misses. Finished tracks are smoothed offline (Rauch-Tung-Striebel),
+which removes most of the per-frame foot jitter and the filter's lag.
+
+Measurement noise is per detection: pixel noise through the homography's Jacobian (a pixel far
+away covers much more floor than one nearby) plus a small floor term.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+from scipy.optimize import linear_sum_assignment
+
+from .tracks import Track
+
+__all__ = ["FloorTracker", "TrackerSettings"]
+
+
+@dataclass(frozen=True)
+class TrackerSettings:
+    """Tracker knobs; the defaults suit people walking, seen at 5-30 frames/s."""
+
+    accel_sigma: float = 1.5  # m/s^2: how quickly a walker changes velocity
+    meas_sigma_px: float = 2.5  # foot point noise in pixels
+    meas_sigma_m: float = 0.06  # plus this on the floor (feet are not a point)
+    init_speed_sigma: float = 1.5  # m/s: prior on a new track's speed
+    gate_chi2: float = 16.0  # Mahalanobis^2 gate (2 dof; 16 ~ 99.97 %)
+    confirm_hits: int = 3
+    tentative_misses: int = 2
+    max_misses_s: float = 1.2
+    min_track_s: float = 0.0
+
+
+@dataclass
+class _LiveTrack:
+    id: int
+    kf: KalmanFilter
+    first_frame: int
+    hits: int = 1
+    misses: int = 0
+    confirmed: bool = False
+    xs: list[np.ndarray] = field(default_factory=list)
+    ps: list[np.ndarray] = field(default_factory=list)
+    frames: list[int] = field(default_factory=list)
+    hit: list[bool] = field(default_factory=list)
+
+
+class FloorTracker:
+    """Multi-person tracker in floor metres. Feed `step` every frame, then call `finish`."""
+
+    def __init__(self, fps: float, settings: TrackerSettings | None = None):
+        self.fps = float(fps)
+        self.settings = settings or TrackerSettings()
+        dt = 1.0 / self.fps
+        self.F = np.array([[1, 0, dt, 0], [0, 1, 0, dt], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+        q = self.settings.accel_sigma**2
+        I2 = np.eye(2)
+        self.Q = q * np.block([[dt**4 / 4 * I2, dt**3 / 2 * I2], [dt**3 / 2 * I2, dt**2 * I2]])
+        self.H = np.array([[1, 0, 0, 0], [0, 1, 0, 0.0]])
+        self.max_misses = max(1, math.ceil(self.settings.max_misses_s * self.fps))
+        self._live: list[_LiveTrack] = []
+        self._done: list[_LiveTrack] = []
+        self._next_id = 1
+
+    def _new(self, frame: int, z: np.ndarray, R: np.ndarray) -> None:
+        kf = KalmanFilter(dim_x=4, dim_z=2)
+        kf.F, kf.H, kf.Q = self.F, self.H, self.Q
+        kf.x = np.array([z[0], z[1], 0.0, 0.0])
+        s2 = self.settings.init_speed_sigma**2
+        kf.P = np.block([[R, np.zeros((2, 2))], [np.zeros((2, 2)), s2 * np.eye(2)]])
+        t = _LiveTrack(id=self._next_id, kf=kf, first_frame=frame)
+        self._next_id += 1
+        t.xs.append(kf.x.copy())
+        t.ps.append(kf.P.copy())
+        t.frames.append(frame)
+        t.hit.append(True)
+        self._live.append(t)
+
+    def step(self, frame: int, z: np.ndarray, R: np.ndarray) -> None:
+        """One frame: `z` (N, 2) floor points, `R` (N, 2, 2) their covariances."""
+        z = np.asarray(z, dtype=float).reshape(-1, 2)
+        R = np.asarray(R, dtype=float).reshape(-1, 2, 2)
+        live = self._live
+        for t in live:
+            t.kf.predict()
+        n, m = len(live), len(z)
+        assigned: dict[int, int] = {}
+        if n and m:
+            cost = np.full((n, m), 1e9)
+            for i, t in enumerate(live):
+                P = t.kf.P[:2, :2]
+                d = z - t.kf.x[:2]
+                S = P[None] + R
+                Sinv = np.linalg.inv(S)
+                d2 = np.einsum("ni,nij,nj->n", d, Sinv, d)
+                nll = d2 + np.log(np.linalg.det(S))
+                ok = d2 <= self.settings.gate_chi2
+                # Confirmed tracks first: a tentative track only gets what they leave.
+                cost[i, ok] = nll[ok] + (0.0 if t.confirmed else 50.0)
+            rows, cols = linear_sum_assignment(cost)
+            for r, c in zip(rows, cols, strict=True):
+                if cost[r, c] < 1e8:
+                    assigned[r] = c
+        used = set(assigned.values())
+        keep: list[_LiveTrack] = []
+        for i, t in enumerate(live):
+            if i in assigned:
+                j = assigned[i]
+                t.kf.update(z[j], R=R[j])
+                t.hits += 1
+                t.misses = 0
+                if t.hits >= self.settings.confirm_hits:
+                    t.confirmed = True
+                t.hit.append(True)
+            else:
+                t.misses += 1
+                t.hit.append(False)
+            t.xs.append(t.kf.x.copy())
+            t.ps.append(t.kf.P.copy())
+            t.frames.append(frame)
+            limit = self.max_misses if t.confirmed else self.settings.tentative_misses
+            if t.misses >= limit:
+                if t.confirmed:
+                    self._done.append(t)
+            else:
+                keep.append(t)
+        self._live = keep
+        for j in range(m):
+            if j not in used:
+                self._new(frame, z[j], R[j])
+
+    def finish(self) -> list[Track]:
+        """End all tracks; return the confirmed ones, RTS-smoothed, from first to last hit."""
+        for t in self._live:
+            if t.confirmed:
+                self._done.append(t)
+        self._live = []
+        out: list[Track] = []
+        for t in sorted(self._done, key=lambda t: t.first_frame):
+            last = max(k for k, h in enumerate(t.hit) if h)
+            xs = np.array(t.xs[: last + 1])
+            ps = np.array(t.ps[: last + 1])
+            if len(xs) >= 2:
+                xs, _, _, _ = t.kf.rts_smoother(
+                    xs, ps, Fs=[self.F] * len(xs), Qs=[self.Q] * len(xs)
+                )
+            frames = np.array(t.frames[: last + 1])
+            tt = frames / self.fps
+            if tt[-1] - tt[0] < self.settings.min_track_s:
+                continue
+            out.append(Track(id=str(t.id), points=np.column_stack([tt, xs[:, :2]]), frames=frames))
+        self._done = []
+        return out

@@ -1,0 +1,91 @@
+"""`vantage paths`: stdout JSON, -o file, exit 2 with one line on bad input."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+from vantage.app.cli_paths import main
+from vantage.core.video.synthetic import Walker, make_synthetic_video
+
+
+def _ucy(tmp_path):
+    p = tmp_path / "u.txt"
+    rows = [(10 * k, 1, 0.5 * k, 1.0) for k in range(12)] + [
+        (10 * k, 2, 2.0, 0.4 * k) for k in range(12)
+    ]
+    p.write_text("\n".join("\t".join(str(v) for v in r) for r in rows))
+    return p
+
+
+def test_trajectory_file_to_stdout(tmp_path, capsys) -> None:
+    assert main(["paths", str(_ucy(tmp_path)), "--format", "ucy", "-q"]) == 0
+    out = capsys.readouterr()
+    doc = json.loads(out.out)
+    assert doc["format"] == "vantage-paths" and doc["version"] == 1
+    assert len(doc["paths"]) == 2 and {p["source"] for p in doc["paths"]} == {"video"}
+    assert {t["id"] for t in doc["tracks"]} == {"1", "2"}
+    assert doc["source"]["format"] == "ucy"
+
+
+def test_output_file_and_options(tmp_path, capsys) -> None:
+    out = tmp_path / "paths.json"
+    rc = main(["paths", str(_ucy(tmp_path)), "--format", "ucy", "--min-length-m", "5",
+               "--no-tracks", "-o", str(out)])  # fmt: skip
+    assert rc == 0
+    assert capsys.readouterr().out == ""
+    doc = json.loads(out.read_text())
+    assert len(doc["paths"]) == 1  # only the 5.5 m walk is >= 5 m
+    assert "tracks" not in doc
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["missing.txt", "--format", "eth"], "missing.txt"),
+        (["clip.avi"], "--calibration"),
+        (["clip.avi", "--calibration", "nocal.json"], "nocal.json"),
+        (["garbage.avi", "--calibration", "cal.json"], "garbage.avi"),
+        (["clip.avi", "--calibration", "mirror.json"], "mirror.json: homography"),
+        (["clip.avi", "--chessboard", "7x7", "--square-m", "0.3"], "cols"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(tmp_path, monkeypatch, capsys, args, needle) -> None:
+    monkeypatch.chdir(tmp_path)
+    v = make_synthetic_video(seed=1, walkers=[Walker((1, 2), (4, 4), 1.4, 0.0)], n_frames=5)
+    wr = cv2.VideoWriter("clip.avi", cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (640, 480))
+    for f in v.frames():
+        wr.write(f)
+    wr.release()
+    (tmp_path / "garbage.avi").write_bytes(b"\x00garbage" * 50)
+    H = v.camera.homography
+    doc = {"format": "vantage-calibration", "version": 1, "homography": H.tolist()}
+    (tmp_path / "cal.json").write_text(json.dumps(doc))
+    doc["homography"] = (np.array([[0, 1, 0], [1, 0, 0], [0, 0, 1.0]]) @ H).tolist()
+    (tmp_path / "mirror.json").write_text(json.dumps(doc))
+    rc = main(["paths", *args, "-q"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert "\n" not in err and "Traceback" not in err
+    assert needle in err, err
+
+
+def test_video_with_chessboard_calibration(tmp_path, capsys) -> None:
+    v = make_synthetic_video(seed=2, walkers=[Walker((1.0, 2.5), (5.5, 4.0), 1.4, 0.5)])
+    p = tmp_path / "clip.avi"
+    wr = cv2.VideoWriter(str(p), cv2.VideoWriter_fourcc(*"MJPG"), v.fps, (640, 480))
+    for f in v.frames():
+        wr.write(f)
+    wr.release()
+    o = v.extra["chessboard"]["origin_m"]
+    rc = main(["paths", str(p), "--chessboard", "9x6", "--square-m", "0.3",
+               "--board-origin", f"{o[0]},{o[1]}", "-q"])  # fmt: skip
+    assert rc == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["paths"]) == 1
+    w = doc["paths"][0]
+    ends = sorted([tuple(w["start"]), tuple(w["end"])])
+    assert np.allclose(ends, [(1.0, 2.5), (5.5, 4.0)], atol=0.2)
+    assert doc["source"]["calibration_method"] == "chessboard"
