@@ -1,0 +1,99 @@
+"""A scene turned into the arrays and constants the numba kernels take.
+
+Built once per optimisation; holds no state that changes while searching. The only thing callers
+vary is the per-walk weight vector (the multi-camera search re-weights walks per camera).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from vantage.core import kernels
+from vantage.core.model import walk_arrays
+from vantage.core.scene import Scene
+
+PITCH_LIMIT_RAD = math.radians(89.0)
+PITCH_STEP_DEG = 10.0  # spacing of the pitch starts of the per-cell coordinate ascent
+ASCENT_ROUNDS = 4
+
+
+@dataclass(frozen=True)
+class Problem:
+    walks: np.ndarray  # packed, see kernels.pack_walks
+    weight: np.ndarray
+    visibility: np.ndarray  # per-walk factor in [0, 1]; walls will make it per pair
+    height: float
+    aim_height: float
+    subject_height: float
+    tan_h: float
+    tan_v: float
+    body: bool
+    fit_pitch: bool
+    pitch_starts: np.ndarray  # radians
+
+    @property
+    def count(self) -> int:
+        return int(self.walks.shape[0])
+
+    @property
+    def total_weight(self) -> float:
+        return float(self.weight.sum())
+
+    def best_at(self, x: np.ndarray, y: np.ndarray, weight: np.ndarray | None = None):
+        """Best (value, yaw, pitch) of one camera at each of the positions (x[i], y[i])."""
+        px = np.ascontiguousarray(x, dtype=np.float64).reshape(-1)
+        py = np.ascontiguousarray(y, dtype=np.float64).reshape(-1)
+        w = self.weight if weight is None else np.ascontiguousarray(weight, dtype=np.float64)
+        return kernels.points_kernel(
+            self.walks, w, self.visibility, px, py, self.height, self.pitch_starts,
+            self.aim_height, self.subject_height, self.tan_h, self.tan_v, self.body,
+            self.fit_pitch, ASCENT_ROUNDS, PITCH_LIMIT_RAD,
+        )
+
+    def surface(self, xs: np.ndarray, ys: np.ndarray, mask: np.ndarray, weight=None):
+        w = self.weight if weight is None else np.ascontiguousarray(weight, dtype=np.float64)
+        return kernels.surface_kernel(
+            self.walks, w, self.visibility, np.ascontiguousarray(xs, dtype=np.float64),
+            np.ascontiguousarray(ys, dtype=np.float64), np.ascontiguousarray(mask),
+            self.height, self.pitch_starts, self.aim_height, self.subject_height, self.tan_h,
+            self.tan_v, self.body, self.fit_pitch, ASCENT_ROUNDS, PITCH_LIMIT_RAD,
+        )
+
+
+def is_planar(scene: Scene) -> bool:
+    """The paper's planar model: cameras at aim height with the aim-height endpoint test.
+
+    There a level camera is optimal (any pitch only shrinks cos(phi) and the horizontal field of
+    view), so pitch is held at 0 rather than searched.
+    """
+    return scene.view_check == "path" and scene.cameras.mount_height_m == scene.subject.aim_height_m
+
+
+def build_problem(scene: Scene) -> Problem:
+    walks = walk_arrays(scene)
+    height = scene.cameras.mount_height_m
+    fit_pitch = not is_planar(scene)
+    if fit_pitch:
+        # Starts spread around the pitch that looks at a typical walk from a typical distance.
+        typical = float(np.median(walks.d0)) * 1.5 if walks.count else 5.0
+        centre = math.degrees(math.atan2(scene.subject.aim_height_m - height, typical))
+        starts = centre + PITCH_STEP_DEG * np.array([0.0, -1.0, 1.0, -2.0, 2.0])
+        starts = np.radians(np.clip(starts, -85.0, 45.0))
+    else:
+        starts = np.zeros(1)
+    return Problem(
+        walks=kernels.pack_walks(walks),
+        weight=np.ascontiguousarray(walks.weight, dtype=np.float64),
+        visibility=np.ones(walks.count),
+        height=float(height),
+        aim_height=float(scene.subject.aim_height_m),
+        subject_height=float(scene.subject.height_m),
+        tan_h=math.tan(scene.sensor.hfov_rad / 2.0),
+        tan_v=math.tan(scene.sensor.vfov_rad / 2.0),
+        body=scene.view_check == "body",
+        fit_pitch=fit_pitch,
+        pitch_starts=np.ascontiguousarray(starts, dtype=np.float64),
+    )

@@ -1,0 +1,91 @@
+"""The objective surface (the paper's Fig. 4/5/10 heatmap).
+
+Each floor cell holds the best single-camera objective with the camera's orientation optimised
+there. With cameras already placed (`fixed`), a walk they see well counts for less: its weight is
+scaled by (1 - q_best), the share of it still to be gained, so the map shows where one more camera
+helps most.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from vantage.core.floorplan import allowed_positions, bounding_box
+from vantage.core.model import scene_pair_terms
+from vantage.core.problem import Problem, build_problem
+from vantage.core.scene import CameraPose, Scene
+
+
+@dataclass(frozen=True)
+class Surface:
+    xs: np.ndarray  # (nx,) cell centres, metres
+    ys: np.ndarray  # (ny,)
+    value: np.ndarray  # (ny, nx) objective of one camera there (sum of w q), 0 where masked
+    normalized: np.ndarray  # (ny, nx) value / total walk weight, 0..1
+    yaw_deg: np.ndarray  # (ny, nx) best yaw at the cell
+    pitch_deg: np.ndarray  # (ny, nx) best pitch at the cell
+    mask: np.ndarray  # (ny, nx) True where a camera may stand
+    cell_m: float
+
+    def best_cell(self) -> tuple[int, int]:
+        """(iy, ix) of the highest unmasked cell."""
+        flat = np.where(self.mask, self.value, -np.inf)
+        iy, ix = np.unravel_index(int(np.argmax(flat)), flat.shape)
+        return int(iy), int(ix)
+
+
+def surface_grid(scene: Scene, resolution: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """Cell centres covering the floor's bounding box with `resolution` cells on its long side."""
+    x0, y0, x1, y1 = bounding_box(scene)
+    cell = max(x1 - x0, y1 - y0) / max(1, int(resolution))
+    nx = max(1, int(np.ceil((x1 - x0) / cell - 1e-9)))
+    ny = max(1, int(np.ceil((y1 - y0) / cell - 1e-9)))
+    xs = x0 + (np.arange(nx) + 0.5) * cell
+    ys = y0 + (np.arange(ny) + 0.5) * cell
+    return xs, ys, cell
+
+
+def residual_weight(scene: Scene, problem: Problem, fixed: Sequence[CameraPose]) -> np.ndarray:
+    """Walk weights scaled by what the `fixed` cameras leave to gain: w_j (1 - max_i q_ij)."""
+    if not fixed:
+        return problem.weight
+    terms = scene_pair_terms(
+        scene,
+        np.array([p.position for p in fixed], dtype=np.float64),
+        np.radians([p.yaw_deg for p in fixed]),
+        np.radians([p.pitch_deg for p in fixed]),
+        sensors=[p.sensor for p in fixed],
+    )
+    return problem.weight * (1.0 - terms.q.max(axis=0))
+
+
+def objective_surface(
+    scene: Scene,
+    *,
+    resolution: int = 96,
+    fixed: Sequence[CameraPose] = (),
+    problem: Problem | None = None,
+    weight: np.ndarray | None = None,
+) -> Surface:
+    """Best single-camera objective and orientation on a `resolution`-cell grid (long side)."""
+    problem = problem or build_problem(scene)
+    xs, ys, cell = surface_grid(scene, resolution)
+    gx, gy = np.meshgrid(xs, ys)
+    mask = allowed_positions(scene, np.stack([gx.ravel(), gy.ravel()], axis=1)).reshape(gx.shape)
+    w = residual_weight(scene, problem, fixed) if weight is None else weight
+    value, yaw, pitch = problem.surface(xs, ys, mask, w)
+    total = problem.total_weight
+    normalized = value / total if total > 0 else np.zeros_like(value)
+    return Surface(
+        xs=xs,
+        ys=ys,
+        value=value,
+        normalized=normalized,
+        yaw_deg=np.degrees(yaw),
+        pitch_deg=np.degrees(pitch),
+        mask=mask,
+        cell_m=cell,
+    )
