@@ -12,7 +12,9 @@ from vantage.core.placements import CameraReport, Placements, WalkReport
 from vantage.core.scene import CameraPose, Scene
 
 
-def evaluate(scene: Scene, poses: Sequence[CameraPose], *, objective: str | None = None) -> Placements:
+def evaluate(
+    scene: Scene, poses: Sequence[CameraPose], *, objective: str | None = None
+) -> Placements:
     """The exact figures of DESIGN.md section 3 for `poses` (the single reference for reports)."""
     kind = objective or scene.objective
     poses = tuple(poses)

@@ -309,28 +309,47 @@ def _pitch_terms(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, 
 
 
 @nb.njit(cache=True)
-def _ascend(walks, weight, vis, x, y, h, pitch0, aim_h, subj_h, tan_h, tan_v, body, fit_pitch,
-            rounds, pitch_lim, buf):
+def _ascend(
+    walks,
+    weight,
+    vis,
+    x,
+    y,
+    h,
+    pitch0,
+    aim_h,
+    subj_h,
+    tan_h,
+    tan_v,
+    body,
+    fit_pitch,
+    rounds,
+    pitch_lim,
+    buf,
+):
     """Coordinate ascent from one pitch: exact yaw for the pitch, then exact pitch for the yaw."""
     pitch = pitch0
     cnt = _yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, buf)
-    best, yaw = _sweep(buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4], cnt,
-                       True)
+    best, yaw = _sweep(
+        buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4], cnt, True
+    )
     if not fit_pitch:
         return best, yaw, pitch
     for _ in range(rounds):
-        cnt = _pitch_terms(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body,
-                           pitch_lim, buf)
-        v2, p2 = _sweep(buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4],
-                        cnt, False)
+        cnt = _pitch_terms(
+            walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, pitch_lim, buf
+        )
+        v2, p2 = _sweep(
+            buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4], cnt, False
+        )
         if v2 <= best * (1.0 + 1e-12):
             break
         best = v2
         pitch = p2
-        cnt = _yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body,
-                         buf)
-        v3, y3 = _sweep(buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4],
-                        cnt, True)
+        cnt = _yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, buf)
+        v3, y3 = _sweep(
+            buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4], cnt, True
+        )
         if v3 <= best * (1.0 + 1e-12):
             break
         best = v3
@@ -339,8 +358,24 @@ def _ascend(walks, weight, vis, x, y, h, pitch0, aim_h, subj_h, tan_h, tan_v, bo
 
 
 @nb.njit(cache=True)
-def best_orientation(walks, weight, vis, x, y, h, pitch_starts, aim_h, subj_h, tan_h, tan_v, body,
-                     fit_pitch, rounds, pitch_lim, buf):
+def best_orientation(
+    walks,
+    weight,
+    vis,
+    x,
+    y,
+    h,
+    pitch_starts,
+    aim_h,
+    subj_h,
+    tan_h,
+    tan_v,
+    body,
+    fit_pitch,
+    rounds,
+    pitch_lim,
+    buf,
+):
     """Best (value, yaw, pitch) for one camera at (x, y, h).
 
     Yaw is exact for a given pitch. With `fit_pitch`, coordinate ascent (exact yaw, exact pitch,
@@ -352,8 +387,24 @@ def best_orientation(walks, weight, vis, x, y, h, pitch_starts, aim_h, subj_h, t
     best_pitch = pitch_starts[0]
     m = pitch_starts.shape[0] if fit_pitch else 1
     for k in range(m):
-        v, a, t = _ascend(walks, weight, vis, x, y, h, pitch_starts[k], aim_h, subj_h, tan_h,
-                          tan_v, body, fit_pitch, rounds, pitch_lim, buf)
+        v, a, t = _ascend(
+            walks,
+            weight,
+            vis,
+            x,
+            y,
+            h,
+            pitch_starts[k],
+            aim_h,
+            subj_h,
+            tan_h,
+            tan_v,
+            body,
+            fit_pitch,
+            rounds,
+            pitch_lim,
+            buf,
+        )
         if v > best:
             best = v
             best_yaw = a
@@ -363,8 +414,22 @@ def best_orientation(walks, weight, vis, x, y, h, pitch_starts, aim_h, subj_h, t
 
 @nb.njit(cache=True, parallel=True)
 def surface_kernel(
-    walks, weight, vis, xs, ys, mask, h, pitch_starts, aim_h, subj_h, tan_h, tan_v, body, fit_pitch,
-    rounds, pitch_lim,
+    walks,
+    weight,
+    vis,
+    xs,
+    ys,
+    mask,
+    h,
+    pitch_starts,
+    aim_h,
+    subj_h,
+    tan_h,
+    tan_v,
+    body,
+    fit_pitch,
+    rounds,
+    pitch_lim,
 ):
     """Best single-camera objective and orientation at every unmasked cell (ny, nx)."""
     nyc = ys.shape[0]
@@ -379,8 +444,22 @@ def surface_kernel(
             if not mask[iy, ix]:
                 continue
             v, a, t = best_orientation(
-                walks, weight, vis, xs[ix], ys[iy], h, pitch_starts, aim_h, subj_h, tan_h, tan_v, body,
-                fit_pitch, rounds, pitch_lim, buf,
+                walks,
+                weight,
+                vis,
+                xs[ix],
+                ys[iy],
+                h,
+                pitch_starts,
+                aim_h,
+                subj_h,
+                tan_h,
+                tan_v,
+                body,
+                fit_pitch,
+                rounds,
+                pitch_lim,
+                buf,
             )
             value[iy, ix] = v
             yaw[iy, ix] = a
@@ -390,7 +469,20 @@ def surface_kernel(
 
 @nb.njit(cache=True, parallel=True)
 def points_kernel(
-    walks, weight, vis, px, py, h, pitch_starts, aim_h, subj_h, tan_h, tan_v, body, fit_pitch, rounds,
+    walks,
+    weight,
+    vis,
+    px,
+    py,
+    h,
+    pitch_starts,
+    aim_h,
+    subj_h,
+    tan_h,
+    tan_v,
+    body,
+    fit_pitch,
+    rounds,
     pitch_lim,
 ):
     """`best_orientation` at a list of positions (the optimizer's pattern-search probes)."""
@@ -402,8 +494,22 @@ def points_kernel(
     for i in nb.prange(m):
         buf = np.empty((2 * n + 1, 5))
         v, a, t = best_orientation(
-            walks, weight, vis, px[i], py[i], h, pitch_starts, aim_h, subj_h, tan_h, tan_v, body,
-            fit_pitch, rounds, pitch_lim, buf,
+            walks,
+            weight,
+            vis,
+            px[i],
+            py[i],
+            h,
+            pitch_starts,
+            aim_h,
+            subj_h,
+            tan_h,
+            tan_v,
+            body,
+            fit_pitch,
+            rounds,
+            pitch_lim,
+            buf,
         )
         value[i] = v
         yaw[i] = a

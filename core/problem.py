@@ -48,18 +48,42 @@ class Problem:
         py = np.ascontiguousarray(y, dtype=np.float64).reshape(-1)
         w = self.weight if weight is None else np.ascontiguousarray(weight, dtype=np.float64)
         return kernels.points_kernel(
-            self.walks, w, self.visibility, px, py, self.height, self.pitch_starts,
-            self.aim_height, self.subject_height, self.tan_h, self.tan_v, self.body,
-            self.fit_pitch, ASCENT_ROUNDS, PITCH_LIMIT_RAD,
+            self.walks,
+            w,
+            self.visibility,
+            px,
+            py,
+            self.height,
+            self.pitch_starts,
+            self.aim_height,
+            self.subject_height,
+            self.tan_h,
+            self.tan_v,
+            self.body,
+            self.fit_pitch,
+            ASCENT_ROUNDS,
+            PITCH_LIMIT_RAD,
         )
 
     def surface(self, xs: np.ndarray, ys: np.ndarray, mask: np.ndarray, weight=None):
         w = self.weight if weight is None else np.ascontiguousarray(weight, dtype=np.float64)
         return kernels.surface_kernel(
-            self.walks, w, self.visibility, np.ascontiguousarray(xs, dtype=np.float64),
-            np.ascontiguousarray(ys, dtype=np.float64), np.ascontiguousarray(mask),
-            self.height, self.pitch_starts, self.aim_height, self.subject_height, self.tan_h,
-            self.tan_v, self.body, self.fit_pitch, ASCENT_ROUNDS, PITCH_LIMIT_RAD,
+            self.walks,
+            w,
+            self.visibility,
+            np.ascontiguousarray(xs, dtype=np.float64),
+            np.ascontiguousarray(ys, dtype=np.float64),
+            np.ascontiguousarray(mask),
+            self.height,
+            self.pitch_starts,
+            self.aim_height,
+            self.subject_height,
+            self.tan_h,
+            self.tan_v,
+            self.body,
+            self.fit_pitch,
+            ASCENT_ROUNDS,
+            PITCH_LIMIT_RAD,
         )
 
 

@@ -1,0 +1,182 @@
+"""`vantage` — one entry point, subcommands as in DESIGN.md section 5.
+
+Without `-o` a command writes its JSON to stdout and logs to stderr. Exit 0 on success, 2 on bad
+input with a one-line message naming the file and the field — never a traceback for input a user
+can get wrong. Heavy modules (numba, scipy, OpenCV, viser) are imported inside the commands so
+that `vantage --help` and a warm `vantage optimize` start fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from collections.abc import Sequence
+
+# SLSQP/BLAS threads that spin idle halve numba's speed on two cores (DESIGN.md section 8).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+
+
+def _log(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+def _emit(document: dict, out: str | None) -> None:
+    """Write a JSON document to `out` atomically, or to stdout."""
+    if out:
+        from vantage.core.io._jsonfile import write_json_atomic
+
+        write_json_atomic(document, out)
+        _log(f"wrote {out}")
+    else:
+        sys.stdout.write(json.dumps(document, indent=1) + "\n")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1 or value > 16:
+        raise argparse.ArgumentTypeError(f"camera count must be 1..16, got {value}")
+    return value
+
+
+def _run_optimize(args: argparse.Namespace) -> int:
+    from vantage.core.io import load_scene, placements_to_dict
+    from vantage.core.optimize import optimize
+
+    scene = load_scene(args.scene)
+    started = time.perf_counter()
+    result = optimize(scene, cameras=args.cameras, objective=args.objective, seed=args.seed)
+    _log(
+        f"{len(result.cameras)} camera(s), {len(scene.walks)} walks: objective "
+        f"{result.objective_kind} = {result.objective_value:.4f} "
+        f"(normalized {result.normalized:.4f}) in {time.perf_counter() - started:.2f} s"
+    )
+    _emit(placements_to_dict(result), args.output)
+    return EXIT_OK
+
+
+def _run_evaluate(args: argparse.Namespace) -> int:
+    from vantage.core.evaluate import evaluate
+    from vantage.core.io import load_camera_poses, load_scene, placements_to_dict
+
+    scene = load_scene(args.scene)
+    poses = load_camera_poses(args.placements, default_sensor=scene.sensor)
+    result = evaluate(scene, poses, objective=args.objective)
+    _log(
+        f"{len(poses)} camera(s): objective {result.objective_kind} = "
+        f"{result.objective_value:.4f} (normalized {result.normalized:.4f})"
+    )
+    _emit(placements_to_dict(result), args.output)
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="vantage",
+        description=(
+            "Place surveillance cameras where they best observe how people walk "
+            "(path observability of Bodor et al.). Units: metres, millimetres for lenses, "
+            "degrees for angles."
+        ),
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    opt = sub.add_parser(
+        "optimize",
+        help="place cameras for a scene and write placements JSON",
+        description=(
+            "Find camera positions, yaws and pitches that maximise the scene objective. "
+            "'best' credits each walk to the camera that sees it best (cameras spread out); "
+            "'sum' is the paper's eq. 5 (all cameras pile onto the single best spot)."
+        ),
+    )
+    opt.add_argument("scene", metavar="SCENE", help="vantage-scene JSON file")
+    opt.add_argument(
+        "--cameras",
+        type=_positive_int,
+        default=None,
+        metavar="K",
+        help="number of cameras including the scene's fixed ones (default: the scene's count)",
+    )
+    opt.add_argument(
+        "--objective",
+        choices=["best", "sum"],
+        default=None,
+        help="scene objective (default: the scene's, normally 'best')",
+    )
+    opt.add_argument("--seed", type=int, default=0, help="seed of the restarts (default 0)")
+    opt.add_argument("-o", "--output", metavar="OUT", help="write placements here (default stdout)")
+    opt.set_defaults(func=_run_optimize)
+
+    ev = sub.add_parser(
+        "evaluate",
+        help="score given camera poses against a scene",
+        description=(
+            "Compute the objective and per-camera / per-walk figures for the cameras in a "
+            "placements file (per camera: id, position [x,y,z], yaw_deg, optional pitch_deg and "
+            "lens fields). Output has the same format as 'optimize'."
+        ),
+    )
+    ev.add_argument("scene", metavar="SCENE", help="vantage-scene JSON file")
+    ev.add_argument("placements", metavar="PLACEMENTS", help="vantage-placements JSON file")
+    ev.add_argument("--objective", choices=["best", "sum"], default=None)
+    ev.add_argument("-o", "--output", metavar="OUT", help="write placements here (default stdout)")
+    ev.set_defaults(func=_run_evaluate)
+
+    for module in ("vantage.app.cli_paths", "vantage.app.serve_cli"):
+        _add_optional(sub, module)
+    return parser
+
+
+def _add_optional(sub, module: str) -> None:
+    """Subcommands that live in their own modules register themselves."""
+    import importlib
+
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name != module:
+            raise
+        return
+    mod.add_parser(sub)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_BAD_INPUT
+    from vantage.core.io import VantageInputError
+
+    try:
+        return int(args.func(args) or 0)
+    except VantageInputError as exc:
+        _log(f"error: {exc}")
+        return EXIT_BAD_INPUT
+    except ValueError as exc:
+        # Typed input errors of other layers (calibration, tracks, video) subclass ValueError
+        # and carry a one-line message fit for the user.
+        if type(exc).__module__.startswith("vantage."):
+            _log(f"error: {exc}")
+            return EXIT_BAD_INPUT
+        raise
+    except OSError as exc:
+        # Output that cannot be written (missing folder, permissions, full disk).
+        _log(f"error: {exc.filename or ''}: {exc.strerror or exc}")
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        _log("interrupted")
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

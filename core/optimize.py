@@ -1,0 +1,360 @@
+"""Camera placement: one camera exactly, several cameras sharing the walks.
+
+Single camera: sample the objective surface, then refine the best distinct peaks by a pattern
+(compass) search over position with the orientation solved exactly at every probe. The optimum
+sits on discontinuities (the d = d0 circle, field-of-view edges); a compass search only ever
+accepts probes that score, so it walks up to a cliff from the side that counts and halves its step
+down to `POSITION_TOLERANCE_M` there instead of falling off.
+
+Several cameras, best-camera objective: greedy seeding (each camera placed for what the others
+leave to gain), then alternating improvement — every walk is credited to its best camera, each
+camera is re-placed for its walks plus the ones no camera sees well — accepting a move only when
+the exact objective rises, with restarts from other surface peaks. Fixed cameras count but never
+move. The paper's sum objective separates per camera, so its optimum puts every camera on the
+single-camera optimum: all cameras pile onto one spot (kept for fidelity and comparison).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from vantage.core.evaluate import evaluate
+from vantage.core.floorplan import allowed_positions
+from vantage.core.model import scene_pair_terms
+from vantage.core.placements import Placements
+from vantage.core.problem import Problem, build_problem
+from vantage.core.scene import CameraPose, Scene
+from vantage.core.surface import Surface, objective_surface
+
+POSITION_TOLERANCE_M = 1e-5
+SURFACE_RESOLUTION = 64
+PEAKS_TO_REFINE = 6
+RESTARTS = 3
+MAX_ROUNDS = 6
+# Probe directions of the compass search: the axes and the diagonals.
+_DIRECTIONS = np.array(
+    [[1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1]], dtype=np.float64
+)
+_DIRECTIONS /= np.linalg.norm(_DIRECTIONS, axis=1, keepdims=True)
+
+
+class Cancelled(Exception):
+    """Raised inside the search when the caller's `should_cancel` says so."""
+
+
+@dataclass(frozen=True)
+class Candidate:
+    x: float
+    y: float
+    yaw: float  # radians
+    pitch: float  # radians
+    value: float  # single-camera objective under the weights it was found for
+
+
+def refine(
+    scene: Scene,
+    problem: Problem,
+    start: tuple[float, float],
+    weight: np.ndarray,
+    *,
+    step: float,
+    tolerance: float = POSITION_TOLERANCE_M,
+    max_iterations: int = 400,
+) -> Candidate:
+    """Compass search from `start`; every probe solves the orientation exactly."""
+    x, y = float(start[0]), float(start[1])
+    value, yaw, pitch = (float(v[0]) for v in problem.best_at(np.array([x]), np.array([y]), weight))
+    iterations = 0
+    while step >= tolerance and iterations < max_iterations:
+        iterations += 1
+        probes = np.array([x, y]) + step * _DIRECTIONS
+        ok = allowed_positions(scene, probes)
+        if not ok.any():
+            step *= 0.5
+            continue
+        pv, pyaw, ppitch = problem.best_at(probes[:, 0], probes[:, 1], weight)
+        pv = np.where(ok, pv, -np.inf)
+        k = int(np.argmax(pv))
+        if pv[k] > value * (1.0 + 1e-12) + 1e-15:
+            x, y = float(probes[k, 0]), float(probes[k, 1])
+            value, yaw, pitch = float(pv[k]), float(pyaw[k]), float(ppitch[k])
+            step *= 1.5  # a successful move: stride out again
+        else:
+            step *= 0.5
+    return Candidate(x, y, yaw, pitch, value)
+
+
+def surface_peaks(surface: Surface, count: int) -> list[tuple[float, float]]:
+    """The `count` highest local maxima of the surface (3x3 neighbourhood), best first."""
+    v = np.where(surface.mask, surface.value, -np.inf)
+    padded = np.pad(v, 1, constant_values=-np.inf)
+    neighbourhood = np.stack(
+        [
+            padded[1 + dy : 1 + dy + v.shape[0], 1 + dx : 1 + dx + v.shape[1]]
+            for dy in (-1, 0, 1)
+            for dx in (-1, 0, 1)
+        ]
+    )
+    is_peak = (v >= neighbourhood.max(axis=0)) & np.isfinite(v) & (v > 0)
+    iy, ix = np.nonzero(is_peak)
+    order = np.argsort(-v[iy, ix], kind="stable")[:count]
+    peaks = [(float(surface.xs[ix[k]]), float(surface.ys[iy[k]])) for k in order]
+    if not peaks:
+        by, bx = surface.best_cell()
+        peaks = [(float(surface.xs[bx]), float(surface.ys[by]))]
+    return peaks
+
+
+def best_single_camera(
+    scene: Scene,
+    problem: Problem,
+    weight: np.ndarray,
+    *,
+    resolution: int = SURFACE_RESOLUTION,
+    peaks: int = PEAKS_TO_REFINE,
+    check: Callable[[], None] = lambda: None,
+) -> tuple[Candidate, list[tuple[float, float]]]:
+    """The exact single-camera optimum for `weight`; also returns the seeds it tried."""
+    surface = objective_surface(scene, resolution=resolution, problem=problem, weight=weight)
+    seeds = surface_peaks(surface, peaks)
+    best: Candidate | None = None
+    for seed in seeds:
+        check()
+        cand = refine(scene, problem, seed, weight, step=surface.cell_m)
+        if best is None or cand.value > best.value:
+            best = cand
+    assert best is not None
+    return best, seeds
+
+
+def _pose(cam_id: str, cand: Candidate, height: float) -> CameraPose:
+    yaw_deg = math.degrees(math.atan2(math.sin(cand.yaw), math.cos(cand.yaw)))
+    return CameraPose(cam_id, (cand.x, cand.y, height), yaw_deg, math.degrees(cand.pitch))
+
+
+def _q_rows(scene: Scene, poses: Sequence[CameraPose]) -> np.ndarray:
+    if not poses:
+        return np.zeros((0, len(scene.walks)))
+    terms = scene_pair_terms(
+        scene,
+        np.array([p.position for p in poses], dtype=np.float64),
+        np.radians([p.yaw_deg for p in poses]),
+        np.radians([p.pitch_deg for p in poses]),
+        sensors=[p.sensor for p in poses],
+    )
+    return terms.q
+
+
+def _best_value(q: np.ndarray, weight: np.ndarray) -> float:
+    return float(weight @ q.max(axis=0)) if q.shape[0] else 0.0
+
+
+def _free_ids(scene: Scene, count: int) -> list[str]:
+    taken = {p.id for p in scene.cameras.fixed}
+    ids: list[str] = []
+    k = 1
+    while len(ids) < count:
+        if f"cam{k}" not in taken:
+            ids.append(f"cam{k}")
+        k += 1
+    return ids
+
+
+def optimize(
+    scene: Scene,
+    *,
+    cameras: int | None = None,
+    objective: str | None = None,
+    seed: int = 0,
+    initial: Sequence[CameraPose] | None = None,
+    quick: bool = False,
+    should_cancel: Callable[[], bool] | None = None,
+    resolution: int = SURFACE_RESOLUTION,
+) -> Placements:
+    """Place `cameras` cameras (default `scene.cameras.count`, fixed ones included).
+
+    Args:
+        objective: "best" (default from the scene) or "sum" (the paper's eq. 5).
+        seed: restarts draw their starting peaks from this seed; same seed, same result.
+        initial: poses to start from; with `quick` only a local refinement from them is done
+            (the UI's fast first answer), without it they join the candidates of the search.
+        should_cancel: polled between refinements; raises `Cancelled` when it returns True.
+    Returns:
+        Placements whose figures come from `evaluate` (fixed cameras first).
+    """
+    kind = objective or scene.objective
+    total = scene.cameras.count if cameras is None else int(cameras)
+    fixed = tuple(scene.cameras.fixed)
+    free = max(0, total - len(fixed))
+    height = scene.cameras.mount_height_m
+
+    def check() -> None:
+        if should_cancel is not None and should_cancel():
+            raise Cancelled()
+
+    problem = build_problem(scene)
+    weight = problem.weight
+    ids = _free_ids(scene, free)
+    if free == 0 or problem.count == 0 or problem.total_weight <= 0:
+        poses = list(fixed) + _idle_poses(scene, ids, initial)
+        return evaluate(scene, poses, objective=kind)
+
+    starts = [p for p in (initial or ()) if p.id not in {f.id for f in fixed}]
+    if quick and starts:
+        poses = _quick(scene, problem, fixed, starts, ids, height, kind, check)
+        return evaluate(scene, list(fixed) + poses, objective=kind)
+
+    if kind == "sum":
+        best, _ = best_single_camera(scene, problem, weight, resolution=resolution, check=check)
+        poses = [_pose(i, best, height) for i in ids]
+        return evaluate(scene, list(fixed) + poses, objective=kind)
+
+    rng = np.random.default_rng(seed)
+    q_fixed = _q_rows(scene, fixed)
+    greedy, seeds = _greedy(scene, problem, q_fixed, ids, height, resolution, check)
+    best_poses = _alternate(scene, problem, q_fixed, greedy, height, check)
+    best_value = _best_value(np.vstack([q_fixed, _q_rows(scene, best_poses)]), weight)
+    if starts:
+        warm = _alternate(scene, problem, q_fixed, _fill(starts, greedy, ids), height, check)
+        v = _best_value(np.vstack([q_fixed, _q_rows(scene, warm)]), weight)
+        if v > best_value:
+            best_poses, best_value = warm, v
+    if free > 1:
+        for _ in range(RESTARTS):
+            check()
+            trial = _restart(scene, problem, best_poses, seeds, rng, height)
+            trial = _alternate(scene, problem, q_fixed, trial, height, check)
+            v = _best_value(np.vstack([q_fixed, _q_rows(scene, trial)]), weight)
+            if v > best_value * (1.0 + 1e-12):
+                best_poses, best_value = trial, v
+    return evaluate(scene, list(fixed) + list(best_poses), objective=kind)
+
+
+def _idle_poses(scene: Scene, ids: list[str], initial) -> list[CameraPose]:
+    """Poses for cameras with nothing to look at: keep given ones, else the floor's centre."""
+    given = {p.id: p for p in (initial or ())}
+    outline = np.asarray(scene.outline(), dtype=np.float64)
+    cx, cy = outline.mean(axis=0)
+    return [
+        given.get(i, CameraPose(i, (float(cx), float(cy), scene.cameras.mount_height_m), 0.0))
+        for i in ids
+    ]
+
+
+def _others_best(q_all: np.ndarray, skip: int) -> np.ndarray:
+    rows = np.delete(q_all, skip, axis=0)
+    return rows.max(axis=0) if rows.shape[0] else np.zeros(q_all.shape[1])
+
+
+def _greedy(scene, problem, q_fixed, ids, height, resolution, check):
+    """Place cameras one at a time, each for the share of the walks the others leave."""
+    poses: list[CameraPose] = []
+    q_rows = q_fixed
+    first_seeds: list[tuple[float, float]] = []
+    for cam_id in ids:
+        check()
+        seen = q_rows.max(axis=0) if q_rows.shape[0] else np.zeros(problem.count)
+        w = problem.weight * np.maximum(0.0, 1.0 - seen)
+        if w.sum() <= 0:
+            w = problem.weight
+        cand, seeds = best_single_camera(scene, problem, w, resolution=resolution, check=check)
+        first_seeds = first_seeds or seeds
+        pose = _pose(cam_id, cand, height)
+        poses.append(pose)
+        q_rows = np.vstack([q_rows, _q_rows(scene, [pose])])
+    return poses, first_seeds
+
+
+def _alternate(scene, problem, q_fixed, poses, height, check):
+    """Re-place each free camera for what the other cameras leave; keep exact improvements."""
+    poses = list(poses)
+    nf = q_fixed.shape[0]
+    q_all = np.vstack([q_fixed, _q_rows(scene, poses)])
+    value = _best_value(q_all, problem.weight)
+    for _ in range(MAX_ROUNDS):
+        improved = False
+        for i in range(len(poses)):
+            check()
+            others = _others_best(q_all, nf + i)
+            w = problem.weight * np.maximum(0.0, 1.0 - others)
+            if w.sum() <= 0:
+                continue
+            cur = poses[i]
+            start = (cur.position[0], cur.position[1])
+            cands = [refine(scene, problem, start, w, step=1.0)]
+            cand = max(cands, key=lambda c: c.value)
+            pose = _pose(cur.id, cand, height)
+            row = _q_rows(scene, [pose])[0]
+            trial = q_all.copy()
+            trial[nf + i] = row
+            v = _best_value(trial, problem.weight)
+            if v > value * (1.0 + 1e-9):
+                poses[i], q_all, value, improved = pose, trial, v, True
+        if not improved:
+            break
+    return poses
+
+
+def _restart(scene, problem, poses, seeds, rng, height):
+    """Move the weakest camera to a random other surface peak (one restart's perturbation)."""
+    poses = list(poses)
+    q = _q_rows(scene, poses)
+    credit = (q * (q >= q.max(axis=0, keepdims=True))) @ problem.weight
+    weakest = int(np.argmin(credit))
+    x, y = seeds[int(rng.integers(len(seeds)))] if seeds else poses[weakest].position[:2]
+    cand_v, cand_yaw, cand_pitch = problem.best_at(np.array([x]), np.array([y]))
+    poses[weakest] = _pose(
+        poses[weakest].id,
+        Candidate(x, y, float(cand_yaw[0]), float(cand_pitch[0]), float(cand_v[0])),
+        height,
+    )
+    return poses
+
+
+def _fill(starts, greedy, ids):
+    """Initial poses, topped up from the greedy ones when the user asks for more cameras."""
+    by_id = {p.id: p for p in starts}
+    out = []
+    pool = iter(starts)
+    for i, g in zip(ids, greedy, strict=True):
+        if i in by_id:
+            out.append(by_id[i])
+            continue
+        nxt = next(pool, None)
+        out.append(CameraPose(i, nxt.position, nxt.yaw_deg, nxt.pitch_deg) if nxt else g)
+    return out
+
+
+def _quick(scene, problem, fixed, starts, ids, height, kind, check):
+    """Local refinement from the current poses only: the fast first answer while editing."""
+    poses = _fill(starts[: len(ids)], [_centre_pose(scene, i) for i in ids], ids)
+    if kind == "sum":
+        return [
+            _pose(
+                p.id,
+                refine(scene, problem, p.position[:2], problem.weight, step=0.5, tolerance=1e-3),
+                height,
+            )
+            for p in poses
+        ]
+    q_fixed = _q_rows(scene, fixed)
+    q_all = np.vstack([q_fixed, _q_rows(scene, poses)])
+    nf = q_fixed.shape[0]
+    for i in range(len(poses)):
+        check()
+        others = _others_best(q_all, nf + i)
+        w = problem.weight * np.maximum(0.0, 1.0 - others)
+        cand = refine(scene, problem, poses[i].position[:2], w, step=0.5, tolerance=1e-3)
+        poses[i] = _pose(poses[i].id, cand, height)
+        q_all[nf + i] = _q_rows(scene, [poses[i]])[0]
+    return poses
+
+
+def _centre_pose(scene: Scene, cam_id: str) -> CameraPose:
+    outline = np.asarray(scene.outline(), dtype=np.float64)
+    cx, cy = outline.mean(axis=0)
+    return CameraPose(cam_id, (float(cx), float(cy), scene.cameras.mount_height_m), 0.0)
