@@ -1,0 +1,461 @@
+"""The one design every browser edits: a Scene, the camera poses shown, and what they score.
+
+State lives here and only here. GUI callbacks (any client, any thread) call the edit methods, which
+change the Scene under a lock, autosave it, and hand recomputation to the latest-wins worker.
+Results come back as `Snapshot`s pushed to listeners (the renderer and panels), in order, never
+older than what is already shown. Nothing in this module knows about viser, so tests and the
+benchmark drive it directly.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Literal
+
+from threadpoolctl import threadpool_limits
+from vantage.app.worker import LatestWinsWorker
+from vantage.core.placements import Placements
+from vantage.core.scene import CameraPose, Scene, Walk
+
+log = logging.getLogger(__name__)
+
+Stage = Literal["evaluate", "quick", "global", "drag"]
+
+SURFACE_RESOLUTION = 64  # cells on the floor's long side with the global result
+QUICK_SURFACE_RESOLUTION = 24  # with the quick first result: ~20 ms on the demo
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """Everything a view needs to draw the design at one moment."""
+
+    scene: Scene
+    placements: Placements
+    surface: Any | None  # vantage.core.surface.Surface
+    stage: Stage
+    generation: int
+    selected_walk: str | None
+    error: str | None = None  # why the last recompute failed, shown to users
+    requested_at: float = 0.0  # perf_counter() of the edit this answers (latency measurement)
+
+
+Listener = Callable[[Snapshot], None]
+
+
+@dataclass
+class Engine:
+    """The core functions the state calls; tests substitute fakes."""
+
+    optimize: Callable[..., Placements]
+    evaluate: Callable[[Scene, Sequence[CameraPose]], Placements]
+    surface: Callable[..., Any] | None
+
+    @classmethod
+    def default(cls) -> Engine:
+        from vantage.core.evaluate import evaluate
+        from vantage.core.optimize import optimize
+        from vantage.core.surface import objective_surface
+
+        return cls(optimize=optimize, evaluate=evaluate, surface=objective_surface)
+
+
+class DesignState:
+    """The shared design and its recompute loop.
+
+    Args:
+        scene: the design to start from.
+        save_path: where every change is autosaved atomically (None: no autosave).
+        live: re-optimise on every edit (the page's "Live" checkbox).
+        engine: optimize/evaluate/surface functions (default: vantage.core's).
+        surface_resolution: cells on the long side of the objective surface.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        *,
+        save_path: Path | None = None,
+        live: bool = True,
+        engine: Engine | None = None,
+        surface_resolution: int = SURFACE_RESOLUTION,
+    ):
+        self._lock = threading.RLock()
+        self._publish_lock = threading.Lock()
+        self._engine = engine or Engine.default()
+        self._scene = scene
+        self._save_path = save_path
+        self._live = live
+        self._surface_resolution = surface_resolution
+        self._quick_surface_resolution = min(QUICK_SURFACE_RESOLUTION, surface_resolution)
+        self._surface_cache: tuple[Any, Any, bool] | None = None  # (key, surface, coarse)
+        self._poses: tuple[CameraPose, ...] = tuple(scene.cameras.fixed)
+        self._placements = self._engine.evaluate(scene, self._poses)
+        self._selected_walk: str | None = None
+        self._error: str | None = None
+        self._listeners: list[Listener] = []
+        self._busy_listeners: list[Callable[[bool], None]] = []
+        self._shown: Snapshot | None = None
+        self._loaded_revision = 0  # bumped when a whole scene is swapped in (upload)
+        self._worker = LatestWinsWorker(on_busy=self._notify_busy)
+
+    # --- reading -------------------------------------------------------------------------------
+
+    @property
+    def scene(self) -> Scene:
+        with self._lock:
+            return self._scene
+
+    @property
+    def placements(self) -> Placements:
+        with self._lock:
+            return self._placements
+
+    @property
+    def poses(self) -> tuple[CameraPose, ...]:
+        with self._lock:
+            return self._poses
+
+    @property
+    def selected_walk(self) -> str | None:
+        with self._lock:
+            return self._selected_walk
+
+    @property
+    def loaded_revision(self) -> int:
+        """Changes when a whole new scene is loaded: controls must then follow the file."""
+        with self._lock:
+            return self._loaded_revision
+
+    @property
+    def live(self) -> bool:
+        with self._lock:
+            return self._live
+
+    @property
+    def busy(self) -> bool:
+        return self._worker.busy
+
+    @property
+    def worker(self) -> LatestWinsWorker:
+        return self._worker
+
+    def shown(self) -> Snapshot | None:
+        """The last snapshot pushed to listeners (what a late-joining browser must see)."""
+        with self._publish_lock:
+            return self._shown
+
+    def add_listener(self, listener: Listener) -> None:
+        self._listeners.append(listener)
+
+    def add_busy_listener(self, listener: Callable[[bool], None]) -> None:
+        self._busy_listeners.append(listener)
+
+    def wait_idle(self, timeout: float | None = None) -> bool:
+        return self._worker.wait_idle(timeout)
+
+    def close(self) -> None:
+        self._worker.stop()
+
+    # --- editing -------------------------------------------------------------------------------
+
+    def edit(self, change: Callable[[Scene], Scene]) -> bool:
+        """Apply `change` to the scene; re-run when Live, else re-score the current poses.
+
+        Returns whether the scene changed.
+        """
+        requested = time.perf_counter()
+        with self._lock:
+            new = change(self._scene)
+            if new == self._scene:
+                return False
+            self._scene = new
+            self._save(new)
+            if self._selected_walk not in {w.id for w in new.walks}:
+                self._selected_walk = None
+            full = self._live
+        self._submit(full=full, requested=requested)
+        return True
+
+    def replace_scene(self, scene: Scene) -> None:
+        """Swap in a whole new design (an uploaded file): poses start over, always optimised."""
+        requested = time.perf_counter()
+        with self._lock:
+            self._scene = scene
+            self._poses = tuple(scene.cameras.fixed)
+            self._selected_walk = None
+            self._loaded_revision += 1
+            self._save(scene)
+        self._submit(full=True, requested=requested, fresh=True)
+
+    def set_live(self, live: bool) -> None:
+        with self._lock:
+            changed = live != self._live
+            self._live = live
+        if changed and live:
+            self.recompute()
+
+    def recompute(self) -> int:
+        """Run the optimizer now (the "Optimize" button); returns the job's generation."""
+        return self._submit(full=True, requested=time.perf_counter())
+
+    # walks
+
+    def add_walk(self, start: Sequence[float], end: Sequence[float], *, weight: float = 1.0) -> str:
+        with self._lock:
+            ids = {w.id for w in self._scene.walks}
+            n = len(ids) + 1
+            while f"w{n}" in ids:
+                n += 1
+            walk = Walk(id=f"w{n}", start=_pt(start), end=_pt(end), weight=float(weight))
+            self.edit(lambda s: replace(s, walks=(*s.walks, walk)))
+            self._selected_walk = walk.id
+            return walk.id
+
+    def delete_walk(self, walk_id: str) -> None:
+        self.edit(lambda s: replace(s, walks=tuple(w for w in s.walks if w.id != walk_id)))
+
+    def clear_walks(self) -> None:
+        self.edit(lambda s: replace(s, walks=()))
+
+    def set_walk_weight(self, walk_id: str, weight: float) -> None:
+        weight = max(0.0, float(weight))
+        self.edit(
+            lambda s: replace(
+                s, walks=tuple(replace(w, weight=weight) if w.id == walk_id else w for w in s.walks)
+            )
+        )
+
+    def select_walk(self, walk_id: str | None) -> None:
+        with self._lock:
+            if walk_id is not None and walk_id not in {w.id for w in self._scene.walks}:
+                walk_id = None
+            if walk_id == self._selected_walk:
+                return
+            self._selected_walk = walk_id
+        self._republish()
+
+    # cameras
+
+    def is_locked(self, camera_id: str) -> bool:
+        with self._lock:
+            return any(p.id == camera_id for p in self._scene.cameras.fixed)
+
+    def set_camera_locked(self, camera_id: str, locked: bool) -> None:
+        """Locked cameras become `cameras.fixed` poses: kept as they are while others move."""
+        with self._lock:
+            pose = next((p for p in self._poses if p.id == camera_id), None)
+            if pose is None or locked == self.is_locked(camera_id):
+                return
+        if locked:
+            self.edit(lambda s: _with_fixed(s, pose))
+        else:
+            self.edit(lambda s: _without_fixed(s, camera_id))
+
+    def drag_camera(
+        self, camera_id: str, position: Sequence[float], yaw_deg: float, pitch_deg: float
+    ) -> None:
+        """Move one camera by hand and re-score at once (exact figures while dragging)."""
+        requested = time.perf_counter()
+        pose = None
+        with self._lock:
+            poses = list(self._poses)
+            for i, p in enumerate(poses):
+                if p.id == camera_id:
+                    pose = replace(
+                        p,
+                        position=_pt3(position),
+                        yaw_deg=float(yaw_deg),
+                        pitch_deg=max(-90.0, min(90.0, float(pitch_deg))),
+                    )
+                    poses[i] = pose
+            if pose is None:
+                return
+            scene = self._scene
+        placements = self._engine.evaluate(scene, poses)
+        with self._publish_lock:
+            # A newer generation makes any running optimisation stale, so it cannot snap the
+            # camera back from under the pointer.
+            generation = self._worker.submit(lambda is_stale: None)
+            with self._lock:
+                self._poses = tuple(poses)
+                self._placements = placements
+                snap = self._snapshot_locked("drag", generation, requested)
+            self._push(snap)
+
+    def end_drag(self, camera_id: str) -> None:
+        """A camera placed by hand stays put: it is locked, and the others re-optimise around it."""
+        with self._lock:
+            pose = next((p for p in self._poses if p.id == camera_id), None)
+        if pose is not None:
+            self.edit(lambda s: _with_fixed(s, pose))
+
+    # --- recomputing ---------------------------------------------------------------------------
+
+    def _submit(self, *, full: bool, requested: float, fresh: bool = False) -> int:
+        with self._lock:
+            scene = self._scene
+            fixed_ids = {p.id for p in scene.cameras.fixed}
+            movable = tuple(p for p in self._poses if p.id not in fixed_ids)
+            initial = () if fresh else (*scene.cameras.fixed, *movable)
+
+        def job(is_stale: Callable[[], bool]) -> None:
+            self._run(scene, initial, full, requested, is_stale)
+
+        return self._worker.submit(job)
+
+    def _run(
+        self,
+        scene: Scene,
+        initial: tuple[CameraPose, ...],
+        full: bool,
+        requested: float,
+        is_stale: Callable[[], bool],
+    ) -> None:
+        engine = self._engine
+        try:
+            # After SciPy's SLSQP idle OpenBLAS threads spin and halve numba's speed (DESIGN 8).
+            with threadpool_limits(limits=1, user_api="blas"):
+                if not full:
+                    kept = tuple(initial)[: max(scene.cameras.count, len(scene.cameras.fixed))]
+                    placements = engine.evaluate(scene, kept)
+                    surface = self._surface(scene, coarse=True)
+                    self._accept(scene, placements, surface, "evaluate", requested, is_stale)
+                    return
+                if initial and scene.walks:
+                    # Two stages: a local refinement from the poses on screen and a coarse
+                    # surface come back within ~0.1 s; the global optimum and the fine surface
+                    # follow. A newer edit cancels whichever stage is running.
+                    quick = engine.optimize(
+                        scene, initial=initial, quick=True, seed=0, should_cancel=is_stale
+                    )
+                    if is_stale():
+                        return
+                    surface = self._surface(scene, coarse=True)
+                    self._accept(scene, quick, surface, "quick", requested, is_stale)
+                    if is_stale():
+                        return
+                best = engine.optimize(scene, seed=0, should_cancel=is_stale)
+                if is_stale():
+                    return
+                surface = self._surface(scene, coarse=False)
+                self._accept(scene, best, surface, "global", requested, is_stale)
+        except Exception as exc:  # bad input must not take the server down; say what happened
+            if is_stale():
+                return  # cancelled (core raises Cancelled) or overtaken: nothing to report
+            log.exception("recompute failed")
+            with self._lock:
+                self._error = f"Could not optimise: {exc}"
+            self._republish()
+
+    def _surface(self, scene: Scene, *, coarse: bool) -> Any | None:
+        """The objective surface, reused while nothing it depends on has changed.
+
+        `coarse` asks for the quick stage's grid; a cached fine one is better and is returned.
+        """
+        if self._engine.surface is None:
+            return None
+        key = replace(scene, name="", cameras=replace(scene.cameras, count=0), objective="best")
+        cached = self._surface_cache
+        if cached is not None and cached[0] == key and (coarse or not cached[2]):
+            return cached[1]
+        resolution = self._quick_surface_resolution if coarse else self._surface_resolution
+        surface = self._engine.surface(scene, resolution=resolution, fixed=scene.cameras.fixed)
+        self._surface_cache = (key, surface, coarse)
+        return surface
+
+    def _accept(
+        self,
+        scene: Scene,
+        placements: Placements,
+        surface: Any | None,
+        stage: Stage,
+        requested: float,
+        is_stale: Callable[[], bool],
+    ) -> None:
+        with self._publish_lock:
+            if is_stale():
+                return  # a newer edit is already on its way; never show an older answer
+            with self._lock:
+                self._placements = placements
+                self._poses = placements.poses
+                self._error = None
+                snap = self._snapshot_locked(stage, self._worker.generation, requested, surface)
+            self._push(snap)
+
+    def _republish(self) -> None:
+        """Push the current state again (selection or error changed, nothing to recompute)."""
+        with self._publish_lock:
+            with self._lock:
+                prev = self._shown
+                snap = self._snapshot_locked(
+                    prev.stage if prev else "evaluate",
+                    self._worker.generation,
+                    time.perf_counter(),
+                    prev.surface if prev else None,
+                )
+            self._push(snap)
+
+    def _snapshot_locked(
+        self, stage: Stage, generation: int, requested: float, surface: Any | None = None
+    ) -> Snapshot:
+        if surface is None and self._shown is not None:
+            surface = self._shown.surface
+        return Snapshot(
+            scene=self._scene,
+            placements=self._placements,
+            surface=surface,
+            stage=stage,
+            generation=generation,
+            selected_walk=self._selected_walk,
+            error=self._error,
+            requested_at=requested,
+        )
+
+    def _push(self, snap: Snapshot) -> None:
+        # Called with the publish lock held: listeners see snapshots one at a time, in order.
+        self._shown = snap
+        for listener in list(self._listeners):
+            try:
+                listener(snap)
+            except Exception:
+                log.exception("view update failed")
+
+    def _notify_busy(self, busy: bool) -> None:
+        for listener in list(self._busy_listeners):
+            listener(busy)
+
+    def _save(self, scene: Scene) -> None:
+        if self._save_path is None:
+            return
+        from vantage.core.io import save_scene
+
+        try:
+            save_scene(scene, self._save_path)
+        except Exception as exc:  # a full disk must not stop the design session
+            log.warning("autosave to %s failed: %s", self._save_path, exc)
+
+
+def _with_fixed(scene: Scene, pose: CameraPose) -> Scene:
+    fixed = tuple(p for p in scene.cameras.fixed if p.id != pose.id) + (pose,)
+    return replace(scene, cameras=replace(scene.cameras, fixed=fixed))
+
+
+def _without_fixed(scene: Scene, camera_id: str) -> Scene:
+    fixed = tuple(p for p in scene.cameras.fixed if p.id != camera_id)
+    return replace(scene, cameras=replace(scene.cameras, fixed=fixed))
+
+
+def _pt(p: Sequence[float]) -> tuple[float, float]:
+    return (float(p[0]), float(p[1]))
+
+
+def _pt3(p: Sequence[float]) -> tuple[float, float, float]:
+    return (float(p[0]), float(p[1]), float(p[2]))
+
+
+__all__ = ["DesignState", "Engine", "Snapshot"]
