@@ -67,7 +67,9 @@ def refine(
 ) -> Candidate:
     """Compass search from `start`; every probe solves the orientation exactly."""
     x, y = float(start[0]), float(start[1])
-    value, yaw, pitch = (float(v[0]) for v in problem.best_at(np.array([x]), np.array([y]), weight))
+    value, yaw, pitch = (
+        float(v[0]) for v in problem.best_at(np.array([x]), np.array([y]), weight, polish=True)
+    )
     iterations = 0
     while step >= tolerance and iterations < max_iterations:
         iterations += 1
@@ -76,7 +78,7 @@ def refine(
         if not ok.any():
             step *= 0.5
             continue
-        pv, pyaw, ppitch = problem.best_at(probes[:, 0], probes[:, 1], weight)
+        pv, pyaw, ppitch = problem.best_at(probes[:, 0], probes[:, 1], weight, pitch_hint=pitch)
         pv = np.where(ok, pv, -np.inf)
         k = int(np.argmax(pv))
         if pv[k] > value * (1.0 + 1e-12) + 1e-15:
@@ -85,6 +87,12 @@ def refine(
             step *= 1.5  # a successful move: stride out again
         else:
             step *= 0.5
+    if problem.fit_pitch:
+        # Probes start their pitch search near the current one; a last dense search makes sure
+        # the final pose's pitch is the best one there, not just a local one.
+        pv, pyaw, ppitch = problem.best_at(np.array([x]), np.array([y]), weight, polish=True)
+        if pv[0] > value:
+            value, yaw, pitch = float(pv[0]), float(pyaw[0]), float(ppitch[0])
     return Candidate(x, y, yaw, pitch, value)
 
 

@@ -16,8 +16,10 @@ from vantage.core.model import walk_arrays
 from vantage.core.scene import Scene
 
 PITCH_LIMIT_RAD = math.radians(89.0)
-PITCH_STEP_DEG = 10.0  # spacing of the pitch starts of the per-cell coordinate ascent
-ASCENT_ROUNDS = 4
+ASCENT_ROUNDS = 3
+SURFACE_ROUNDS = 2  # the map's cells: a coarser pitch search (see kernels.surface_kernel)
+# Dense pitch starts for polishing a final pose (one position, so cheap).
+POLISH_PITCH_DEG = np.arange(-75.0, 30.1, 5.0)
 
 
 @dataclass(frozen=True)
@@ -32,7 +34,8 @@ class Problem:
     tan_v: float
     body: bool
     fit_pitch: bool
-    pitch_starts: np.ndarray  # radians
+    pitch_starts: np.ndarray  # radians: the typical pitch (surface cells add a neighbour's)
+    polish_starts: np.ndarray  # radians: dense starts for one final position
 
     @property
     def count(self) -> int:
@@ -42,11 +45,27 @@ class Problem:
     def total_weight(self) -> float:
         return float(self.weight.sum())
 
-    def best_at(self, x: np.ndarray, y: np.ndarray, weight: np.ndarray | None = None):
-        """Best (value, yaw, pitch) of one camera at each of the positions (x[i], y[i])."""
+    def best_at(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        weight: np.ndarray | None = None,
+        *,
+        pitch_hint: float | None = None,
+        polish: bool = False,
+    ):
+        """Best (value, yaw, pitch) of one camera at each of the positions (x[i], y[i]).
+
+        Args:
+            pitch_hint: an extra pitch start (radians), e.g. the pitch found at a nearby probe.
+            polish: start from a dense set of pitches (for a final pose).
+        """
         px = np.ascontiguousarray(x, dtype=np.float64).reshape(-1)
         py = np.ascontiguousarray(y, dtype=np.float64).reshape(-1)
         w = self.weight if weight is None else np.ascontiguousarray(weight, dtype=np.float64)
+        starts = self.polish_starts if polish else self.pitch_starts
+        if pitch_hint is not None and self.fit_pitch:
+            starts = np.concatenate([[pitch_hint], starts])
         return kernels.points_kernel(
             self.walks,
             w,
@@ -54,7 +73,7 @@ class Problem:
             px,
             py,
             self.height,
-            self.pitch_starts,
+            starts,
             self.aim_height,
             self.subject_height,
             self.tan_h,
@@ -82,7 +101,7 @@ class Problem:
             self.tan_v,
             self.body,
             self.fit_pitch,
-            ASCENT_ROUNDS,
+            SURFACE_ROUNDS,
             PITCH_LIMIT_RAD,
         )
 
@@ -104,10 +123,11 @@ def build_problem(scene: Scene) -> Problem:
         # Starts spread around the pitch that looks at a typical walk from a typical distance.
         typical = float(np.median(walks.d0)) * 1.5 if walks.count else 5.0
         centre = math.degrees(math.atan2(scene.subject.aim_height_m - height, typical))
-        starts = centre + PITCH_STEP_DEG * np.array([0.0, -1.0, 1.0, -2.0, 2.0])
-        starts = np.radians(np.clip(starts, -85.0, 45.0))
+        starts = np.radians(np.clip([centre, centre - 12.0], -85.0, 45.0))
+        polish = np.radians(np.concatenate([starts, POLISH_PITCH_DEG]))
     else:
         starts = np.zeros(1)
+        polish = starts
     return Problem(
         walks=kernels.pack_walks(walks),
         weight=np.ascontiguousarray(walks.weight, dtype=np.float64),
@@ -120,4 +140,5 @@ def build_problem(scene: Scene) -> Problem:
         body=scene.view_check == "body",
         fit_pitch=fit_pitch,
         pitch_starts=np.ascontiguousarray(starts, dtype=np.float64),
+        polish_starts=np.ascontiguousarray(polish, dtype=np.float64),
     )

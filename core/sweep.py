@@ -1,0 +1,517 @@
+"""Numba kernels: the exact best orientation of one camera at a position.
+
+For a camera at a fixed position and pitch, a walk's contribution to the single-camera objective is
+`P cos(yaw) + Q sin(yaw) + C` on the arc of yaws that keeps the walk in view, and zero elsewhere
+(DESIGN.md section 3, "useful structure"). The best yaw is found exactly by sweeping the arcs'
+end points in order while keeping running sums; the best pitch at a fixed yaw likewise. Position x
+orientation search alternates the two sweeps.
+
+Walk data are passed as a (N, WALK_FIELDS) float64 array (see `pack_walks`) so that one compiled
+signature serves every caller. `weight` is a separate (N,) array: the multi-camera optimizer
+re-weights walks per camera without repacking. A per-pair visibility factor (walls, later) enters
+as `visibility[j]` multiplying the contribution — passing ones keeps today's model.
+
+The plain numpy model in `vantage.core.model` is the reference these are tested against.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from vantage.core.model import WalkArrays
+
+# Columns of the packed walk array.
+SX, SY, EX, EY, CX, CY, NX, NY, D0 = range(9)
+WALK_FIELDS = 9
+
+TWO_PI = 2.0 * math.pi
+D0_TOLERANCE = 1e-12  # d >= d0 * (1 - tol): the optimum sits exactly on the d = d0 circle
+
+
+def pack_walks(walks: WalkArrays) -> np.ndarray:
+    out = np.empty((walks.count, WALK_FIELDS), dtype=np.float64)
+    out[:, SX : SY + 1] = walks.start
+    out[:, EX : EY + 1] = walks.end
+    out[:, CX : CY + 1] = walks.centre
+    out[:, NX : NY + 1] = walks.normal
+    out[:, D0] = walks.d0
+    return out
+
+
+@nb.njit(cache=True, inline="always")
+def _wrap(a: float) -> float:
+    """Angle into [-pi, pi)."""
+    return (a + math.pi) % TWO_PI - math.pi
+
+
+@nb.njit(cache=True)
+def _sweep(lo, hi, p, q, c, n, wrap):
+    """Maximise sum of (p cos a + q sin a + c) over the intervals [lo, hi] that contain a.
+
+    Intervals are closed. Returns (best value, best angle); value 0 (nothing in view) when no
+    interval gives more. With `wrap` the angle is periodic and intervals lie in [-pi, pi].
+    """
+    m = 2 * n
+    keys = np.empty(m)
+    for i in range(n):
+        keys[i] = lo[i]
+        keys[n + i] = hi[i]
+    order = np.argsort(keys, kind="mergesort")
+    # mergesort is stable and starts (index < n) were placed first: at equal angles every
+    # interval that starts there is added before any that ends there, so the closed end point
+    # sees both — the optimum often sits exactly where one walk leaves view and another enters.
+    sx = 0.0
+    sy = 0.0
+    sc = 0.0
+    best = 0.0
+    best_angle = 0.0 if n == 0 else 0.5 * (lo[0] + hi[0])
+    i = 0
+    while i < m:
+        a = keys[order[i]]
+        j = i
+        while j < m and keys[order[j]] == a and order[j] < n:
+            k = order[j]
+            sx += p[k]
+            sy += q[k]
+            sc += c[k]
+            j += 1
+        value = sx * math.cos(a) + sy * math.sin(a) + sc
+        if value > best:
+            best = value
+            best_angle = a
+        while j < m and keys[order[j]] == a:
+            k = order[j]
+            if k < n:
+                sx += p[k]
+                sy += q[k]
+                sc += c[k]
+            else:
+                k -= n
+                sx -= p[k]
+                sy -= q[k]
+                sc -= c[k]
+            j += 1
+        i = j
+        if i < m:
+            b = keys[order[i]]
+            r = math.hypot(sx, sy)
+            if r > 0.0 and b > a:
+                peak = math.atan2(sy, sx)
+                if wrap:
+                    peak = a + (peak - a) % TWO_PI
+                if a < peak < b and r + sc > best:
+                    best = r + sc
+                    best_angle = peak
+    return best, best_angle
+
+
+@nb.njit(cache=True)
+def _yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, out):
+    """Fill `out` (N, 5: lo, hi, p, q, c) with each walk's yaw arc and cosine coefficients.
+
+    Returns the number of arcs written (a walk may give two arcs when it straddles yaw = pi).
+    """
+    n = walks.shape[0]
+    ct = math.cos(pitch)
+    st = math.sin(pitch)
+    eps = math.atan(tan_h * ct)
+    mh = math.sqrt(1.0 + tan_h * tan_h * ct * ct)
+    # Vertical in-view conditions are linear in c = cos(yaw - corner bearing): a*c + b >= 0.
+    a1 = tan_v * ct + st
+    a2 = tan_v * ct - st
+    b1f = tan_v * st - ct
+    b2f = tan_v * st + ct
+    vz = aim_h - h
+    count = 0
+    for j in range(n):
+        if weight[j] <= 0.0 or vis[j] <= 0.0:
+            continue
+        vx = walks[j, CX] - x
+        vy = walks[j, CY] - y
+        d2 = vx * vx + vy * vy + vz * vz
+        d0 = walks[j, D0]
+        if d2 < (d0 * (1.0 - D0_TOLERANCE)) ** 2 or d2 <= 0.0:
+            continue
+        d = math.sqrt(d2)
+        rho_c = math.hypot(vx, vy)
+        beta_c = math.atan2(vy, vx) if rho_c > 0.0 else 0.0
+        lo = -math.pi
+        hi = math.pi
+        alive = True
+        for e in range(2):
+            ux = walks[j, SX + 2 * e] - x
+            uy = walks[j, SY + 2 * e] - y
+            rho = math.hypot(ux, uy)
+            if rho > 0.0 and rho_c > 0.0:
+                rel = math.atan2(vx * uy - vy * ux, vx * ux + vy * uy)
+            else:
+                rel = 0.0
+            nh = 2 if body else 1
+            for hk in range(nh):
+                if body:
+                    uz = (0.0 if hk == 0 else subj_h) - h
+                else:
+                    uz = aim_h - h
+                # Horizontal: rho |sin dl| <= tan_h (ct rho cos dl + st uz), |dl| <= half.
+                if rho > 0.0:
+                    s = tan_h * st * uz / (rho * mh)
+                    if s >= 1.0:
+                        half = math.pi
+                    elif s <= -1.0:
+                        alive = False
+                        break
+                    else:
+                        half = eps + math.asin(s)
+                        if half < 0.0:
+                            alive = False
+                            break
+                else:
+                    if st * uz < 0.0:
+                        alive = False
+                        break
+                    half = math.pi
+                if body:
+                    # cos(dl) must lie in [c_lo, c_hi]; a window that excludes cos = 1 (the point
+                    # visible only when looking past it) is treated as out of view: conservative.
+                    c_lo = -1.0
+                    c_hi = 1.0
+                    for cond in range(2):
+                        a = (a1 if cond == 0 else a2) * rho
+                        b = (b1f if cond == 0 else b2f) * uz
+                        if a > 0.0:
+                            c_lo = max(c_lo, -b / a)
+                        elif a < 0.0:
+                            c_hi = min(c_hi, -b / a)
+                        elif b < 0.0:
+                            c_hi = -2.0
+                    if c_hi < 1.0 or c_lo > 1.0:
+                        alive = False
+                        break
+                    if c_lo > -1.0:
+                        half = min(half, math.acos(c_lo))
+                lo = max(lo, rel - half)
+                hi = min(hi, rel + half)
+                if lo > hi:
+                    alive = False
+                    break
+            if not alive:
+                break
+        if not alive:
+            continue
+        cos_theta = abs(walks[j, NX] * vx + walks[j, NY] * vy) / d
+        ratio = min(1.0, d0 / d)
+        amp = weight[j] * vis[j] * ratio * ratio * cos_theta
+        p = amp * ct * vx / d
+        q = amp * ct * vy / d
+        cc = amp * st * vz / d
+        width = hi - lo
+        if width >= TWO_PI:
+            start = -math.pi
+            width = TWO_PI
+        else:
+            start = _wrap(beta_c + lo)
+        end = start + width
+        if end > math.pi:
+            out[count, 0] = start
+            out[count, 1] = math.pi
+            out[count, 2] = p
+            out[count, 3] = q
+            out[count, 4] = cc
+            count += 1
+            out[count, 0] = -math.pi
+            out[count, 1] = end - TWO_PI
+        else:
+            out[count, 0] = start
+            out[count, 1] = end
+        out[count, 2] = p
+        out[count, 3] = q
+        out[count, 4] = cc
+        count += 1
+    return count
+
+
+@nb.njit(cache=True)
+def _pitch_terms(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, out):
+    """Fill `out` with each walk's pitch interval (within [-lim, lim]) and cosine coefficients."""
+    n = walks.shape[0]
+    cy = math.cos(yaw)
+    sy = math.sin(yaw)
+    vz = aim_h - h
+    count = 0
+    for j in range(n):
+        if weight[j] <= 0.0 or vis[j] <= 0.0:
+            continue
+        vx = walks[j, CX] - x
+        vy = walks[j, CY] - y
+        d2 = vx * vx + vy * vy + vz * vz
+        d0 = walks[j, D0]
+        if d2 < (d0 * (1.0 - D0_TOLERANCE)) ** 2 or d2 <= 0.0:
+            continue
+        d = math.sqrt(d2)
+        lo = -lim
+        hi = lim
+        alive = True
+        for e in range(2):
+            ux = walks[j, SX + 2 * e] - x
+            uy = walks[j, SY + 2 * e] - y
+            along = cy * ux + sy * uy  # horizontal component along the yaw
+            across = sy * ux - cy * uy  # image-right component, independent of pitch
+            nh = 2 if body else 1
+            for hk in range(nh):
+                if body:
+                    uz = (0.0 if hk == 0 else subj_h) - h
+                else:
+                    uz = aim_h - h
+                # Horizontal: along*ct + uz*st >= |across| / tan_h.
+                m = math.hypot(along, uz)
+                need = abs(across) / tan_h
+                if m < need or m == 0.0:
+                    if not (m == 0.0 and need == 0.0):
+                        alive = False
+                        break
+                    continue
+                g = math.atan2(uz, along)
+                half = math.acos(min(1.0, need / m))
+                lo = max(lo, g - half)
+                hi = min(hi, g + half)
+                if body:
+                    # tan_v z -/+ y >= 0, each M cos(pitch - g) >= 0: a half-turn arc.
+                    for cond in range(2):
+                        if cond == 0:
+                            pa = tan_v * along - uz
+                            pb = tan_v * uz + along
+                        else:
+                            pa = tan_v * along + uz
+                            pb = tan_v * uz - along
+                        g2 = math.atan2(pb, pa)
+                        lo = max(lo, g2 - 0.5 * math.pi)
+                        hi = min(hi, g2 + 0.5 * math.pi)
+                if lo > hi:
+                    alive = False
+                    break
+            if not alive:
+                break
+        if not alive:
+            continue
+        cos_theta = abs(walks[j, NX] * vx + walks[j, NY] * vy) / d
+        ratio = min(1.0, d0 / d)
+        amp = weight[j] * vis[j] * ratio * ratio * cos_theta
+        out[count, 0] = lo
+        out[count, 1] = hi
+        out[count, 2] = amp * (cy * vx + sy * vy) / d
+        out[count, 3] = amp * vz / d
+        out[count, 4] = 0.0
+        count += 1
+    return count
+
+
+@nb.njit(cache=True)
+def _ascend(
+    walks,
+    weight,
+    vis,
+    x,
+    y,
+    h,
+    pitch0,
+    aim_h,
+    subj_h,
+    tan_h,
+    tan_v,
+    body,
+    fit_pitch,
+    rounds,
+    pitch_lim,
+    buf,
+):
+    """Coordinate ascent from one pitch: exact yaw for the pitch, then exact pitch for the yaw."""
+    pitch = pitch0
+    cnt = _yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, buf)
+    best, yaw = _sweep(
+        buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4], cnt, True
+    )
+    if not fit_pitch:
+        return best, yaw, pitch
+    for _ in range(rounds):
+        cnt = _pitch_terms(
+            walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, pitch_lim, buf
+        )
+        v2, p2 = _sweep(
+            buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4], cnt, False
+        )
+        if v2 <= best * (1.0 + 1e-12):
+            break
+        best = v2
+        pitch = p2
+        cnt = _yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, buf)
+        v3, y3 = _sweep(
+            buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4], cnt, True
+        )
+        if v3 <= best * (1.0 + 1e-12):
+            break
+        best = v3
+        yaw = y3
+    return best, yaw, pitch
+
+
+@nb.njit(cache=True)
+def best_orientation(
+    walks,
+    weight,
+    vis,
+    x,
+    y,
+    h,
+    pitch_starts,
+    aim_h,
+    subj_h,
+    tan_h,
+    tan_v,
+    body,
+    fit_pitch,
+    rounds,
+    pitch_lim,
+    buf,
+):
+    """Best (value, yaw, pitch) for one camera at (x, y, h).
+
+    Yaw is exact for a given pitch. With `fit_pitch`, coordinate ascent (exact yaw, exact pitch,
+    ...) runs from each of `pitch_starts` and the best end point wins; without it the pitch is
+    `pitch_starts[0]`.
+    """
+    best = -1.0
+    best_yaw = 0.0
+    best_pitch = pitch_starts[0]
+    m = pitch_starts.shape[0] if fit_pitch else 1
+    for k in range(m):
+        v, a, t = _ascend(
+            walks,
+            weight,
+            vis,
+            x,
+            y,
+            h,
+            pitch_starts[k],
+            aim_h,
+            subj_h,
+            tan_h,
+            tan_v,
+            body,
+            fit_pitch,
+            rounds,
+            pitch_lim,
+            buf,
+        )
+        if v > best:
+            best = v
+            best_yaw = a
+            best_pitch = t
+    return best, best_yaw, best_pitch
+
+
+@nb.njit(cache=True, parallel=True)
+def surface_kernel(
+    walks,
+    weight,
+    vis,
+    xs,
+    ys,
+    mask,
+    h,
+    pitch_starts,
+    aim_h,
+    subj_h,
+    tan_h,
+    tan_v,
+    body,
+    fit_pitch,
+    rounds,
+    pitch_lim,
+):
+    """Best single-camera objective and orientation at every unmasked cell (ny, nx)."""
+    nyc = ys.shape[0]
+    nxc = xs.shape[0]
+    value = np.zeros((nyc, nxc))
+    yaw = np.zeros((nyc, nxc))
+    pitch = np.zeros((nyc, nxc))
+    n = walks.shape[0]
+    for iy in nb.prange(nyc):
+        buf = np.empty((2 * n + 1, 5))
+        for ix in range(nxc):
+            if not mask[iy, ix]:
+                continue
+            v, a, t = best_orientation(
+                walks,
+                weight,
+                vis,
+                xs[ix],
+                ys[iy],
+                h,
+                pitch_starts,
+                aim_h,
+                subj_h,
+                tan_h,
+                tan_v,
+                body,
+                fit_pitch,
+                rounds,
+                pitch_lim,
+                buf,
+            )
+            value[iy, ix] = v
+            yaw[iy, ix] = a
+            pitch[iy, ix] = t
+    return value, yaw, pitch
+
+
+@nb.njit(cache=True, parallel=True)
+def points_kernel(
+    walks,
+    weight,
+    vis,
+    px,
+    py,
+    h,
+    pitch_starts,
+    aim_h,
+    subj_h,
+    tan_h,
+    tan_v,
+    body,
+    fit_pitch,
+    rounds,
+    pitch_lim,
+):
+    """`best_orientation` at a list of positions (the optimizer's pattern-search probes)."""
+    m = px.shape[0]
+    value = np.zeros(m)
+    yaw = np.zeros(m)
+    pitch = np.zeros(m)
+    n = walks.shape[0]
+    for i in nb.prange(m):
+        buf = np.empty((2 * n + 1, 5))
+        v, a, t = best_orientation(
+            walks,
+            weight,
+            vis,
+            px[i],
+            py[i],
+            h,
+            pitch_starts,
+            aim_h,
+            subj_h,
+            tan_h,
+            tan_v,
+            body,
+            fit_pitch,
+            rounds,
+            pitch_lim,
+            buf,
+        )
+        value[i] = v
+        yaw[i] = a
+        pitch[i] = t
+    return value, yaw, pitch
