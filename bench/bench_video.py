@@ -2,7 +2,10 @@
 
 Real: PETS 2009 S2L1 View_001 (vtest.avi) against its world ground truth (gt.txt). The benchmark's
 homography is fitted from the ground truth itself (bottom-centre of each gt box <-> its world x, y),
-so it measures detection + tracking + walk fitting, not calibration.
+so it measures detection + tracking + walk fitting, not calibration. The gt positions are the
+boxes' bottom-centres on the floor (H(box bottom) reproduces gt x, y within 3 cm), so our foot point
+is taken the same way (`BOX_FOOT`: lowest row's lower edge, no step back under the body); the
+default foot point (centre of the lowest row + 5 cm away from the camera) is reported too.
   - tracking: motmetrics MOTA, IDF1, ID switches, distance in world metres, 1 m threshold;
   - walks: gt tracks and ours are split by the same rule into straight pieces >= 2 m and matched
     one-to-one (centre <= 1.5 m, angle <= 30 deg): share matched, median centre and angle error.
@@ -43,6 +46,20 @@ def shared_data(arg: str | None) -> Path:
     return Path(env) if env else Path(__file__).resolve().parents[1].parent / "shared" / "data"
 
 
+# The PETS gt's own convention: a box's bottom-centre (see the module docstring).
+BOX_FOOT = {"bottom_frac": 1.0, "foot_offset_m": 0.0}
+
+
+def walk_scores(gt_pieces, pieces) -> dict[str, float]:
+    m = match_segments([(p.start, p.end) for p in gt_pieces], [(p.start, p.end) for p in pieces])
+    s = m.summary()
+    return {
+        "walk_matched_share": s["matched_share"],
+        "walk_centre_err_m": s["median_centre_err_m"],
+        "walk_angle_err_deg": s["median_angle_err_deg"],
+    }
+
+
 def pets_calibration(gt: np.ndarray) -> Calibration:
     foot = np.column_stack([gt[:, 2] + gt[:, 4] / 2, gt[:, 3] + gt[:, 5]])
     return homography_from_correspondences(foot, gt[:, 7:9], image_size=(768, 576))
@@ -78,25 +95,19 @@ def bench_pets(data: Path) -> dict[str, float] | None:
     cal = pets_calibration(gt)
     times = []
     for _ in range(3):
-        res = analyze_video(video, cal, fps=7.0)
+        res = analyze_video(video, cal, fps=7.0, detector_options=BOX_FOOT)
         times.append(res.seconds)
     out = {"frames": res.frames, "seconds_median": statistics.median(times)}
     out["frames_per_s"] = res.frames / out["seconds_median"]
     out.update(mot_scores(gt, res.tracks))
     gt_tracks = load_tracks(gtp, "mot", fps=7.0)
     gp = pieces_from_tracks(gt_tracks)
-    m = match_segments([(p.start, p.end) for p in gp], [(p.start, p.end) for p in res.pieces])
-    s = m.summary()
-    out.update(
-        {
-            "gt_pieces": len(gp),
-            "our_pieces": len(res.pieces),
-            "walks": len(res.walks),
-            "walk_matched_share": s["matched_share"],
-            "walk_centre_err_m": s["median_centre_err_m"],
-            "walk_angle_err_deg": s["median_angle_err_deg"],
-        }
-    )
+    out.update({"gt_pieces": len(gp), "our_pieces": len(res.pieces), "walks": len(res.walks)})
+    out.update(walk_scores(gp, res.pieces))
+    # The default foot point (under the body, not the gt's box bottom), for comparison.
+    dflt = analyze_video(video, cal, fps=7.0)
+    out["default_foot_mota"] = mot_scores(gt, dflt.tracks)["mota"]
+    out.update({f"default_foot_{k}": v for k, v in walk_scores(gp, dflt.pieces).items()})
     return out
 
 

@@ -41,7 +41,8 @@ def test_pets_tracking_accuracy() -> None:
         acc.update(g[:, 1].astype(int).tolist(), [i for i, _, _ in o],
                    np.where(dist <= 1.0, dist**2, np.nan), frameid=f)  # fmt: skip
     s = mm.metrics.create().compute(acc, metrics=["mota", "idf1"], name="a")
-    # Measured 0.795 / 0.69 (docs/video.md); the floor leaves room for OpenCV version noise.
+    # Measured 0.79 / 0.69 with the default foot point (docs/video.md); the floor leaves room
+    # for OpenCV version noise.
     assert float(s["mota"].iloc[0]) >= 0.72
     assert float(s["idf1"].iloc[0]) >= 0.6
     assert len(res.walks) > 20

@@ -83,3 +83,23 @@ def test_merge_rejects_crossing_lines() -> None:
     p1 = fit_piece(np.column_stack([np.arange(30.0), _line((0, 0), (4, 0), 30)]), "a")
     p2 = fit_piece(np.column_stack([np.arange(30.0), _line((2, -2), (2, 2), 30)]), "b")
     assert len(merge_pieces([p1, p2])) == 2  # same centre, perpendicular
+
+
+def test_segment_track_puts_the_break_at_a_noisy_corner() -> None:
+    from vantage.core.video.walks import segment_track
+
+    xy = np.vstack([_line((0, 0), (6, 0), 43), _line((6, 0), (6, 5), 36)[1:]])
+    for seed in range(3):
+        noisy = xy + np.random.default_rng(seed).normal(0, 0.05, xy.shape)
+        pts = np.column_stack([np.arange(len(xy)) / 7.0, noisy])
+        segs = segment_track(pts)
+        assert len(segs) == 2, segs
+        assert np.linalg.norm(xy[segs[0][1]] - (6, 0)) <= 0.4
+
+
+def test_segment_track_still_splits_out_and_back() -> None:
+    from vantage.core.video.walks import segment_track
+
+    xy = np.vstack([_line((0, 0), (6, 0), 61), _line((6, 0), (1, 0), 51)[1:]])
+    segs = segment_track(np.column_stack([np.arange(len(xy)) * 0.1, xy]))
+    assert len(segs) == 2 and segs[0][1] == 60

@@ -42,7 +42,14 @@ from .pipeline import (
 )
 from .tracking import FloorTracker, TrackerSettings
 from .tracks import TRACK_FORMATS, Track, load_tracks, tracks_to_dicts
-from .walks import Piece, merge_pieces, pieces_from_tracks, split_points, walks_from_tracks
+from .walks import (
+    Piece,
+    merge_pieces,
+    pieces_from_tracks,
+    segment_track,
+    split_points,
+    walks_from_tracks,
+)
 
 __all__ = [
     "MAX_VIDEO_BYTES",
@@ -76,6 +83,7 @@ __all__ = [
     "pieces_from_tracks",
     "probe_video",
     "save_calibration",
+    "segment_track",
     "split_points",
     "tracks_to_dicts",
     "walks_from_tracks",

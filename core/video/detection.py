@@ -6,8 +6,14 @@ auto-exposure would otherwise turn the whole floor into foreground), OpenCV MOG2
 detection (shadow pixels are dropped), an opening and a vertical closing (legs and torso join),
 then connected components.
 
-Foot point: the mean column of the blob's lowest rows at its bottom edge, not the centroid (a
-person seen from above leans in the image; the centroid projects far behind the feet).
+Foot point: on the blob's lowest row, in the column where the body's axis meets it: the blob's
+centroid carried down along the image of a vertical line (the recovered camera gives the lean), not
+the centroid itself (it projects far behind the feet) nor the mean column of the lowest rows (feet
+swing apart while walking: on PETS S2L1 the axis lowers the median column error from
+3.7 to 2.9 px). `foot_column="feet"` keeps the lowest rows' mean column. By default the point is
+the centre of the lowest row, moved `foot_offset_m` away from the camera (under the body);
+`bottom_frac=1.0, foot_offset_m=0` gives a box's bottom-centre instead, the convention of MOT-style
+ground truth.
 
 Plausibility: how tall a 1.7 m person looks at the foot point comes from a pinhole camera recovered
 from the homography (`camera_from_homography`: square pixels, centred principal point). Blobs
@@ -67,6 +73,8 @@ class PersonDetector:
         foot_rows: float = 0.08,
         open_px: int = 0,
         foot_offset_m: float = 0.05,
+        foot_column: str = "axis",
+        bottom_frac: float = 0.5,
     ):
         self.calibration = calibration
         self.image_size = (int(image_size[0]), int(image_size[1]))
@@ -79,6 +87,10 @@ class PersonDetector:
         self.foot_rows = foot_rows
         self.open_px = open_px
         self.foot_offset_m = foot_offset_m
+        if foot_column not in ("axis", "feet"):
+            raise ValueError(f"foot_column must be 'axis' or 'feet', got {foot_column!r}")
+        self.foot_column = foot_column
+        self.bottom_frac = bottom_frac
         self.camera: PinholeCamera | None = camera_from_homography(calibration, self.image_size)
         self._mog = cv2.createBackgroundSubtractorMOG2(
             history=history, varThreshold=var_threshold, detectShadows=True
@@ -169,10 +181,29 @@ class PersonDetector:
             bottom = int(rows[-1])
             nrows = max(2, int(round(self.foot_rows * (bottom - rows[0] + 1))))
             ys, xs = np.nonzero(strip[max(0, bottom - nrows + 1) : bottom + 1])
-            # v at the centre of the lowest row: blur and anti-aliasing make partly covered edge
-            # pixels foreground, so the blob reaches about half a pixel beyond the body.
-            res.append((x0 + a + float(xs.mean()) + 0.5, y0 + bottom + 0.5, x0 + a, b - a))
+            u = float(xs.mean())
+            if self.foot_column == "axis":
+                # The body's axis, not the feet: feet swing apart while walking, the torso does
+                # not. The blob's centroid, carried down to the lowest row along the image of a
+                # vertical line (perspective lean from the recovered camera).
+                yy, xx = np.nonzero(strip)
+                cu, cv = float(xx.mean()), float(yy.mean())
+                u = cu + self._lean(x0 + a + cu + 0.5, y0 + bottom + 0.5) * (bottom - cv)
+            # v at the centre of the lowest row by default (`bottom_frac` 0.5): blur and
+            # anti-aliasing make partly covered edge pixels foreground, so the blob reaches about
+            # half a pixel beyond the body. 1.0 = the row's lower edge, a box's bottom.
+            res.append((x0 + a + u + 0.5, y0 + bottom + self.bottom_frac, x0 + a, b - a))
         return res
+
+    def _lean(self, u: float, v: float) -> float:
+        """du/dv of a vertical line's image near working pixel (u, v) (0 without a camera)."""
+        if self.camera is None:
+            return 0.0
+        fl = self._to_floor(np.array([[u, v]]))[0]
+        X = np.array([[fl[0], fl[1], 0.0], [fl[0], fl[1], self.person_height_m]])
+        p = self.camera.project(X)
+        dv = p[0, 1] - p[1, 1]
+        return float((p[0, 0] - p[1, 0]) / dv) if abs(dv) > 1e-9 else 0.0
 
     def _to_floor(self, uv_work: np.ndarray) -> np.ndarray:
         full = (uv_work) / self.scale - 0.5

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -174,6 +174,7 @@ def analyze_frames(
     tolerance_m: float = DEFAULT_TOLERANCE_M,
     working_width: int = DEFAULT_WORKING_WIDTH,
     tracker: TrackerSettings | None = None,
+    detector_options: Mapping[str, Any] | None = None,
     progress: Progress | None = None,
     should_cancel: CancelCheck | None = None,
     progress_every: int = 10,
@@ -189,6 +190,8 @@ def analyze_frames(
         min_length_m: shortest straight piece kept.
         tolerance_m: how far a track may stray from a straight piece before it is split.
         working_width: detection runs at this width (pixels) for speed.
+        detector_options: extra `PersonDetector` keywords (e.g. `foot_column`, `bottom_frac`,
+            `foot_offset_m`).
         progress: called with (frames_done, frames_total) every `progress_every` frames and at
             the end.
         should_cancel: polled every frame; True raises `AnalysisCancelled`.
@@ -212,7 +215,11 @@ def analyze_frames(
             except CalibrationError as e:
                 raise e.located(calibration.extra.get("file")) from None
             detector = PersonDetector(
-                calibration, size, working_width=working_width, background=background
+                calibration,
+                size,
+                working_width=working_width,
+                background=background,
+                **dict(detector_options or {}),
             )
         dets = detector.detect(frame)
         ndet += len(dets)
@@ -249,6 +256,7 @@ def analyze_video(
     tolerance_m: float = DEFAULT_TOLERANCE_M,
     working_width: int = DEFAULT_WORKING_WIDTH,
     tracker: TrackerSettings | None = None,
+    detector_options: Mapping[str, Any] | None = None,
     progress: Progress | None = None,
     should_cancel: CancelCheck | None = None,
 ) -> VideoAnalysis:
@@ -283,6 +291,7 @@ def analyze_video(
             tolerance_m=tolerance_m,
             working_width=working_width,
             tracker=tracker,
+            detector_options=detector_options,
             progress=progress,
             should_cancel=should_cancel,
         )

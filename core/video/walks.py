@@ -1,12 +1,20 @@
 """Tracks -> straight walks: split, fit, merge.
 
-People turn, stop and walk back, so a track is first split into nearly straight pieces
-(Douglas-Peucker with the distance to the chord *segment*: a walk out and back has its far end
-farthest from the short chord, so reversals split too), each piece is fitted by total least squares
-(PCA; y-on-x regression fails on walks along y), its endpoints are the projections of its extreme
-points, and pieces shorter than `min_length_m` are dropped. Pieces that are really the same walk
-(close centres, similar undirected direction, similar length) merge into one walk whose weight is
-how many pieces it stands for.
+People turn, stop and walk back, so a track is first split into nearly straight pieces. The split
+(`segment_track`) is the optimal piecewise-line fit: it minimises the pieces' total least-squares
+error (squared distance to each piece's own line, weighted by time) plus `split_penalty` per piece,
+by dynamic programming over all breakpoints. Being a global optimum of a smooth cost, it puts
+breakpoints where the walk really turns and moves them little when the track moves a little.
+Douglas-Peucker's first split (farthest point from the chord of the whole track) jumps along a
+gently curving walk with a few centimetres of noise, so two tracks of the same walk were split at
+different places. Then any piece still farther than `tolerance_m` from the chord *segment* of its
+ends is split by Douglas-Peucker (`split_points`; a walk out and back fits one line perfectly, but
+its far end is far from the short chord, so reversals split; the check runs on points smoothed over
+0.5 s so that single-point jitter does not split). Each piece is fitted by total least squares (PCA;
+y-on-x regression fails on walks along y), its endpoints are the projections of its extreme points,
+and pieces shorter than `min_length_m` are dropped. Pieces that are really the same walk (close
+centres, similar undirected direction, similar length) merge into one walk whose weight is how many
+pieces it stands for.
 """
 
 from __future__ import annotations
@@ -16,6 +24,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 
 from ..scene import Walk
 from .tracks import Track
@@ -27,12 +36,14 @@ __all__ = [
     "fit_piece",
     "merge_pieces",
     "pieces_from_tracks",
+    "segment_track",
     "split_points",
     "walks_from_tracks",
 ]
 
 DEFAULT_MIN_LENGTH_M = 2.0
 DEFAULT_TOLERANCE_M = 0.3
+DEFAULT_SPLIT_PENALTY = 0.15  # m^2 s: a breakpoint must save this much time-weighted squared error
 
 
 @dataclass(frozen=True)
@@ -96,6 +107,70 @@ def split_points(xy: np.ndarray, tolerance_m: float = DEFAULT_TOLERANCE_M) -> li
     return [(int(a), int(b)) for a, b in zip(idx[:-1], idx[1:], strict=True)]
 
 
+def _line_sse(C: list[np.ndarray], i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Weighted total-least-squares error of points i..j (inclusive) from cumulative moments."""
+    w, sx, sy, sxx, sxy, syy = (c[j + 1] - c[i] for c in C)
+    w = np.maximum(w, 1e-12)
+    mx, my = sx / w, sy / w
+    a, b, c = sxx / w - mx * mx, sxy / w - mx * my, syy / w - my * my
+    lam = (a + c) / 2 - np.sqrt(((a - c) / 2) ** 2 + b * b)
+    return w * np.maximum(lam, 0.0)
+
+
+def segment_track(
+    points: np.ndarray,
+    *,
+    tolerance_m: float = DEFAULT_TOLERANCE_M,
+    split_penalty: float = DEFAULT_SPLIT_PENALTY,
+    smooth_s: float = 0.5,
+) -> list[tuple[int, int]]:
+    """Split (N, 3) rows (t, x, y) into nearly straight pieces; inclusive index ranges, in order.
+
+    Optimal partition minimising sum over pieces of (time-weighted squared distance of the points
+    to the piece's total-least-squares line) + `split_penalty` (m^2 s) per piece; adjacent pieces
+    share their breakpoint. Pieces still farther than `tolerance_m` from their chord segment are
+    split further by `split_points`. O(N^2) per track (vectorised over the piece start).
+    """
+    pts = np.asarray(points, dtype=float)
+    n = len(pts)
+    if n < 2:
+        return []
+    xy = pts[:, 1:3]
+    t = pts[:, 0]
+    # Each point stands for the time around it (rate-independent cost).
+    dt = np.gradient(t) if n > 1 and t[-1] > t[0] else np.ones(n)
+    dt = np.clip(dt, 1e-6, None)
+    x, y = xy[:, 0], xy[:, 1]
+    z = np.zeros(1)
+    C = [
+        np.concatenate([z, np.cumsum(v)])
+        for v in (dt, dt * x, dt * y, dt * x * x, dt * x * y, dt * y * y)
+    ]
+    best = np.full(n, np.inf)
+    best[0] = 0.0
+    arg = np.zeros(n, dtype=int)
+    for j in range(1, n):
+        i = np.arange(j)
+        c = best[i] + _line_sse(C, i, np.full(j, j)) + split_penalty
+        k = int(np.argmin(c))
+        best[j], arg[j] = c[k], k
+    bps = [n - 1]
+    while bps[-1] > 0:
+        bps.append(int(arg[bps[-1]]))
+    bps.reverse()
+    # The straightness check runs on a lightly smoothed copy (Gaussian, `smooth_s`): a few
+    # centimetres of jitter on single points must not decide where a walk splits.
+    sm = xy
+    if smooth_s > 0 and n > 2:
+        step = float(np.median(np.diff(t))) if t[-1] > t[0] else 0.0
+        if step > 0:
+            sm = gaussian_filter1d(xy, smooth_s / step, axis=0, mode="nearest")
+    out: list[tuple[int, int]] = []
+    for a, b in zip(bps[:-1], bps[1:], strict=True):
+        out.extend((a + i, a + j) for i, j in split_points(sm[a : b + 1], tolerance_m))
+    return out
+
+
 def fit_piece(points: np.ndarray, track_id: str = "") -> Piece:
     """Total-least-squares line through (N, 3) rows (t, x, y); endpoints from the extreme points."""
     xy = points[:, 1:3]
@@ -123,12 +198,13 @@ def pieces_from_tracks(
     *,
     min_length_m: float = DEFAULT_MIN_LENGTH_M,
     tolerance_m: float = DEFAULT_TOLERANCE_M,
+    split_penalty: float = DEFAULT_SPLIT_PENALTY,
 ) -> list[Piece]:
-    """All straight pieces >= `min_length_m` of all tracks, unmerged."""
+    """All straight pieces >= `min_length_m` of all tracks, unmerged (see `segment_track`)."""
     out: list[Piece] = []
     for tr in tracks:
         pts = np.asarray(tr.points, dtype=float)
-        for i0, i1 in split_points(pts[:, 1:3], tolerance_m):
+        for i0, i1 in segment_track(pts, tolerance_m=tolerance_m, split_penalty=split_penalty):
             if i1 - i0 < 1:
                 continue
             p = fit_piece(pts[i0 : i1 + 1], tr.id)
