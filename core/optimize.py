@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vantage.core import kernels
 from vantage.core.evaluate import evaluate
 from vantage.core.floorplan import allowed_positions
 from vantage.core.model import scene_pair_terms
@@ -65,15 +66,23 @@ def refine(
     tolerance: float = POSITION_TOLERANCE_M,
     max_iterations: int = 400,
 ) -> Candidate:
-    """Compass search from `start`; every probe solves the orientation exactly."""
+    """Compass search from `start`; every probe solves the orientation exactly.
+
+    Each probe is tried twice: as is, and pushed back out of the d0 circles of the walks the
+    camera sees now. The second kind slides along a d = d0 cliff: the optimum often lies on
+    one, where every plain probe either falls off (inside d0) or loses resolution (outward).
+    """
     x, y = float(start[0]), float(start[1])
     value, yaw, pitch = (
         float(v[0]) for v in problem.best_at(np.array([x]), np.array([y]), weight, polish=True)
     )
+    centres, radii = _d0_circles(problem)
     iterations = 0
     while step >= tolerance and iterations < max_iterations:
         iterations += 1
-        probes = np.array([x, y]) + step * _DIRECTIONS
+        raw = np.array([x, y]) + step * _DIRECTIONS
+        seen = _seen_walks(scene, problem, (x, y), yaw, pitch, weight)
+        probes = np.vstack([raw, _push_out(raw, centres[seen], radii[seen])]) if seen.any() else raw
         ok = allowed_positions(scene, probes)
         if not ok.any():
             step *= 0.5
@@ -94,6 +103,40 @@ def refine(
         if pv[0] > value:
             value, yaw, pitch = float(pv[0]), float(pyaw[0]), float(ppitch[0])
     return Candidate(x, y, yaw, pitch, value)
+
+
+def _d0_circles(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """Walk centres and the floor radius of each walk's d = d0 sphere at mount height."""
+    centres = problem.walks[:, kernels.CX : kernels.CY + 1]
+    dz = problem.aim_height - problem.height
+    d0 = problem.walks[:, kernels.D0] * (1.0 + 1e-10)
+    return centres, np.sqrt(np.maximum(d0 * d0 - dz * dz, 0.0))
+
+
+def _seen_walks(scene, problem, xy, yaw, pitch, weight) -> np.ndarray:
+    terms = scene_pair_terms(
+        scene, np.array([[xy[0], xy[1], problem.height]]), np.array([yaw]), np.array([pitch])
+    )
+    return (terms.q[0] > 0.0) & (weight > 0.0)
+
+
+def _push_out(points: np.ndarray, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Move each point radially out of every circle it is inside (two passes for overlaps)."""
+    out = points.copy()
+    for _ in range(2):
+        v = out[:, None, :] - centres[None, :, :]
+        dist = np.linalg.norm(v, axis=2)
+        depth = np.where(dist < radii[None, :], radii[None, :] - dist, 0.0)
+        if not depth.any():
+            break
+        j = np.argmax(depth, axis=1)
+        rows = np.nonzero(depth[np.arange(len(out)), j] > 0)[0]
+        for r in rows:
+            c = centres[j[r]]
+            d = dist[r, j[r]]
+            direction = v[r, j[r]] / d if d > 0 else np.array([1.0, 0.0])
+            out[r] = c + direction * radii[j[r]]
+    return out
 
 
 def surface_peaks(surface: Surface, count: int) -> list[tuple[float, float]]:
