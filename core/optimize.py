@@ -34,6 +34,7 @@ from vantage.core.surface import Surface, objective_surface
 POSITION_TOLERANCE_M = 1e-5
 SURFACE_RESOLUTION = 64
 PEAKS_TO_REFINE = 6
+FINE_REFINES = 2  # coarse-refined peaks that are then refined to POSITION_TOLERANCE_M
 RESTARTS = 3
 MAX_ROUNDS = 6
 # Probe directions of the compass search: the axes and the diagonals.
@@ -77,6 +78,7 @@ def refine(
         float(v[0]) for v in problem.best_at(np.array([x]), np.array([y]), weight, polish=True)
     )
     centres, radii = _d0_circles(problem)
+    max_step = step
     iterations = 0
     while step >= tolerance and iterations < max_iterations:
         iterations += 1
@@ -87,13 +89,15 @@ def refine(
         if not ok.any():
             step *= 0.5
             continue
-        pv, pyaw, ppitch = problem.best_at(probes[:, 0], probes[:, 1], weight, pitch_hint=pitch)
+        pv, pyaw, ppitch = problem.best_at(
+            probes[:, 0], probes[:, 1], weight, pitch_hint=pitch, hint_only=True
+        )
         pv = np.where(ok, pv, -np.inf)
         k = int(np.argmax(pv))
         if pv[k] > value * (1.0 + 1e-12) + 1e-15:
             x, y = float(probes[k, 0]), float(probes[k, 1])
             value, yaw, pitch = float(pv[k]), float(pyaw[k]), float(ppitch[k])
-            step *= 1.5  # a successful move: stride out again
+            step = min(step * 2.0, max_step)  # a successful move: stride out again
         else:
             step *= 0.5
     if problem.fit_pitch:
@@ -172,12 +176,17 @@ def best_single_camera(
     """The exact single-camera optimum for `weight`; also returns the seeds it tried."""
     surface = objective_surface(scene, resolution=resolution, problem=problem, weight=weight)
     seeds = surface_peaks(surface, peaks)
-    best: Candidate | None = None
+    coarse: list[Candidate] = []
     for seed in seeds:
         check()
-        cand = refine(scene, problem, seed, weight, step=surface.cell_m)
-        if best is None or cand.value > best.value:
-            best = cand
+        coarse.append(refine(scene, problem, seed, weight, step=surface.cell_m, tolerance=1e-2))
+    coarse.sort(key=lambda c: -c.value)
+    best: Candidate | None = None
+    for cand in coarse[:FINE_REFINES]:
+        check()
+        fine = refine(scene, problem, (cand.x, cand.y), weight, step=0.05)
+        if best is None or fine.value > best.value:
+            best = fine
     assert best is not None
     return best, seeds
 
@@ -282,6 +291,7 @@ def optimize(
             v = _best_value(np.vstack([q_fixed, _q_rows(scene, trial)]), weight)
             if v > best_value * (1.0 + 1e-12):
                 best_poses, best_value = trial, v
+    best_poses = _polish(scene, problem, q_fixed, best_poses, height, check)
     return evaluate(scene, list(fixed) + list(best_poses), objective=kind)
 
 
@@ -336,8 +346,7 @@ def _alternate(scene, problem, q_fixed, poses, height, check):
                 continue
             cur = poses[i]
             start = (cur.position[0], cur.position[1])
-            cands = [refine(scene, problem, start, w, step=1.0)]
-            cand = max(cands, key=lambda c: c.value)
+            cand = refine(scene, problem, start, w, step=1.0, tolerance=1e-3)
             pose = _pose(cur.id, cand, height)
             row = _q_rows(scene, [pose])[0]
             trial = q_all.copy()
@@ -347,6 +356,27 @@ def _alternate(scene, problem, q_fixed, poses, height, check):
                 poses[i], q_all, value, improved = pose, trial, v, True
         if not improved:
             break
+    return poses
+
+
+def _polish(scene, problem, q_fixed, poses, height, check):
+    """Refine each camera to the full position tolerance (the search above stops at 1 mm)."""
+    poses = list(poses)
+    nf = q_fixed.shape[0]
+    q_all = np.vstack([q_fixed, _q_rows(scene, poses)])
+    value = _best_value(q_all, problem.weight)
+    for i in range(len(poses)):
+        check()
+        w = problem.weight * np.maximum(0.0, 1.0 - _others_best(q_all, nf + i))
+        if w.sum() <= 0:
+            continue
+        cand = refine(scene, problem, poses[i].position[:2], w, step=0.01)
+        pose = _pose(poses[i].id, cand, height)
+        trial = q_all.copy()
+        trial[nf + i] = _q_rows(scene, [pose])[0]
+        v = _best_value(trial, problem.weight)
+        if v > value:
+            poses[i], q_all, value = pose, trial, v
     return poses
 
 

@@ -52,12 +52,14 @@ class Problem:
         weight: np.ndarray | None = None,
         *,
         pitch_hint: float | None = None,
+        hint_only: bool = False,
         polish: bool = False,
     ):
         """Best (value, yaw, pitch) of one camera at each of the positions (x[i], y[i]).
 
         Args:
             pitch_hint: an extra pitch start (radians), e.g. the pitch found at a nearby probe.
+            hint_only: start from `pitch_hint` alone (a local probe next to a solved pose).
             polish: start from a dense set of pitches (for a final pose).
         """
         px = np.ascontiguousarray(x, dtype=np.float64).reshape(-1)
@@ -65,7 +67,7 @@ class Problem:
         w = self.weight if weight is None else np.ascontiguousarray(weight, dtype=np.float64)
         starts = self.polish_starts if polish else self.pitch_starts
         if pitch_hint is not None and self.fit_pitch:
-            starts = np.concatenate([[pitch_hint], starts])
+            starts = np.array([pitch_hint]) if hint_only else np.concatenate([[pitch_hint], starts])
         return kernels.points_kernel(
             self.walks,
             w,

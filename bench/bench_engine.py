@@ -1,0 +1,271 @@
+"""Engine benchmark (issue 2): objective surface, single- and multi-camera placement.
+
+Prints, for each case, our median time, the baseline's time and the ratio, with objective values
+side by side, as a markdown table (copied into docs/benchmarks.md). In-process timings are taken
+after a warm-up call (numba compiled and cached). Scene: 200 (or 1000) random straight walks of
+1-6 m on a 120 x 110 m domain, weights 1, the demo's 4 mm / 6 mm / 16:9 sensor.
+
+Baselines:
+- surface: `vantage.core.sweep` — a numba kernel that sorts every in-view interval end point per
+  cell (the "exact sweep"), i.e. the straightforward fast implementation;
+- one camera: the paper's method as a typical user writes it — 25 x 25 positions x 36 yaws sampled
+  in Python loops, then SLSQP from the best sample;
+- four cameras: scipy's differential_evolution, default settings, same variables (x, y, yaw[,
+  pitch] per camera), objective from the numpy reference model.
+
+Usage: python bench/bench_engine.py [--quick] [--skip-slow]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+from scipy.optimize import differential_evolution, minimize  # noqa: E402
+
+from vantage.core import sweep  # noqa: E402
+from vantage.core.model import pair_terms, walk_arrays  # noqa: E402
+from vantage.core.optimize import optimize  # noqa: E402
+from vantage.core.problem import (  # noqa: E402
+    PITCH_LIMIT_RAD,
+    SURFACE_ROUNDS,
+    build_problem,
+)
+from vantage.core.scene import CameraRules, Floor, Scene, Sensor, Walk  # noqa: E402
+from vantage.core.surface import objective_surface, surface_grid  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def random_scene(n: int, *, planar: bool, seed: int = 0) -> Scene:
+    rng = np.random.default_rng(seed)
+    walks = []
+    for i in range(n):
+        c = rng.uniform([5, 5], [115, 105])
+        a = rng.uniform(0, math.pi)
+        half = rng.uniform(1.0, 6.0) / 2
+        d = np.array([math.cos(a), math.sin(a)]) * half
+        walks.append(Walk(f"w{i}", tuple(c - d), tuple(c + d), 1.0))
+    return Scene(
+        sensor=Sensor(4.0, 6.0, 16 / 9, (1920, 1080)),
+        walks=tuple(walks),
+        name=f"random-{n}",
+        floor=Floor(outline=((0, 0), (120, 0), (120, 110), (0, 110))),
+        cameras=CameraRules(count=1, mount_height_m=1.0 if planar else 2.7),
+        view_check="path" if planar else "body",
+    )
+
+
+def median_time(fn, repeats: int) -> tuple[float, object]:
+    fn()  # warm-up (compilation, caches)
+    times = []
+    out = None
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times), out
+
+
+def reference_surface(scene: Scene, resolution: int):
+    """The sort-based sweep kernel on the same grid (the exact per-cell yaw optimum)."""
+    pb = build_problem(scene)
+    xs, ys, _ = surface_grid(scene, resolution)
+    mask = np.ones((len(ys), len(xs)), dtype=bool)
+    return sweep.surface_kernel(
+        pb.walks,
+        pb.weight,
+        pb.visibility,
+        xs,
+        ys,
+        mask,
+        pb.height,
+        pb.pitch_starts,
+        pb.aim_height,
+        pb.subject_height,
+        pb.tan_h,
+        pb.tan_v,
+        pb.body,
+        pb.fit_pitch,
+        SURFACE_ROUNDS,
+        PITCH_LIMIT_RAD,
+    )[0]
+
+
+def paper_baseline(scene: Scene) -> tuple[float, float]:
+    """25 x 25 x 36 sampled poses in Python loops, then SLSQP; returns (value, seconds)."""
+    t0 = time.perf_counter()
+    walks = [(w.start, w.end, w.weight) for w in scene.walks]
+    s = scene.sensor
+    half = s.hfov_rad / 2
+    k = s.aspect_ratio * s.focal_length_mm / s.sensor_diagonal_mm
+
+    def objective(x, y, yaw):
+        total = 0.0
+        for (sx, sy), (ex, ey), w in walks:
+            cx, cy = (sx + ex) / 2, (sy + ey) / 2
+            length = math.hypot(ex - sx, ey - sy)
+            d0 = k * length
+            vx, vy = cx - x, cy - y
+            d = math.hypot(vx, vy)
+            if d < d0 or d == 0:
+                continue
+            inside = True
+            for px, py in ((sx, sy), (ex, ey)):
+                ang = math.atan2(py - y, px - x) - yaw
+                ang = (ang + math.pi) % (2 * math.pi) - math.pi
+                if abs(ang) > half:
+                    inside = False
+            if not inside:
+                continue
+            nx, ny = -(ey - sy) / length, (ex - sx) / length
+            cos_t = abs(nx * vx + ny * vy) / d
+            cos_p = (math.cos(yaw) * vx + math.sin(yaw) * vy) / d
+            total += w * (d0 / d) ** 2 * cos_t * cos_p
+        return total
+
+    best = (-1.0, 0.0, 0.0, 0.0)
+    for x in np.linspace(0, 120, 25):
+        for y in np.linspace(0, 110, 25):
+            for yaw in np.linspace(-math.pi, math.pi, 36, endpoint=False):
+                v = objective(x, y, yaw)
+                if v > best[0]:
+                    best = (v, x, y, yaw)
+    res = minimize(
+        lambda p: -objective(*p),
+        best[1:],
+        method="SLSQP",
+        bounds=[(0, 120), (0, 110), (-math.pi, math.pi)],
+    )
+    value = max(best[0], -float(res.fun))
+    return value, time.perf_counter() - t0
+
+
+def de_baseline(scene: Scene, cameras: int, seed: int = 0) -> tuple[float, float]:
+    """scipy differential_evolution, default settings, on (x, y, yaw[, pitch]) per camera."""
+    walks = walk_arrays(scene)
+    planar = scene.view_check == "path" and scene.cameras.mount_height_m == 1.0
+    per = 3 if planar else 4
+    h = scene.cameras.mount_height_m
+    bounds = []
+    for _ in range(cameras):
+        bounds += [(0, 120), (0, 110), (-math.pi, math.pi)]
+        if not planar:
+            bounds.append((-math.pi / 2, math.pi / 4))
+
+    def negative(p):
+        p = np.asarray(p).reshape(cameras, per)
+        pos = np.column_stack([p[:, 0], p[:, 1], np.full(cameras, h)])
+        pitch = p[:, 3] if not planar else np.zeros(cameras)
+        t = pair_terms(
+            pos,
+            p[:, 2],
+            pitch,
+            walks,
+            scene.sensor,
+            subject_height=scene.subject.height_m,
+            aim_height=scene.subject.aim_height_m,
+            view_check=scene.view_check,
+        )
+        return -float(walks.weight @ t.q.max(axis=0))
+
+    t0 = time.perf_counter()
+    res = differential_evolution(negative, bounds, seed=seed)
+    return -float(res.fun), time.perf_counter() - t0
+
+
+def process_time(repeats: int) -> float:
+    """Whole `vantage optimize` on the demo scene, as a user runs it (caches warm)."""
+    cmd = [
+        sys.executable,
+        "-m",
+        "vantage.app.cli",
+        "optimize",
+        str(REPO / "assets/demo_scene.json"),
+        "-o",
+        os.devnull,
+    ]
+    subprocess.run(cmd, check=True, capture_output=True)
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repeats")
+    ap.add_argument("--skip-slow", action="store_true", help="skip the Python and DE baselines")
+    args = ap.parse_args()
+    reps = 3 if args.quick else 7
+    rows = []
+
+    for planar in (True, False):
+        model = "planar" if planar else "mounted"
+        scene = random_scene(200, planar=planar)
+        pb = build_problem(scene)
+        for res in (128, 256):
+            ours, surf = median_time(
+                lambda res=res: objective_surface(scene, resolution=res, problem=pb), reps
+            )
+            base, ref = median_time(lambda res=res: reference_surface(scene, res), 1)
+            worst = float(np.max((ref - surf.value) / np.maximum(ref, 1e-12)))
+            rows.append(
+                (
+                    f"surface {res}x{res}, 200 walks, {model}",
+                    ours,
+                    base,
+                    f"max {surf.value.max():.3f} vs {ref.max():.3f}; worst cell "
+                    f"{100 * worst:+.4f}% below sweep",
+                )
+            )
+
+        for n in (200, 1000):
+            sc = random_scene(n, planar=planar)
+            ours, placed = median_time(lambda sc=sc: optimize(sc, cameras=1), reps)
+            note = f"objective {placed.objective_value:.3f}"
+            base = math.nan
+            if n == 200 and planar and not args.skip_slow:
+                value, base = paper_baseline(sc)
+                note += f" vs paper-method {value:.3f}"
+            rows.append((f"one camera, {n} walks, {model}", ours, base, note))
+
+        ours, placed = median_time(lambda: optimize(scene, cameras=4), reps)
+        note = f"objective {placed.objective_value:.3f}"
+        base = math.nan
+        if not args.skip_slow:
+            value, base = de_baseline(scene, 4)
+            note += f" vs DE {value:.3f} ({100 * (placed.objective_value / value - 1):+.1f}%)"
+        rows.append((f"four cameras, 200 walks, {model}, best", ours, base, note))
+
+    rows.append(
+        (
+            "`vantage optimize` demo scene, whole process",
+            process_time(reps),
+            math.nan,
+            "3 cameras, 36 walks, mounted",
+        )
+    )
+
+    print(f"machine: {os.cpu_count()} cores, python {sys.version.split()[0]}")
+    print("| case | ours (median s) | baseline (s) | ratio | objective / quality |")
+    print("|---|---|---|---|---|")
+    for name, ours, base, note in rows:
+        ratio = f"{base / ours:.1f}x" if not math.isnan(base) else "-"
+        b = f"{base:.3f}" if not math.isnan(base) else "-"
+        print(f"| {name} | {ours:.4f} | {b} | {ratio} | {note} |")
+
+
+if __name__ == "__main__":
+    main()
