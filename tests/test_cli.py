@@ -1,0 +1,241 @@
+"""`vantage optimize` / `vantage evaluate` (DESIGN.md section 5): outputs, round trip, bad input."""
+
+from __future__ import annotations
+
+import copy
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from vantage.app.cli import main
+from vantage.core.io import validate_against_schema
+
+SCENE = {
+    "format": "vantage-scene",
+    "version": 1,
+    "name": "CLI test",
+    "floor": {"outline": [[0, 0], [12, 0], [12, 10], [0, 10]]},
+    "sensor": {
+        "focal_length_mm": 4.0,
+        "sensor_diagonal_mm": 6.0,
+        "aspect_ratio": 1.7778,
+        "resolution_px": [1920, 1080],
+    },
+    "cameras": {"count": 2, "mount_height_m": 2.7},
+    "paths": [
+        {"id": "hall", "start": [2, 3], "end": [6, 3], "weight": 2.0},
+        {"id": "door", "start": [8, 8], "end": [9.5, 6.5], "weight": 1.0},
+    ],
+}
+
+PLACEMENTS = {
+    "format": "vantage-placements",
+    "version": 1,
+    "cameras": [{"id": "c1", "position": [4.0, 8.0, 2.7], "yaw_deg": -90.0, "pitch_deg": -15.0}],
+}
+
+
+def write(path: Path, doc) -> str:
+    path.write_text(doc if isinstance(doc, str) else json.dumps(doc), encoding="utf-8")
+    return str(path)
+
+
+@pytest.fixture(scope="module")
+def optimized(tmp_path_factory):
+    d = tmp_path_factory.mktemp("cli")
+    scene = write(d / "scene.json", SCENE)
+    out = d / "out.json"
+    assert main(["optimize", scene, "-o", str(out)]) == 0
+    return scene, out, json.loads(out.read_text(encoding="utf-8"))
+
+
+def test_optimize_writes_valid_placements(optimized):
+    _, _, doc = optimized
+    validate_against_schema(doc, "vantage-placements")  # raises on any violation
+    assert doc["format"] == "vantage-placements" and doc["version"] == 1
+    assert doc["scene"] == "CLI test"
+    assert len(doc["cameras"]) == 2  # the scene's count
+    assert [p["id"] for p in doc["paths"]] == ["hall", "door"]
+    assert doc["objective"]["kind"] == "best"
+    assert 0 < doc["objective"]["normalized"] <= 1
+    assert doc["objective"]["normalized"] == pytest.approx(doc["objective"]["value"] / 3.0)
+    for cam in doc["cameras"]:
+        assert cam["position"][2] == 2.7
+
+
+def test_evaluate_reproduces_optimize_exactly(optimized, tmp_path):
+    scene, out, doc = optimized
+    again = tmp_path / "again.json"
+    assert main(["evaluate", scene, str(out), "-o", str(again)]) == 0
+    redo = json.loads(again.read_text(encoding="utf-8"))
+    validate_against_schema(redo, "vantage-placements")
+    for key in ("objective", "cameras", "paths"):
+        assert redo[key] == doc[key], key
+
+
+def test_evaluate_to_stdout_logs_to_stderr(tmp_path, capsys):
+    scene = write(tmp_path / "scene.json", SCENE)
+    placements = write(tmp_path / "p.json", PLACEMENTS)
+    assert main(["evaluate", scene, placements]) == 0
+    captured = capsys.readouterr()
+    doc = json.loads(captured.out)
+    validate_against_schema(doc, "vantage-placements")
+    assert [c["id"] for c in doc["cameras"]] == ["c1"]
+    # Lens fields default to the scene's sensor.
+    assert doc["cameras"][0]["focal_length_mm"] == 4.0
+    assert doc["cameras"][0]["pitch_deg"] == -15.0
+    assert captured.err.strip() and "objective" in captured.err
+
+
+def test_optimize_options_cameras_and_sum(tmp_path, capsys):
+    scene = write(tmp_path / "scene.json", SCENE)
+    assert main(["optimize", scene, "--cameras", "2", "--objective", "sum"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["objective"]["kind"] == "sum"
+    assert len(doc["cameras"]) == 2
+    assert doc["cameras"][0]["position"] == doc["cameras"][1]["position"]  # the sum piles up
+
+
+def _mutated(fn):
+    doc = copy.deepcopy(SCENE)
+    fn(doc)
+    return doc
+
+
+BAD_SCENES = [
+    ("missing field", _mutated(lambda d: d.pop("paths")), "paths"),
+    (
+        "wrong type",
+        _mutated(lambda d: d["sensor"].__setitem__("focal_length_mm", "4")),
+        "sensor.focal_length_mm",
+    ),
+    (
+        "NaN",
+        json.dumps(SCENE).replace('"start": [2, 3]', '"start": [NaN, 3]'),
+        "paths[0].start[0]",
+    ),
+    (
+        "negative length",
+        _mutated(lambda d: d["sensor"].__setitem__("sensor_diagonal_mm", -6.0)),
+        "sensor.sensor_diagonal_mm",
+    ),
+    (
+        "negative height",
+        _mutated(lambda d: d.__setitem__("subject", {"height_m": -1.8})),
+        "subject.height_m",
+    ),
+    (
+        "zero-length path",
+        _mutated(lambda d: d["paths"][1].__setitem__("end", [8, 8])),
+        "paths[1].end",
+    ),
+    ("unknown format", _mutated(lambda d: d.__setitem__("format", "vantage-scenery")), "format"),
+    ("newer version", _mutated(lambda d: d.__setitem__("version", 2)), "version"),
+    ("invalid JSON", json.dumps(SCENE)[:-20], "line 1"),
+    ("not an object", "[1, 2, 3]", ""),
+]
+
+
+def _check_one_line_error(captured, file: str, field: str):
+    assert captured.out == ""
+    err = captured.err
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert file in lines[0]
+    assert field in lines[0], (field, lines[0])
+
+
+@pytest.mark.parametrize(("label", "doc", "field"), BAD_SCENES, ids=[b[0] for b in BAD_SCENES])
+@pytest.mark.parametrize("command", ["optimize", "evaluate"])
+def test_bad_scene_exits_2_with_one_line(tmp_path, capsys, label, doc, field, command):
+    scene = write(tmp_path / "scene.json", doc)
+    placements = write(tmp_path / "p.json", PLACEMENTS)
+    argv = ["optimize", scene] if command == "optimize" else ["evaluate", scene, placements]
+    assert main(argv) == 2
+    _check_one_line_error(capsys.readouterr(), scene, field)
+
+
+def _bad_camera(fn):
+    doc = copy.deepcopy(PLACEMENTS)
+    fn(doc["cameras"][0])
+    return doc
+
+
+BAD_PLACEMENTS = [
+    ("missing yaw", _bad_camera(lambda c: c.pop("yaw_deg")), "cameras[0].yaw_deg"),
+    ("wrong type", _bad_camera(lambda c: c.__setitem__("position", "here")), "cameras[0].position"),
+    (
+        "NaN",
+        json.dumps(PLACEMENTS).replace('"yaw_deg": -90.0', '"yaw_deg": NaN'),
+        "cameras[0].yaw_deg",
+    ),
+    (
+        "negative focal length",
+        _bad_camera(lambda c: c.__setitem__("focal_length_mm", -4.0)),
+        "cameras[0].focal_length_mm",
+    ),
+    ("unknown format", {**PLACEMENTS, "format": "vantage-scene"}, "format"),
+    ("newer version", {**PLACEMENTS, "version": 99}, "version"),
+    ("invalid JSON", '{"format": "vantage-placements", "version": 1, "cameras": [', "line 1"),
+]
+
+
+@pytest.mark.parametrize(
+    ("label", "doc", "field"), BAD_PLACEMENTS, ids=[b[0] for b in BAD_PLACEMENTS]
+)
+def test_bad_placements_exit_2_with_one_line(tmp_path, capsys, label, doc, field):
+    scene = write(tmp_path / "scene.json", SCENE)
+    placements = write(tmp_path / "p.json", doc)
+    assert main(["evaluate", scene, placements]) == 2
+    _check_one_line_error(capsys.readouterr(), placements, field)
+
+
+def test_missing_file_exits_2(tmp_path, capsys):
+    missing = str(tmp_path / "nope.json")
+    assert main(["optimize", missing]) == 2
+    _check_one_line_error(capsys.readouterr(), missing, "")
+
+
+def test_real_entry_point_bad_file_no_traceback(tmp_path):
+    scene = write(tmp_path / "scene.json", _mutated(lambda d: d.__setitem__("version", 2)))
+    r = subprocess.run(
+        [sys.executable, "-m", "vantage.app.cli", "optimize", scene],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 2
+    assert r.stdout == ""
+    assert "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert scene in r.stderr and "version" in r.stderr
+
+
+@pytest.mark.parametrize(
+    ("argv", "mentions"),
+    [
+        (["--help"], ["optimize", "evaluate"]),
+        (["optimize", "--help"], ["SCENE", "--cameras", "--objective", "best", "sum", "-o"]),
+        (["evaluate", "--help"], ["SCENE", "PLACEMENTS", "-o"]),
+    ],
+)
+def test_help_exits_0_and_mentions_options(capsys, argv, mentions):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    for word in mentions:
+        assert word in out, word
+
+
+def test_console_script_help():
+    r = subprocess.run(
+        [sys.executable, "-m", "vantage.app.cli", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0 and "optimize" in r.stdout and "evaluate" in r.stdout
