@@ -257,6 +257,13 @@ def design_panel(ctx: AppContext) -> None:
         objective.value = "paper sum" if sc.objective == "sum" else "best camera"
         live.value = state.live
 
+    from vantage.app.render import surface_peak
+
+    def follow_legend(snap: Snapshot) -> None:
+        legend.content = legend_html(surface_peak(snap.surface))
+
+    ctx.on_snapshot(follow_legend)
+
     def show_busy(is_busy: bool) -> None:
         busy.visible = is_busy
 
@@ -454,14 +461,18 @@ def file_panel(ctx: AppContext) -> None:
     def _(event: Any) -> None:
         from vantage.app.files import placements_bytes
 
-        event.client.send_file_download("placements.json", placements_bytes(state.placements))
+        event.client.send_file_download(
+            "placements.json", placements_bytes(state.placements), save_immediately=True
+        )
 
     @scene_button.on_click
     @user_event
     def _(event: Any) -> None:
         from vantage.app.files import scene_bytes
 
-        event.client.send_file_download("scene.json", scene_bytes(state.scene))
+        event.client.send_file_download(
+            "scene.json", scene_bytes(state.scene), save_immediately=True
+        )
 
     @upload.on_upload
     @user_event

@@ -66,16 +66,25 @@ def colormap(values: np.ndarray) -> np.ndarray:
     return (_VIRIDIS[lo] * (1 - t) + _VIRIDIS[hi] * t).astype(np.uint8)
 
 
-def legend_html() -> str:
-    """The heatmap's colour bar, as a CSS gradient over the same stops."""
+def surface_peak(surface: object | None) -> float:
+    """The colour scale's top: the surface's highest value (so a weak map is still readable)."""
+    if surface is None:
+        return 1.0
+    value, mask = np.asarray(surface.normalized), np.asarray(surface.mask)  # type: ignore[attr-defined]
+    peak = float(value[mask].max()) if mask.any() else 0.0
+    return peak if peak > 1e-9 else 1.0
+
+
+def legend_html(peak: float = 1.0) -> str:
+    """The heatmap's colour bar, as a CSS gradient over the same stops, scaled 0..peak."""
     stops = ", ".join(f"rgb({r:.0f},{g:.0f},{b:.0f})" for r, g, b in _VIRIDIS)
     return (
         '<div style="font-size:0.8em;padding:0 0.5em">'
-        "Objective surface: what one more camera there would add (normalized)"
+        "Objective surface: normalized observability one more camera there would add"
         f'<div style="height:10px;border-radius:3px;background:linear-gradient(to right, {stops})">'
         "</div>"
-        '<div style="display:flex;justify-content:space-between"><span>0</span><span>0.5</span>'
-        "<span>1</span></div></div>"
+        '<div style="display:flex;justify-content:space-between"><span>0</span>'
+        f"<span>{peak / 2:.2f}</span><span>{peak:.2f}</span></div></div>"
     )
 
 
@@ -240,17 +249,17 @@ class SceneView:
         value = np.asarray(surface.normalized)  # type: ignore[attr-defined]
         mask = np.asarray(surface.mask)  # type: ignore[attr-defined]
         xs, ys = np.asarray(surface.xs), np.asarray(surface.ys)  # type: ignore[attr-defined]
-        peak = float(value[mask].max()) if mask.any() else 0.0
+        peak = surface_peak(surface)
         rgba = np.zeros((*value.shape, 4), dtype=np.uint8)
-        rgba[..., :3] = colormap(value)
+        rgba[..., :3] = colormap(value / peak)
         rgba[..., 3] = np.where(mask, SURFACE_ALPHA, 0)
-        del peak
         cell_x = float(xs[1] - xs[0]) if len(xs) > 1 else 1.0
         cell_y = float(ys[1] - ys[0]) if len(ys) > 1 else cell_x
-        # Image rows run top (high y) to bottom; the surface's rows run with y.
+        # viser lays image row 0 along the node's -y edge (OpenCV convention), which is where
+        # the surface's first row (smallest y) belongs: no flip.
         self._scene.add_image(
             "/surface",
-            np.ascontiguousarray(rgba[::-1]),
+            rgba,
             render_width=cell_x * len(xs),
             render_height=cell_y * len(ys),
             format="png",
@@ -264,6 +273,10 @@ class SceneView:
         scene = snap.scene
         reports = snap.placements.cameras
         locked = {p.id for p in scene.cameras.fixed}
+        outline = np.asarray(scene.outline(), dtype=np.float64)
+        bounds = (*outline.min(axis=0), *outline.max(axis=0))
+        outline = np.asarray(scene.outline(), dtype=np.float64)
+        bounds = (*outline.min(axis=0), *outline.max(axis=0))
         centres = {w.id: (*w.centre, scene.subject.aim_height_m) for w in scene.walks}
         seen_ids = set()
         for index, report in enumerate(reports):
@@ -283,7 +296,7 @@ class SceneView:
                 f"/cameras/{cid}/frustum",
                 fov=report.sensor.vfov_rad,
                 aspect=report.sensor.aspect_ratio,
-                scale=0.6,
+                scale=1.2,
                 color=color,
                 thickness=3.0,
                 thickness_units="screen",
@@ -296,7 +309,9 @@ class SceneView:
                 position=(0.0, 0.0, 0.45),
                 anchor="bottom-center",
             )
-            footprint = camera_footprint(pose, report.sensor)
+            # Clipped to the floor plan's box: a camera level with the horizon would otherwise
+            # paint the page 60 m out.
+            footprint = camera_footprint(pose, report.sensor, bounds=bounds)
             if len(footprint) >= 3:
                 pts = np.concatenate([footprint, np.full((len(footprint), 1), 0.02)], axis=1)
                 fan = np.array([[0, k, k + 1] for k in range(1, len(pts) - 1)], dtype=np.int32)

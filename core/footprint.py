@@ -89,6 +89,7 @@ def camera_footprint(
     *,
     max_range_m: float = DEFAULT_MAX_RANGE_M,
     circle_segments: int = 96,
+    bounds: tuple[float, float, float, float] | None = None,
 ) -> np.ndarray:
     """The camera's view on the floor z = 0 as an (M, 2) convex polygon, counter-clockwise.
 
@@ -101,6 +102,7 @@ def camera_footprint(
         sensor: the lens giving the horizontal and vertical field of view.
         max_range_m: how far, horizontally, the footprint reaches at most.
         circle_segments: sides of the polygon standing in for the range circle.
+        bounds: optional (x0, y0, x1, y1) box to clip to, e.g. the floor plan's extent.
 
     Returns:
         The polygon's vertices; empty (0, 2) when the camera is at or below the floor or sees
@@ -116,9 +118,18 @@ def camera_footprint(
     inward = np.array([[-1.0, 0.0, tx], [1.0, 0.0, tx], [0.0, -1.0, ty], [0.0, 1.0, ty]]) @ rot.T
     angles = np.linspace(0.0, 2.0 * math.pi, max(8, int(circle_segments)), endpoint=False)
     polygon = centre[:2] + max_range_m * np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    for normal in inward:
-        # Floor point p is inside when normal . ((p, 0) - C) >= 0, a half-plane in p.
-        polygon = _clip_half_plane(polygon, normal[:2], float(normal @ centre))
+    # Floor point p is inside when normal . ((p, 0) - C) >= 0, a half-plane in p.
+    planes = [(normal[:2], float(normal @ centre)) for normal in inward]
+    if bounds is not None:
+        x0, y0, x1, y1 = (float(v) for v in bounds)
+        planes += [
+            (np.array([1.0, 0.0]), x0),
+            (np.array([-1.0, 0.0]), -x1),
+            (np.array([0.0, 1.0]), y0),
+            (np.array([0.0, -1.0]), -y1),
+        ]
+    for normal, offset in planes:
+        polygon = _clip_half_plane(polygon, normal, offset)
         if len(polygon) == 0:
             return np.zeros((0, 2))
     return _drop_repeats(polygon)

@@ -163,3 +163,13 @@ def test_prism_of_concave_polygon_is_closed_with_the_right_volume():
     # Clockwise input winds the same way.
     cw = trimesh.Trimesh(*prism_mesh(l_shape[::-1], 1.5), process=True)
     assert cw.volume == pytest.approx(4.5)
+
+
+def test_bounds_clip_the_footprint_to_a_box():
+    pose = CameraPose("c", (5.0, 5.0, 3.0), yaw_deg=0.0, pitch_deg=-10.0)
+    poly = camera_footprint(pose, SENSOR, bounds=(0.0, 0.0, 12.0, 10.0))
+    assert poly[:, 0].max() == pytest.approx(12.0)
+    assert poly[:, 1].min() >= -1e-9 and poly[:, 1].max() <= 10.0 + 1e-9
+    full = camera_footprint(pose, SENSOR)
+    assert footprint_area(poly) < footprint_area(full)
+    assert camera_footprint(pose, SENSOR, bounds=(-9.0, 0.0, -8.0, 1.0)).shape == (0, 2)
