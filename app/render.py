@@ -229,7 +229,7 @@ class SceneView:
             dtype=np.uint8,
         )
         self._scene.add_arrows(
-            "/walks/arrows", points, colors, shaft_radius=0.06, head_radius=0.18, head_length=0.4
+            "/walks/arrows", points, colors, shaft_radius=0.09, head_radius=0.3, head_length=0.6
         )
         for w in scene.walks:
             cx, cy = w.centre
@@ -333,7 +333,7 @@ class SceneView:
                     f"/credits/{cid}",
                     np.array(lines, dtype=np.float64),
                     colors=color,
-                    thickness=1.5,
+                    thickness=1.0,
                     thickness_units="screen",
                 )
             else:

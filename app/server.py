@@ -127,6 +127,7 @@ class VantageApp:
         cx, cy = (min(xs) + max(xs)) / 2.0, (min(ys) + max(ys)) / 2.0
         span = max(max(xs) - min(xs), max(ys) - min(ys), 5.0)
         cam = self.server.initial_camera
-        cam.look_at = (cx, cy, 0.0)
-        cam.position = (cx, cy - 0.9 * span, 0.8 * span)
+        # Aimed a little right of centre: the control panel covers the right of the page.
+        cam.look_at = (cx + 0.12 * span, cy, 0.0)
+        cam.position = (cx + 0.12 * span, cy - 0.6 * span, 0.55 * span)
         cam.up = (0.0, 0.0, 1.0)
