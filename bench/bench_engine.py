@@ -183,6 +183,21 @@ def de_baseline(scene: Scene, cameras: int, seed: int = 0) -> tuple[float, float
     return -float(res.fun), time.perf_counter() - t0
 
 
+def _mounted_accuracy(scene: Scene, pb, surf, samples: int = 300) -> str:
+    """Cells' values against the per-point full search (1-degree pitch scan + exact yaw)."""
+    rng = np.random.default_rng(1)
+    iy = rng.integers(0, len(surf.ys), samples)
+    ix = rng.integers(0, len(surf.xs), samples)
+    full, _, _ = pb.best_at(surf.xs[ix], surf.ys[iy])
+    got = surf.value[iy, ix]
+    seen = full > 0
+    short = (full[seen] - got[seen]) / full[seen]
+    return (
+        f"{100 * np.mean(short <= 1e-3):.1f}% of {int(seen.sum())} sampled cells within "
+        f"0.1% of the per-point full search (median {100 * np.median(short):.3f}%)"
+    )
+
+
 def process_time(repeats: int) -> float:
     """Whole `vantage optimize` on the demo scene, as a user runs it (caches warm)."""
     cmd = [
@@ -216,20 +231,28 @@ def main() -> None:
         scene = random_scene(200, planar=planar)
         pb = build_problem(scene)
         for res in (128, 256):
-            ours, surf = median_time(
-                lambda res=res: objective_surface(scene, resolution=res, problem=pb), reps
-            )
-            base, ref = median_time(lambda res=res: reference_surface(scene, res), 1)
-            worst = float(np.max((ref - surf.value) / np.maximum(ref, 1e-12)))
-            rows.append(
-                (
-                    f"surface {res}x{res}, 200 walks, {model}",
-                    ours,
-                    base,
-                    f"max {surf.value.max():.3f} vs {ref.max():.3f}; worst cell "
-                    f"{100 * worst:+.4f}% below sweep",
+            for full in (False, True) if not planar else (False,):
+                ours, surf = median_time(
+                    lambda res=res, full=full, scene=scene, pb=pb: objective_surface(
+                        scene, resolution=res, problem=pb, full=full
+                    ),
+                    reps,
                 )
-            )
+                if planar:
+                    # The sort-based sweep is exact per cell in the planar model.
+                    base, ref = median_time(
+                        lambda res=res, scene=scene: reference_surface(scene, res), 1
+                    )
+                    worst = float(np.max((ref - surf.value) / np.maximum(ref, 1e-12)))
+                    note = (
+                        f"max {surf.value.max():.3f} vs {ref.max():.3f}; worst cell "
+                        f"{100 * worst:+.5f}% vs the exact sweep"
+                    )
+                else:
+                    base = math.nan
+                    note = _mounted_accuracy(scene, pb, surf)
+                label = "" if planar else (", full pitch search" if full else ", fast map")
+                rows.append((f"surface {res}x{res}, 200 walks, {model}{label}", ours, base, note))
 
         for n in (200, 1000):
             sc = random_scene(n, planar=planar)
@@ -241,7 +264,7 @@ def main() -> None:
                 note += f" vs paper-method {value:.3f}"
             rows.append((f"one camera, {n} walks, {model}", ours, base, note))
 
-        ours, placed = median_time(lambda: optimize(scene, cameras=4), reps)
+        ours, placed = median_time(lambda scene=scene: optimize(scene, cameras=4), reps)
         note = f"objective {placed.objective_value:.3f}"
         base = math.nan
         if not args.skip_slow:

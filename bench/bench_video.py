@@ -27,6 +27,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+
 from vantage.core.video.calibration import (
     Calibration,
     calibrate_from_chessboard,

@@ -1,51 +1,130 @@
-"""Where a camera may stand: inside the outline, out of obstacles, inside a zone when zones exist."""
+"""Where a camera may stand: inside the outline, out of obstacles, in a zone when zones exist."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+import numba as nb
 import numpy as np
 
 from vantage.core.scene import Scene
 
-
-def points_in_polygon(points: np.ndarray, polygon) -> np.ndarray:
-    """Even-odd rule for (M, 2) points against one polygon; boundary points count as inside."""
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    poly = np.asarray(polygon, dtype=np.float64).reshape(-1, 2)
-    x, y = pts[:, 0:1], pts[:, 1:2]
-    ax, ay = poly[:, 0], poly[:, 1]
-    bx, by = np.roll(ax, -1), np.roll(ay, -1)
-    crosses = (ay > y) != (by > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x_at = ax + (y - ay) * (bx - ax) / (by - ay)
-    inside = np.count_nonzero(crosses & (x < x_at), axis=1) % 2 == 1
-    return inside | _on_boundary(pts, poly)
+BOUNDARY_TOLERANCE_M = 1e-9
 
 
-def _on_boundary(pts: np.ndarray, poly: np.ndarray, tol: float = 1e-9) -> np.ndarray:
-    a = poly[None, :, :]
-    b = np.roll(poly, -1, axis=0)[None, :, :]
-    p = pts[:, None, :]
-    ab = b - a
-    denom = np.maximum((ab**2).sum(axis=2), 1e-300)
-    t = np.clip(((p - a) * ab).sum(axis=2) / denom, 0.0, 1.0)
-    closest = a + t[:, :, None] * ab
-    return (np.linalg.norm(p - closest, axis=2) <= tol).any(axis=1)
+@nb.njit(cache=True)
+def _inside(px, py, poly, tol):
+    """Even-odd rule for one point; a point within `tol` of an edge counts as on the boundary.
+
+    Returns 1 inside, 0 outside, 2 on the boundary.
+    """
+    n = poly.shape[0]
+    inside = False
+    for i in range(n):
+        ax = poly[i, 0]
+        ay = poly[i, 1]
+        bx = poly[(i + 1) % n, 0]
+        by = poly[(i + 1) % n, 1]
+        ex = bx - ax
+        ey = by - ay
+        den = ex * ex + ey * ey
+        t = ((px - ax) * ex + (py - ay) * ey) / den if den > 0 else 0.0
+        t = min(1.0, max(0.0, t))
+        dx = px - (ax + t * ex)
+        dy = py - (ay + t * ey)
+        if dx * dx + dy * dy <= tol * tol:
+            return 2
+        if (ay > py) != (by > py):
+            x_at = ax + (py - ay) * ex / ey
+            if px < x_at:
+                inside = not inside
+    return 1 if inside else 0
+
+
+@nb.njit(cache=True)
+def _allowed(points, outline, obstacles, obstacle_starts, zones, zone_starts, tol):
+    m = points.shape[0]
+    ok = np.zeros(m, dtype=np.bool_)
+    for k in range(m):
+        px = points[k, 0]
+        py = points[k, 1]
+        if _inside(px, py, outline, tol) == 0:
+            continue
+        good = True
+        for o in range(obstacle_starts.shape[0] - 1):
+            # An obstacle's edge is a legal mount (a camera on a pillar), its interior is not.
+            poly = obstacles[obstacle_starts[o] : obstacle_starts[o + 1]]
+            if _inside(px, py, poly, tol) == 1:
+                good = False
+                break
+        if good and zone_starts.shape[0] > 1:
+            in_zone = False
+            for z in range(zone_starts.shape[0] - 1):
+                poly = zones[zone_starts[z] : zone_starts[z + 1]]
+                if _inside(px, py, poly, tol) != 0:
+                    in_zone = True
+                    break
+            good = in_zone
+        ok[k] = good
+    return ok
+
+
+def _stack(polygons) -> tuple[np.ndarray, np.ndarray]:
+    arrays = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in polygons]
+    starts = np.cumsum([0] + [len(a) for a in arrays]).astype(np.int64)
+    flat = np.concatenate(arrays) if arrays else np.zeros((0, 2))
+    return np.ascontiguousarray(flat), starts
+
+
+@dataclass(frozen=True)
+class MountRegion:
+    """The scene's legal camera positions as flat arrays for the numba test."""
+
+    outline: np.ndarray
+    obstacles: np.ndarray
+    obstacle_starts: np.ndarray
+    zones: np.ndarray
+    zone_starts: np.ndarray
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
+        return _allowed(
+            pts,
+            self.outline,
+            self.obstacles,
+            self.obstacle_starts,
+            self.zones,
+            self.zone_starts,
+            BOUNDARY_TOLERANCE_M,
+        )
+
+
+def mount_region(scene: Scene) -> MountRegion:
+    obstacles, obstacle_starts = _stack([o.polygon for o in scene.floor.obstacles])
+    zones, zone_starts = _stack(scene.cameras.zones)
+    if not scene.cameras.zones:
+        zone_starts = np.zeros(1, dtype=np.int64)
+    return MountRegion(
+        np.ascontiguousarray(np.asarray(scene.outline(), dtype=np.float64)),
+        obstacles,
+        obstacle_starts,
+        zones,
+        zone_starts,
+    )
 
 
 def allowed_positions(scene: Scene, points: np.ndarray) -> np.ndarray:
     """True where a camera may be mounted (DESIGN.md: cameras.mount 'anywhere', zones)."""
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    ok = points_in_polygon(pts, scene.outline())
-    for obstacle in scene.floor.obstacles:
-        inside = points_in_polygon(pts, obstacle.polygon)
-        # An obstacle's edge is a legal mount (a camera on a pillar), its interior is not.
-        ok &= ~inside | _on_boundary(pts, np.asarray(obstacle.polygon, dtype=np.float64))
-    if scene.cameras.zones:
-        in_zone = np.zeros(len(pts), dtype=bool)
-        for zone in scene.cameras.zones:
-            in_zone |= points_in_polygon(pts, zone)
-        ok &= in_zone
-    return ok
+    return mount_region(scene).contains(points)
+
+
+def points_in_polygon(points: np.ndarray, polygon) -> np.ndarray:
+    """Inside-or-on-boundary test of (M, 2) points against one polygon."""
+    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
+    poly = np.ascontiguousarray(np.asarray(polygon, dtype=np.float64).reshape(-1, 2))
+    empty = np.zeros((0, 2))
+    none = np.zeros(1, dtype=np.int64)
+    return _allowed(pts, poly, empty, none, empty, none, BOUNDARY_TOLERANCE_M)
 
 
 def bounding_box(scene: Scene) -> tuple[float, float, float, float]:

@@ -15,6 +15,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+
 from vantage.core.model import camera_axes
 from vantage.core.scene import CameraPose, Sensor
 

@@ -32,6 +32,7 @@ from vantage.core.sweep import (
     D0,
     D0_TOLERANCE,
     EX,
+    EY,
     NX,
     NY,
     SX,
@@ -43,6 +44,7 @@ from vantage.core.sweep import (
 )
 
 __all__ = [
+    "make_work",
     "WALK_FIELDS",
     "BINS",
     "pack_walks",
@@ -51,9 +53,9 @@ __all__ = [
     "surface_kernel",
     "points_kernel",
 ]
-_ = EX  # packed layout: start (SX, SY), end (EX, EY) = start + 2
 
 BINS = 64
+LOOK_PITCH_STEP = math.radians(4.0)  # pitch offsets of the look-at-a-walk starts
 # Arc record columns in the work buffer.
 LOX, LOY, HIX, HIY, P, Q, C, KLO, KHI = range(9)
 ARC_FIELDS = 9
@@ -119,6 +121,8 @@ def _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
     vz = aim_h - h
     lim_f = (1.0 - D0_TOLERANCE) ** 2
     nh = 2 if body else 1
+    level_path = (not body) and st == 0.0
+    cos_h = (1.0 - tan_h * tan_h) / (1.0 + tan_h * tan_h)  # cos(hfov)
     count = 0
     for j in range(n):
         wj = weight[j] * vis[j]
@@ -131,23 +135,72 @@ def _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
         d0 = cols[D0, j]
         if d2 < d0 * d0 * lim_f or rho2 <= 0.0:
             continue
+        if level_path:
+            # The paper's test for a level camera: the walk's angular span fits the horizontal
+            # field of view; the arc runs from the later end turned back by hfov/2 to the
+            # earlier end turned on by hfov/2. Directions stay unnormalised (no square roots).
+            sx_ = cols[SX, j] - x
+            sy_ = cols[SY, j] - y
+            ex_ = cols[EX, j] - x
+            ey_ = cols[EY, j] - y
+            dot = sx_ * ex_ + sy_ * ey_
+            r2s = sx_ * sx_ + sy_ * sy_
+            r2e = ex_ * ex_ + ey_ * ey_
+            if r2s <= 0.0 or r2e <= 0.0:
+                continue
+            if cos_h >= 0.0:
+                if dot < 0.0 or dot * dot < cos_h * cos_h * r2s * r2e:
+                    continue
+            elif dot < 0.0 and dot * dot > cos_h * cos_h * r2s * r2e:
+                continue
+            if sx_ * ey_ - sy_ * ex_ > 0.0:
+                lx_, ly_, hx_, hy_ = ex_, ey_, sx_, sy_
+            else:
+                lx_, ly_, hx_, hy_ = sx_, sy_, ex_, ey_
+            r = count
+            arcs[LOX, r] = lx_ * ce + ly_ * se
+            arcs[LOY, r] = ly_ * ce - lx_ * se
+            arcs[HIX, r] = hx_ * ce - hy_ * se
+            arcs[HIY, r] = hy_ * ce + hx_ * se
+            ratio2 = min(1.0, d0 * d0 / d2)
+            amp = wj * ratio2 * abs(cols[NX, j] * vx + cols[NY, j] * vy) / d2
+            arcs[P, r] = amp * vx
+            arcs[Q, r] = amp * vy
+            arcs[C, r] = 0.0
+            arcs[KLO, r] = _diamond(arcs[LOX, r], arcs[LOY, r])
+            arcs[KHI, r] = _diamond(arcs[HIX, r], arcs[HIY, r])
+            count += 1
+            continue
         inv_rc = 1.0 / math.sqrt(rho2)
         bx = vx * inv_rc
         by = vy * inv_rc
-        # Running intersection, as directions relative to the centre bearing, and their keys.
-        lo_c = 0.0
-        lo_s = -1.0
-        lo_k = -2.0
-        hi_c = 0.0
-        hi_s = 1.0
-        hi_k = 2.0
-        alive = True
+        # Running intersections, as directions relative to the centre bearing, and their keys.
+        # Side 0 / 1 collect the arcs to the left / right of each corner: a corner that is
+        # visible only when looking past it (steep pitch: straight on it is above the image)
+        # allows two arcs, [rel + Dmin, rel + D] and [rel - D, rel - Dmin]. The walk's set is
+        # taken as (all lefts) | (all rights), a subset of the exact intersection of unions.
+        lo_c0 = 0.0
+        lo_s0 = -1.0
+        lo_k0 = -2.0
+        hi_c0 = 0.0
+        hi_s0 = 1.0
+        hi_k0 = 2.0
+        lo_c1 = 0.0
+        lo_s1 = -1.0
+        lo_k1 = -2.0
+        hi_c1 = 0.0
+        hi_s1 = 1.0
+        hi_k1 = 2.0
+        alive0 = True
+        alive1 = True
+        any_hole = False
         for e in range(2):
             ux = cols[SX + 2 * e, j] - x
             uy = cols[SY + 2 * e, j] - y
             r2 = ux * ux + uy * uy
             if r2 <= 0.0:
-                alive = False
+                alive0 = False
+                alive1 = False
                 break
             inv_r = 1.0 / math.sqrt(r2)
             cr = (bx * ux + by * uy) * inv_r
@@ -160,7 +213,8 @@ def _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
                 # Horizontal half-width D = eps + asin(s) as (cos D, sin D), capped at 90 deg.
                 s = tan_h * st * uz * inv_r * ce
                 if s <= -1.0:
-                    alive = False
+                    alive0 = False
+                    alive1 = False
                     break
                 if s >= 1.0:
                     cd = 0.0
@@ -170,14 +224,17 @@ def _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
                     cd = ce * cs - se * s
                     sd = se * cs + ce * s
                     if sd < 0.0:
-                        alive = False
+                        alive0 = False
+                        alive1 = False
                         break
                     if cd < 0.0:
                         cd = 0.0
                         sd = 1.0
+                hole = False
+                cm = 1.0
+                sm = 0.0
                 if body:
-                    # cos(yaw offset) must lie in [c_lo, c_hi]; c_hi < 1 (visible only when
-                    # looking past the corner) counts as out of view: conservative.
+                    # cos(yaw offset) must lie in [c_lo, c_hi].
                     rho = r2 * inv_r
                     c_lo = -1.0
                     c_hi = 1.0
@@ -190,52 +247,91 @@ def _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
                             c_hi = min(c_hi, -b / a)
                         elif b < 0.0:
                             c_hi = -2.0
-                    if c_hi < 1.0 or c_lo > 1.0:
-                        alive = False
-                        break
                     if c_lo > cd:
                         cd = c_lo
                         sd = math.sqrt(max(0.0, 1.0 - c_lo * c_lo))
-                l_c = cr * cd + sr * sd
-                l_s = sr * cd - cr * sd
-                k = _relative(l_c, l_s)
-                if k > lo_k:
-                    lo_k = k
-                    lo_c = l_c
-                    lo_s = l_s
+                    if c_hi < cd or c_lo > 1.0:
+                        alive0 = False
+                        alive1 = False
+                        break
+                    if c_hi < 1.0:
+                        hole = True
+                        any_hole = True
+                        cm = c_hi
+                        sm = math.sqrt(max(0.0, 1.0 - c_hi * c_hi))
+                # Side 0 (left): [rel + Dmin, rel + D] with a hole, else [rel - D, rel + D].
+                if hole:
+                    l_c = cr * cm - sr * sm
+                    l_s = sr * cm + cr * sm
+                else:
+                    l_c = cr * cd + sr * sd
+                    l_s = sr * cd - cr * sd
                 h_c = cr * cd - sr * sd
                 h_s = sr * cd + cr * sd
+                k = _relative(l_c, l_s)
+                if k > lo_k0:
+                    lo_k0 = k
+                    lo_c0 = l_c
+                    lo_s0 = l_s
                 k = _relative(h_c, h_s)
-                if k < hi_k:
-                    hi_k = k
-                    hi_c = h_c
-                    hi_s = h_s
-                if lo_k > hi_k:
-                    alive = False
+                if k < hi_k0:
+                    hi_k0 = k
+                    hi_c0 = h_c
+                    hi_s0 = h_s
+                # Side 1 (right): [rel - D, rel - Dmin] with a hole, else the whole arc.
+                l_c = cr * cd + sr * sd
+                l_s = sr * cd - cr * sd
+                if hole:
+                    h_c = cr * cm + sr * sm
+                    h_s = sr * cm - cr * sm
+                k = _relative(l_c, l_s)
+                if k > lo_k1:
+                    lo_k1 = k
+                    lo_c1 = l_c
+                    lo_s1 = l_s
+                k = _relative(h_c, h_s)
+                if k < hi_k1:
+                    hi_k1 = k
+                    hi_c1 = h_c
+                    hi_s1 = h_s
+                alive0 = alive0 and lo_k0 <= hi_k0
+                alive1 = alive1 and lo_k1 <= hi_k1
+                if not (alive0 or alive1):
                     break
-            if not alive:
+            if not (alive0 or alive1):
                 break
-        if not alive:
+        if not any_hole:
+            alive1 = False  # both sides hold the same single arc
+        if not (alive0 or alive1):
             continue
         inv_d = 1.0 / math.sqrt(d2)
         cos_theta = abs(cols[NX, j] * vx + cols[NY, j] * vy) * inv_d
         ratio = min(1.0, d0 * inv_d)
         amp = wj * ratio * ratio * cos_theta * inv_d
-        r = count
-        lx = bx * lo_c - by * lo_s
-        ly = by * lo_c + bx * lo_s
-        hx = bx * hi_c - by * hi_s
-        hy = by * hi_c + bx * hi_s
-        arcs[LOX, r] = lx
-        arcs[LOY, r] = ly
-        arcs[HIX, r] = hx
-        arcs[HIY, r] = hy
-        arcs[P, r] = amp * ct * vx
-        arcs[Q, r] = amp * ct * vy
-        arcs[C, r] = amp * st * vz
-        arcs[KLO, r] = _diamond(lx, ly)
-        arcs[KHI, r] = _diamond(hx, hy)
-        count += 1
+        for side in range(2):
+            if side == 0:
+                if not alive0:
+                    continue
+                lo_c, lo_s, hi_c, hi_s = lo_c0, lo_s0, hi_c0, hi_s0
+            else:
+                if not alive1:
+                    continue
+                lo_c, lo_s, hi_c, hi_s = lo_c1, lo_s1, hi_c1, hi_s1
+            r = count
+            lx = bx * lo_c - by * lo_s
+            ly = by * lo_c + bx * lo_s
+            hx = bx * hi_c - by * hi_s
+            hy = by * hi_c + bx * hi_s
+            arcs[LOX, r] = lx
+            arcs[LOY, r] = ly
+            arcs[HIX, r] = hx
+            arcs[HIY, r] = hy
+            arcs[P, r] = amp * ct * vx
+            arcs[Q, r] = amp * ct * vy
+            arcs[C, r] = amp * st * vz
+            arcs[KLO, r] = _diamond(lx, ly)
+            arcs[KHI, r] = _diamond(hx, hy)
+            count += 1
     return count
 
 
@@ -299,6 +395,9 @@ def _solve_bin(b, arcs, entry_arc, entry_kind, start, stop, fx, fy, fc, edges, e
             else:
                 nx_ = arcs[HIX, rr]
                 ny_ = arcs[HIY, rr]
+            norm = math.hypot(nx_, ny_)
+            nx_ /= norm
+            ny_ /= norm
         else:
             nx_ = edges[b + 1, 0]
             ny_ = edges[b + 1, 1]
@@ -351,7 +450,7 @@ def _solve_bin(b, arcs, entry_arc, entry_kind, start, stop, fx, fy, fc, edges, e
 @nb.njit(cache=True)
 def best_yaw(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, work):
     """Exact best (value, yaw) at a position for a fixed pitch. `work` from `make_work`."""
-    arcs, entry_arc, entry_kind, entry_bin, ev_key, ev_idx, bins_f, tmp, cols = work
+    arcs, entry_arc, entry_kind, entry_bin, ev_key, ev_idx, bins_f, tmp, cols, order, per_bin = work
     ct = math.cos(pitch)
     st = math.sin(pitch)
     n = _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs, tmp)
@@ -406,24 +505,28 @@ def best_yaw(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, bo
                 bins_f[1, hi_b] -= arcs[Q, r]
                 bins_f[2, hi_b] -= arcs[C, r]
     # Counting sort of the entries by bin (entry_bin reused as the sorted order's offsets).
-    counts = np.zeros(BINS + 1, dtype=np.int64)
+    counts = order[0]
+    fill = order[1]
+    order_arc = order[2]
+    order_kind = order[3]
+    for b in range(BINS + 1):
+        counts[b] = 0
     for t in range(m):
         counts[entry_bin[t] + 1] += 1
     for b in range(BINS):
         counts[b + 1] += counts[b]
-    order_arc = np.empty(m, dtype=np.int64)
-    order_kind = np.empty(m, dtype=np.int64)
-    fill = counts.copy()
+    for b in range(BINS + 1):
+        fill[b] = counts[b]
     for t in range(m):
         b = entry_bin[t]
         order_arc[fill[b]] = entry_arc[t]
         order_kind[fill[b]] = entry_kind[t]
         fill[b] += 1
     # Covering sums per bin and their bounds.
-    ub = np.empty(BINS)
-    fx = np.empty(BINS)
-    fy = np.empty(BINS)
-    fc = np.empty(BINS)
+    ub = per_bin[0]
+    fx = per_bin[1]
+    fy = per_bin[2]
+    fc = per_bin[3]
     sx = 0.0
     sy = 0.0
     sc = 0.0
@@ -481,14 +584,17 @@ def make_work(walks):
     n = walks.shape[0]
     cols = np.ascontiguousarray(walks.T)
     tmp = np.empty((5, n + 1))
-    arcs = np.empty((ARC_FIELDS, n + 1))
-    entry_arc = np.empty(2 * n + 2, dtype=np.int64)
-    entry_kind = np.empty(2 * n + 2, dtype=np.int64)
-    entry_bin = np.empty(2 * n + 2, dtype=np.int64)
-    ev_key = np.empty(2 * n + 2)
-    ev_idx = np.empty(2 * n + 2, dtype=np.int64)
+    # A walk gives at most two arcs, each at most two entries and two events.
+    arcs = np.empty((ARC_FIELDS, 2 * n + 1))
+    entry_arc = np.empty(4 * n + 2, dtype=np.int64)
+    entry_kind = np.empty(4 * n + 2, dtype=np.int64)
+    entry_bin = np.empty(4 * n + 2, dtype=np.int64)
+    ev_key = np.empty(4 * n + 2)
+    ev_idx = np.empty(4 * n + 2, dtype=np.int64)
     bins_f = np.empty((5, BINS + 1))
-    return arcs, entry_arc, entry_kind, entry_bin, ev_key, ev_idx, bins_f, tmp, cols
+    order = np.empty((4, max(BINS + 1, 4 * n + 2)), dtype=np.int64)
+    per_bin = np.empty((4, BINS))
+    return arcs, entry_arc, entry_kind, entry_bin, ev_key, ev_idx, bins_f, tmp, cols, order, per_bin
 
 
 @nb.njit(cache=True)
@@ -500,43 +606,88 @@ def _ascend(
     y,
     h,
     pitch0,
+    yaw0,
+    pitch_first,
     aim_h,
     subj_h,
     tan_h,
     tan_v,
     body,
-    fit_pitch,
     rounds,
     pitch_lim,
     work,
     buf,
 ):
-    """Exact yaw for the pitch, then (with fit_pitch) exact pitch for the yaw, alternating."""
+    """Coordinate ascent: exact yaw for the pitch, exact pitch for the yaw, alternating.
+
+    Starts with the yaw sweep at `pitch0`, or with `pitch_first` with the pitch sweep at `yaw0`.
+    Each step keeps its value or raises it.
+    """
     pitch = pitch0
-    best, yaw = best_yaw(
-        walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, work
-    )
-    if not fit_pitch:
-        return best, yaw, pitch
-    for _ in range(rounds):
-        cnt = _pitch_terms(
-            walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, pitch_lim, buf
-        )
-        v2, p2 = _sweep(
-            buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4], cnt, False
-        )
-        if v2 <= best * (1.0 + 1e-12):
-            break
-        best = v2
-        pitch = p2
-        v3, y3 = best_yaw(
-            walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, work
-        )
-        if v3 <= best * (1.0 + 1e-12):
-            break
-        best = v3
-        yaw = y3
+    yaw = yaw0
+    best = -1.0
+    do_pitch = pitch_first
+    for _ in range(2 * rounds + 1):
+        if do_pitch:
+            cnt = _pitch_terms(
+                walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, pitch_lim, buf
+            )
+            v, a = _sweep(
+                buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4], cnt, False
+            )
+            if v <= best * (1.0 + 1e-12) and best >= 0.0:
+                break
+            best = v
+            pitch = a
+        else:
+            v, a = best_yaw(
+                walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, work
+            )
+            if v <= best * (1.0 + 1e-12) and best >= 0.0:
+                break
+            best = v
+            yaw = a
+        do_pitch = not do_pitch
     return best, yaw, pitch
+
+
+@nb.njit(cache=True)
+def _strongest_walks(walks, weight, vis, x, y, h, aim_h, out):
+    """Indices of the (up to len(out)) walks with the largest amplitude w (d0/d)^2 cos(theta).
+
+    Their bearings seed pitch-first ascents: whatever the best pose is, it usually looks at one
+    of the walks that could contribute most.
+    """
+    m = out.shape[0]
+    best = np.full(m, -1.0)
+    count = 0
+    vz = aim_h - h
+    for j in range(walks.shape[0]):
+        vx = walks[j, CX] - x
+        vy = walks[j, CY] - y
+        d2 = vx * vx + vy * vy + vz * vz
+        d0 = walks[j, D0]
+        if d2 < d0 * d0 * (1.0 - D0_TOLERANCE) ** 2 or d2 <= 0.0:
+            continue
+        amp = (
+            weight[j]
+            * vis[j]
+            * d0
+            * d0
+            * abs(walks[j, NX] * vx + walks[j, NY] * vy)
+            / (d2 * math.sqrt(d2))
+        )
+        if amp <= best[m - 1]:
+            continue
+        k = m - 1
+        while k > 0 and best[k - 1] < amp:
+            best[k] = best[k - 1]
+            out[k] = out[k - 1]
+            k -= 1
+        best[k] = amp
+        out[k] = j
+        count = min(m, count + 1)
+    return count
 
 
 @nb.njit(cache=True)
@@ -558,13 +709,48 @@ def best_orientation(
     pitch_lim,
     work,
     buf,
+    explore=2,
 ):
-    """Best (value, yaw, pitch) at (x, y, h): coordinate ascent from each pitch start."""
+    """Best (value, yaw, pitch) at (x, y, h).
+
+    Without `fit_pitch` the pitch is `pitch_starts[0]` and the yaw exact. With it, coordinate
+    ascents run from each pitch start (yaw first) and from the bearings of the strongest walks
+    (pitch first); the best end point wins.
+    """
+    if not fit_pitch:
+        v, a = best_yaw(
+            walks, weight, vis, x, y, h, pitch_starts[0], aim_h, subj_h, tan_h, tan_v, body, work
+        )
+        return v, a, pitch_starts[0]
     best = -1.0
     best_yaw_ = 0.0
     best_pitch = pitch_starts[0]
-    m = pitch_starts.shape[0] if fit_pitch else 1
-    for k in range(m):
+    if explore > 0:
+        # Full search: scan the pitch starts (a dense grid) with exact yaw sweeps, then ascend
+        # from the best of them. A pose that keeps several walks in view at once may exist only
+        # in a pitch window a degree wide; the scan finds the window, the ascent its optimum.
+        scan_pitch = pitch_starts[0]
+        for k in range(pitch_starts.shape[0]):
+            v, a = best_yaw(
+                walks,
+                weight,
+                vis,
+                x,
+                y,
+                h,
+                pitch_starts[k],
+                aim_h,
+                subj_h,
+                tan_h,
+                tan_v,
+                body,
+                work,
+            )
+            if v > best:
+                best = v
+                best_yaw_ = a
+                best_pitch = pitch_starts[k]
+                scan_pitch = pitch_starts[k]
         v, a, t = _ascend(
             walks,
             weight,
@@ -572,13 +758,14 @@ def best_orientation(
             x,
             y,
             h,
-            pitch_starts[k],
+            scan_pitch,
+            0.0,
+            False,
             aim_h,
             subj_h,
             tan_h,
             tan_v,
             body,
-            fit_pitch,
             rounds,
             pitch_lim,
             work,
@@ -588,6 +775,81 @@ def best_orientation(
             best = v
             best_yaw_ = a
             best_pitch = t
+    else:
+        for k in range(pitch_starts.shape[0]):
+            v, a, t = _ascend(
+                walks,
+                weight,
+                vis,
+                x,
+                y,
+                h,
+                pitch_starts[k],
+                0.0,
+                False,
+                aim_h,
+                subj_h,
+                tan_h,
+                tan_v,
+                body,
+                rounds,
+                pitch_lim,
+                work,
+                buf,
+            )
+            if v > best:
+                best = v
+                best_yaw_ = a
+                best_pitch = t
+    if explore <= 0:
+        return best, best_yaw_, best_pitch
+    # A walk that barely fits the image is in view only in a narrow window of (yaw, pitch)
+    # that coordinate ascent from elsewhere does not reach: look at the strongest walks
+    # directly, from a few yaws around their bearing (pitch first) and a few pitches around
+    # the one that centres their body (yaw first).
+    strongest = np.empty(explore, dtype=np.int64)
+    m = _strongest_walks(walks, weight, vis, x, y, h, aim_h, strongest)
+    mid = 0.5 * subj_h if body else aim_h
+    quarter = 0.5 * math.atan(tan_h)
+    for k in range(m):
+        j = strongest[k]
+        dx = walks[j, CX] - x
+        dy = walks[j, CY] - y
+        bearing = math.atan2(dy, dx)
+        look = math.atan2(mid - h, math.hypot(dx, dy))
+        for variant in range(6):
+            if variant < 3:
+                yaw0 = bearing + (variant - 1) * quarter
+                pitch0 = look
+                first = True
+            else:
+                yaw0 = bearing
+                pitch0 = look + (variant - 4) * LOOK_PITCH_STEP
+                first = False
+            v, a, t = _ascend(
+                walks,
+                weight,
+                vis,
+                x,
+                y,
+                h,
+                pitch0,
+                yaw0,
+                first,
+                aim_h,
+                subj_h,
+                tan_h,
+                tan_v,
+                body,
+                rounds,
+                pitch_lim,
+                work,
+                buf,
+            )
+            if v > best:
+                best = v
+                best_yaw_ = a
+                best_pitch = t
     return best, best_yaw_, best_pitch
 
 
@@ -609,6 +871,7 @@ def surface_kernel(
     fit_pitch,
     rounds,
     pitch_lim,
+    explore,
 ):
     """Best single-camera objective and orientation at every unmasked cell (ny, nx).
 
@@ -631,11 +894,9 @@ def surface_kernel(
         for ix in range(nxc):
             if not mask[iy, ix]:
                 continue
-            if fit_pitch and have_prev:
-                starts[0] = pitch[iy, ix - 1] if mask[iy, ix - 1] else pitch_starts[0]
-                s = starts
-            else:
-                s = pitch_starts
+            # The left neighbour's best pitch joins the starts: the best pitch varies slowly.
+            starts[0] = pitch[iy, ix - 1] if have_prev and mask[iy, ix - 1] else pitch_starts[0]
+            s = starts
             v, a, t = best_orientation(
                 walks,
                 weight,
@@ -654,6 +915,7 @@ def surface_kernel(
                 pitch_lim,
                 work,
                 buf,
+                explore,
             )
             value[iy, ix] = v
             yaw[iy, ix] = a
@@ -679,6 +941,7 @@ def points_kernel(
     fit_pitch,
     rounds,
     pitch_lim,
+    explore,
 ):
     """`best_orientation` at a list of positions (the optimizer's pattern-search probes)."""
     m = px.shape[0]
@@ -707,6 +970,7 @@ def points_kernel(
             pitch_lim,
             work,
             buf,
+            explore,
         )
         value[i] = v
         yaw[i] = a

@@ -24,7 +24,7 @@ import numpy as np
 
 from vantage.core import kernels
 from vantage.core.evaluate import evaluate
-from vantage.core.floorplan import allowed_positions
+from vantage.core.floorplan import MountRegion, mount_region
 from vantage.core.model import scene_pair_terms
 from vantage.core.placements import Placements
 from vantage.core.problem import Problem, build_problem
@@ -66,6 +66,7 @@ def refine(
     step: float,
     tolerance: float = POSITION_TOLERANCE_M,
     max_iterations: int = 400,
+    region: MountRegion | None = None,
 ) -> Candidate:
     """Compass search from `start`; every probe solves the orientation exactly.
 
@@ -78,6 +79,7 @@ def refine(
         float(v[0]) for v in problem.best_at(np.array([x]), np.array([y]), weight, polish=True)
     )
     centres, radii = _d0_circles(problem)
+    region = region or mount_region(scene)
     max_step = step
     iterations = 0
     while step >= tolerance and iterations < max_iterations:
@@ -85,12 +87,12 @@ def refine(
         raw = np.array([x, y]) + step * _DIRECTIONS
         seen = _seen_walks(scene, problem, (x, y), yaw, pitch, weight)
         probes = np.vstack([raw, _push_out(raw, centres[seen], radii[seen])]) if seen.any() else raw
-        ok = allowed_positions(scene, probes)
+        ok = region.contains(probes)
         if not ok.any():
             step *= 0.5
             continue
         pv, pyaw, ppitch = problem.best_at(
-            probes[:, 0], probes[:, 1], weight, pitch_hint=pitch, hint_only=True
+            probes[:, 0], probes[:, 1], weight, pitch_hint=pitch, hint_only=True, polish=False
         )
         pv = np.where(ok, pv, -np.inf)
         k = int(np.argmax(pv))

@@ -17,9 +17,14 @@ from vantage.core.scene import Scene
 
 PITCH_LIMIT_RAD = math.radians(89.0)
 ASCENT_ROUNDS = 3
+SURFACE_PITCH_STEP_DEG = 2.0
+SURFACE_EXPLORE = 1  # strongest walks each surface cell also looks straight at
+EXPLORE_STRONGEST = 2  # a final pose also looks straight at its strongest walks
 SURFACE_ROUNDS = 2  # the map's cells: a coarser pitch search (see kernels.surface_kernel)
-# Dense pitch starts for polishing a final pose (one position, so cheap).
-POLISH_PITCH_DEG = np.arange(-75.0, 30.1, 5.0)
+# The pitch grid the full search scans with exact yaw sweeps (one position, so cheap).
+POLISH_PITCH_DEG = np.arange(-89.0, 45.1, 1.0)
+# The coarser grid each surface cell scans (plus its neighbour's best pitch).
+SURFACE_PITCH_DEG = np.arange(-85.0, 40.1, SURFACE_PITCH_STEP_DEG)
 
 
 @dataclass(frozen=True)
@@ -36,6 +41,7 @@ class Problem:
     fit_pitch: bool
     pitch_starts: np.ndarray  # radians: the typical pitch (surface cells add a neighbour's)
     polish_starts: np.ndarray  # radians: dense starts for one final position
+    surface_starts: np.ndarray  # radians: the pitch grid each surface cell scans
 
     @property
     def count(self) -> int:
@@ -53,14 +59,15 @@ class Problem:
         *,
         pitch_hint: float | None = None,
         hint_only: bool = False,
-        polish: bool = False,
+        polish: bool = True,
     ):
         """Best (value, yaw, pitch) of one camera at each of the positions (x[i], y[i]).
 
         Args:
             pitch_hint: an extra pitch start (radians), e.g. the pitch found at a nearby probe.
             hint_only: start from `pitch_hint` alone (a local probe next to a solved pose).
-            polish: start from a dense set of pitches (for a final pose).
+            polish: the full search (dense pitch starts and looks at the strongest walks);
+                False uses the few typical pitch starts (a cheap local probe).
         """
         px = np.ascontiguousarray(x, dtype=np.float64).reshape(-1)
         py = np.ascontiguousarray(y, dtype=np.float64).reshape(-1)
@@ -84,10 +91,21 @@ class Problem:
             self.fit_pitch,
             ASCENT_ROUNDS,
             PITCH_LIMIT_RAD,
+            EXPLORE_STRONGEST if polish else 0,
         )
 
-    def surface(self, xs: np.ndarray, ys: np.ndarray, mask: np.ndarray, weight=None):
+    def surface(
+        self, xs: np.ndarray, ys: np.ndarray, mask: np.ndarray, weight=None, *, full: bool = False
+    ):
+        """Per-cell best (value, yaw, pitch).
+
+        The mounted model's pitch search is heuristic. `full` scans a 2-degree pitch grid and
+        looks at each cell's strongest walk (tens of times the planar cost); the default
+        warm-starts from the neighbour cell and two typical pitches: a map and a source of
+        seeds, as the optimizer re-solves every pose it keeps with the full search.
+        """
         w = self.weight if weight is None else np.ascontiguousarray(weight, dtype=np.float64)
+        full = full and self.fit_pitch
         return kernels.surface_kernel(
             self.walks,
             w,
@@ -96,7 +114,7 @@ class Problem:
             np.ascontiguousarray(ys, dtype=np.float64),
             np.ascontiguousarray(mask),
             self.height,
-            self.pitch_starts,
+            self.surface_starts if full else self.pitch_starts,
             self.aim_height,
             self.subject_height,
             self.tan_h,
@@ -105,6 +123,7 @@ class Problem:
             self.fit_pitch,
             SURFACE_ROUNDS,
             PITCH_LIMIT_RAD,
+            SURFACE_EXPLORE if full else 0,
         )
 
 
@@ -127,9 +146,11 @@ def build_problem(scene: Scene) -> Problem:
         centre = math.degrees(math.atan2(scene.subject.aim_height_m - height, typical))
         starts = np.radians(np.clip([centre, centre - 12.0], -85.0, 45.0))
         polish = np.radians(np.concatenate([starts, POLISH_PITCH_DEG]))
+        grid = np.radians(np.concatenate([starts[:1], SURFACE_PITCH_DEG]))
     else:
         starts = np.zeros(1)
         polish = starts
+        grid = starts
     return Problem(
         walks=kernels.pack_walks(walks),
         weight=np.ascontiguousarray(walks.weight, dtype=np.float64),
@@ -143,4 +164,5 @@ def build_problem(scene: Scene) -> Problem:
         fit_pitch=fit_pitch,
         pitch_starts=np.ascontiguousarray(starts, dtype=np.float64),
         polish_starts=np.ascontiguousarray(polish, dtype=np.float64),
+        surface_starts=np.ascontiguousarray(grid, dtype=np.float64),
     )

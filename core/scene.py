@@ -128,7 +128,7 @@ class Subject:
 
 @dataclass(frozen=True)
 class Scene:
-    """Everything the optimizer needs. Immutable: edits make a new Scene with `dataclasses.replace`."""
+    """Everything the optimizer needs. Immutable: edits make a new Scene (`dataclasses.replace`)."""
 
     sensor: Sensor
     walks: tuple[Walk, ...]

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vantage.core.floorplan import allowed_positions, bounding_box
+from vantage.core.floorplan import bounding_box, mount_region
 from vantage.core.model import scene_pair_terms
 from vantage.core.problem import Problem, build_problem
 from vantage.core.scene import CameraPose, Scene
@@ -69,14 +69,21 @@ def objective_surface(
     fixed: Sequence[CameraPose] = (),
     problem: Problem | None = None,
     weight: np.ndarray | None = None,
+    full: bool = False,
 ) -> Surface:
-    """Best single-camera objective and orientation on a `resolution`-cell grid (long side)."""
+    """Best single-camera objective and orientation on a `resolution`-cell grid (long side).
+
+    Planar model: every cell exact. Mounted model: `full=True` for the thorough pitch search
+    (see `Problem.surface`), else the fast map.
+    """
     problem = problem or build_problem(scene)
     xs, ys, cell = surface_grid(scene, resolution)
     gx, gy = np.meshgrid(xs, ys)
-    mask = allowed_positions(scene, np.stack([gx.ravel(), gy.ravel()], axis=1)).reshape(gx.shape)
+    mask = (
+        mount_region(scene).contains(np.stack([gx.ravel(), gy.ravel()], axis=1)).reshape(gx.shape)
+    )
     w = residual_weight(scene, problem, fixed) if weight is None else weight
-    value, yaw, pitch = problem.surface(xs, ys, mask, w)
+    value, yaw, pitch = problem.surface(xs, ys, mask, w, full=full)
     total = problem.total_weight
     normalized = value / total if total > 0 else np.zeros_like(value)
     return Surface(

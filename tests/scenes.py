@@ -11,6 +11,7 @@ import math
 
 import numba as nb
 import numpy as np
+
 from vantage.core.model import scene_pair_terms, walk_arrays
 from vantage.core.scene import CameraPose, CameraRules, Floor, Obstacle, Scene, Sensor, Walk
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
+
 from vantage.app.files import placements_bytes, scene_bytes, scene_from_upload
 from vantage.core.demo import demo_scene
 from vantage.core.evaluate import evaluate

@@ -7,6 +7,7 @@ import time
 from dataclasses import replace
 
 import pytest
+
 from vantage.app.state import DesignState, Engine, Snapshot
 from vantage.app.worker import LatestWinsWorker
 from vantage.core.placements import CameraReport, Placements

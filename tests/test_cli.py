@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from vantage.app.cli import main
 from vantage.core.io import validate_against_schema
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+
 from vantage.core.floorplan import points_in_polygon
 from vantage.core.footprint import (
     camera_footprint,

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+
 from vantage.core.io import (
     VantageInputError,
     load_paths,

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+
 from vantage.core.io import (
     VantageInputError,
     camera_poses_from_dict,

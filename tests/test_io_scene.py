@@ -12,6 +12,7 @@ from typing import Any
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from vantage.core.io import (
     VantageInputError,
     _jsonfile,

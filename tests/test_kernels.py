@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import scenes
 from scenes import GridSearch, reference_value
+
 from vantage.core.model import walk_arrays
 from vantage.core.problem import build_problem
 

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 import scenes
+
 from vantage.core.evaluate import evaluate
 from vantage.core.model import (
     DORI_CLASSES,

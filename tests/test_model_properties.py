@@ -9,6 +9,7 @@ import numpy as np
 import scenes
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+
 from vantage.core.model import pair_terms, walk_arrays
 from vantage.core.scene import Scene, Walk
 

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 import scenes
+
 from vantage.core.evaluate import evaluate
 from vantage.core.io import placements_to_dict
 from vantage.core.optimize import optimize

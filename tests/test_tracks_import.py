@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from vantage.core.video.errors import TrackFileError
 from vantage.core.video.tracks import load_tracks, tracks_to_dicts
 from vantage.core.video.walks import walks_from_tracks

@@ -7,6 +7,7 @@ import json
 import cv2
 import numpy as np
 import pytest
+
 from vantage.core.video.calibration import (
     Calibration,
     calibrate_from_aruco,

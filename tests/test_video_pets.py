@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from vantage.core.video import analyze_video, homography_from_correspondences
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from vantage.core.video.tracks import Track
 from vantage.core.video.walks import (
     fit_piece,

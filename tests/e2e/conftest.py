@@ -12,11 +12,11 @@ from collections.abc import Iterator
 from dataclasses import replace
 
 import pytest
+
+from e2e.helpers import wait_for
 from vantage.app.server import VantageApp
 from vantage.core.demo import demo_scene
 from vantage.core.scene import Scene
-
-from e2e.helpers import wait_for
 
 CHROMIUM_ARGS = [
     "--no-sandbox",

@@ -8,7 +8,6 @@ import threading
 import time
 
 import pytest
-from vantage.core.io import validate_against_schema
 
 from e2e.helpers import (
     camera_labels,
@@ -18,6 +17,7 @@ from e2e.helpers import (
     summary,
     wait_for,
 )
+from vantage.core.io import validate_against_schema
 
 pytestmark = pytest.mark.browser
 

@@ -6,9 +6,9 @@ import shutil
 from pathlib import Path
 
 import pytest
-from vantage.core.demo import demo_scene
 
 from e2e.helpers import ARTIFACTS, SUMMARY, camera_labels, settled_screenshot, summary, wait_for
+from vantage.core.demo import demo_scene
 
 pytestmark = pytest.mark.browser
 
