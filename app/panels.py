@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import viser
+
 from vantage.app.state import DesignState, Snapshot
 from vantage.core.footprint import distances_to_segments, floor_point
 

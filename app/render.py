@@ -13,6 +13,7 @@ from collections.abc import Awaitable, Callable
 
 import numpy as np
 import viser
+
 from vantage.app.state import Snapshot
 from vantage.core.footprint import (
     camera_footprint,

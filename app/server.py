@@ -12,6 +12,7 @@ import threading
 from pathlib import Path
 
 import viser
+
 from vantage.app.panels import PANELS, AppContext
 from vantage.app.render import SceneView
 from vantage.app.state import DesignState, Engine, Snapshot

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from threadpoolctl import threadpool_limits
+
 from vantage.app.worker import LatestWinsWorker
 from vantage.core.placements import Placements
 from vantage.core.scene import CameraPose, Scene, Walk
