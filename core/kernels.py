@@ -55,6 +55,7 @@ __all__ = [
 ]
 
 BINS = 64
+IN_VIEW_TOL = 1e-9  # as vantage.core.model.IN_VIEW_TOLERANCE
 LOOK_PITCH_STEP = math.radians(4.0)  # pitch offsets of the look-at-a-walk starts
 # Arc record columns in the work buffer.
 LOX, LOY, HIX, HIY, P, Q, C, KLO, KHI = range(9)
@@ -976,3 +977,56 @@ def points_kernel(
         yaw[i] = a
         pitch[i] = t
     return value, yaw, pitch
+
+
+@nb.njit(cache=True)
+def pose_scores(walks, x, y, h, yaw, pitch, aim_h, subj_h, tan_h, tan_v, body):
+    """q of every walk for one camera pose: the reference model's pinhole test, compiled.
+
+    The optimizer's inner loops need per-walk scores of a pose many times; the numpy reference
+    (`vantage.core.model.pair_terms`) gives the same numbers with more overhead per call.
+    """
+    n = walks.shape[0]
+    q = np.zeros(n)
+    cy = math.cos(yaw)
+    sy = math.sin(yaw)
+    cp = math.cos(pitch)
+    sp = math.sin(pitch)
+    ax, ay, az = cp * cy, cp * sy, sp
+    rx, ry = sy, -cy
+    upx, upy, upz = -sp * cy, -sp * sy, cp
+    vz = aim_h - h
+    for j in range(n):
+        vx = walks[j, CX] - x
+        vy = walks[j, CY] - y
+        d2 = vx * vx + vy * vy + vz * vz
+        d0 = walks[j, D0]
+        if d2 <= 0.0 or d2 < (d0 * (1.0 - D0_TOLERANCE)) ** 2:
+            continue
+        inside = True
+        for e in range(2):
+            px = walks[j, SX + 2 * e] - x
+            py = walks[j, SY + 2 * e] - y
+            for hk in range(2 if body else 1):
+                pz = ((0.0 if hk == 0 else subj_h) if body else aim_h) - h
+                z = ax * px + ay * py + az * pz
+                tol = IN_VIEW_TOL * (1.0 + abs(z))
+                xr = rx * px + ry * py
+                if z <= 0.0 or abs(xr) > tan_h * z + tol:
+                    inside = False
+                    break
+                if body:
+                    yu = upx * px + upy * py + upz * pz
+                    if abs(yu) > tan_v * z + tol:
+                        inside = False
+                        break
+            if not inside:
+                break
+        if not inside:
+            continue
+        d = math.sqrt(d2)
+        cos_theta = abs(walks[j, NX] * vx + walks[j, NY] * vy) / d
+        cos_phi = (ax * vx + ay * vy + az * vz) / d
+        ratio = min(1.0, d0 / d)
+        q[j] = ratio * ratio * cos_theta * cos_phi
+    return q

@@ -120,10 +120,11 @@ def _d0_circles(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _seen_walks(scene, problem, xy, yaw, pitch, weight) -> np.ndarray:
-    terms = scene_pair_terms(
-        scene, np.array([[xy[0], xy[1], problem.height]]), np.array([yaw]), np.array([pitch])
-    )
-    return (terms.q[0] > 0.0) & (weight > 0.0)
+    q = kernels.pose_scores(
+        problem.walks, xy[0], xy[1], problem.height, yaw, pitch, problem.aim_height,
+        problem.subject_height, problem.tan_h, problem.tan_v, problem.body,
+    )  # fmt: skip
+    return (q > 0.0) & (weight > 0.0)
 
 
 def _push_out(points: np.ndarray, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
