@@ -65,6 +65,14 @@ def random_scene(n: int, *, planar: bool, seed: int = 0) -> Scene:
     )
 
 
+class _Rows(list):
+    """Rows printed to stderr as they come (a long run shows progress), kept for the table."""
+
+    def append(self, row) -> None:
+        super().append(row)
+        print(_row(*row), file=sys.stderr, flush=True)
+
+
 def median_time(fn, repeats: int) -> tuple[float, object]:
     fn()  # warm-up (compilation, caches)
     times = []
@@ -224,7 +232,7 @@ def main() -> None:
     ap.add_argument("--skip-slow", action="store_true", help="skip the Python and DE baselines")
     args = ap.parse_args()
     reps = 3 if args.quick else 7
-    rows = []
+    rows = _Rows()
 
     for planar in (True, False):
         model = "planar" if planar else "mounted"
@@ -285,9 +293,13 @@ def main() -> None:
     print("| case | ours (median s) | baseline (s) | ratio | objective / quality |")
     print("|---|---|---|---|---|")
     for name, ours, base, note in rows:
-        ratio = f"{base / ours:.1f}x" if not math.isnan(base) else "-"
-        b = f"{base:.3f}" if not math.isnan(base) else "-"
-        print(f"| {name} | {ours:.4f} | {b} | {ratio} | {note} |")
+        print(_row(name, ours, base, note))
+
+
+def _row(name: str, ours: float, base: float, note: str) -> str:
+    ratio = f"{base / ours:.1f}x" if not math.isnan(base) else "-"
+    b = f"{base:.3f}" if not math.isnan(base) else "-"
+    return f"| {name} | {ours:.4f} | {b} | {ratio} | {note} |"
 
 
 if __name__ == "__main__":

@@ -76,18 +76,80 @@ def _stack(polygons) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(flat), starts
 
 
+@nb.njit(cache=True)
+def _project_to_lines(points, lines):
+    """Nearest point on any segment (ax, ay, bx, by) for each point, and its distance."""
+    m = points.shape[0]
+    out = np.empty((m, 2))
+    dist = np.empty(m)
+    for k in range(m):
+        px = points[k, 0]
+        py = points[k, 1]
+        best = np.inf
+        bx_ = px
+        by_ = py
+        for i in range(lines.shape[0]):
+            ax = lines[i, 0]
+            ay = lines[i, 1]
+            ex = lines[i, 2] - ax
+            ey = lines[i, 3] - ay
+            den = ex * ex + ey * ey
+            t = ((px - ax) * ex + (py - ay) * ey) / den if den > 0 else 0.0
+            t = min(1.0, max(0.0, t))
+            cx = ax + t * ex
+            cy = ay + t * ey
+            d = (px - cx) ** 2 + (py - cy) ** 2
+            if d < best:
+                best = d
+                bx_ = cx
+                by_ = cy
+        out[k, 0] = bx_
+        out[k, 1] = by_
+        dist[k] = np.sqrt(best)
+    return out, dist
+
+
 @dataclass(frozen=True)
 class MountRegion:
-    """The scene's legal camera positions as flat arrays for the numba test."""
+    """The scene's legal camera positions as flat arrays for the numba test.
+
+    With `cameras.mount == "walls"` a camera must sit on the outline or on a wall: `lines` holds
+    those segments and `project` moves a position onto the nearest of them.
+    """
 
     outline: np.ndarray
     obstacles: np.ndarray
     obstacle_starts: np.ndarray
     zones: np.ndarray
     zone_starts: np.ndarray
+    lines: np.ndarray | None = None  # (M, 4) mount segments when mounting on walls
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
+        if self.lines is None:
+            return pts
+        return _project_to_lines(pts, self.lines)[0]
+
+    def near_mount(self, points: np.ndarray, within: float) -> np.ndarray:
+        """True for points within `within` metres of a mount line (all points: anywhere)."""
+        pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
+        if self.lines is None:
+            return np.ones(len(pts), dtype=bool)
+        return _project_to_lines(pts, self.lines)[1] <= within
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
+        if self.lines is not None:
+            on_line = _project_to_lines(pts, self.lines)[1] <= 1e-6
+            return on_line & _allowed(
+                pts,
+                self.outline,
+                self.obstacles,
+                self.obstacle_starts,
+                self.zones,
+                self.zone_starts,
+                BOUNDARY_TOLERANCE_M,
+            )
         return _allowed(
             pts,
             self.outline,
@@ -104,13 +166,13 @@ def mount_region(scene: Scene) -> MountRegion:
     zones, zone_starts = _stack(scene.cameras.zones)
     if not scene.cameras.zones:
         zone_starts = np.zeros(1, dtype=np.int64)
-    return MountRegion(
-        np.ascontiguousarray(np.asarray(scene.outline(), dtype=np.float64)),
-        obstacles,
-        obstacle_starts,
-        zones,
-        zone_starts,
-    )
+    outline = np.ascontiguousarray(np.asarray(scene.outline(), dtype=np.float64))
+    lines = None
+    if scene.cameras.mount == "walls":
+        edges = [(*outline[i], *outline[(i + 1) % len(outline)]) for i in range(len(outline))]
+        edges += [(*w.a, *w.b) for w in scene.floor.walls]
+        lines = np.ascontiguousarray(np.array(edges, dtype=np.float64).reshape(-1, 4))
+    return MountRegion(outline, obstacles, obstacle_starts, zones, zone_starts, lines)
 
 
 def allowed_positions(scene: Scene, points: np.ndarray) -> np.ndarray:

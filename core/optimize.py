@@ -16,6 +16,7 @@ single-camera optimum: all cameras pile onto one spot (kept for fidelity and com
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -33,9 +34,10 @@ from vantage.core.surface import Surface, objective_surface
 
 POSITION_TOLERANCE_M = 1e-5
 SURFACE_RESOLUTION = 64
-PEAKS_TO_REFINE = 6
+PEAKS_TO_REFINE = 4
 FINE_REFINES = 2  # coarse-refined peaks that are then refined to POSITION_TOLERANCE_M
 RESTARTS = 3
+REPLACE_ROUNDS = 2  # rounds of global re-placement of each camera (see _replace_globally)
 MAX_ROUNDS = 6
 # Probe directions of the compass search: the axes and the diagonals.
 _DIRECTIONS = np.array(
@@ -74,12 +76,12 @@ def refine(
     camera sees now. The second kind slides along a d = d0 cliff: the optimum often lies on
     one, where every plain probe either falls off (inside d0) or loses resolution (outward).
     """
-    x, y = float(start[0]), float(start[1])
+    region = region or mount_region(scene)
+    x, y = (float(v) for v in region.project(np.array([start]))[0])
     value, yaw, pitch = (
         float(v[0]) for v in problem.best_at(np.array([x]), np.array([y]), weight, polish=True)
     )
     centres, radii = _d0_circles(problem)
-    region = region or mount_region(scene)
     max_step = step
     iterations = 0
     while step >= tolerance and iterations < max_iterations:
@@ -87,6 +89,7 @@ def refine(
         raw = np.array([x, y]) + step * _DIRECTIONS
         seen = _seen_walks(scene, problem, (x, y), yaw, pitch, weight)
         probes = np.vstack([raw, _push_out(raw, centres[seen], radii[seen])]) if seen.any() else raw
+        probes = region.project(probes)
         ok = region.contains(probes)
         if not ok.any():
             step *= 0.5
@@ -182,7 +185,7 @@ def best_single_camera(
     coarse: list[Candidate] = []
     for seed in seeds:
         check()
-        coarse.append(refine(scene, problem, seed, weight, step=surface.cell_m, tolerance=1e-2))
+        coarse.append(refine(scene, problem, seed, weight, step=surface.cell_m, tolerance=3e-2))
     coarse.sort(key=lambda c: -c.value)
     best: Candidate | None = None
     for cand in coarse[:FINE_REFINES]:
@@ -281,12 +284,32 @@ def optimize(
     greedy, seeds = _greedy(scene, problem, q_fixed, ids, height, resolution, check)
     best_poses = _alternate(scene, problem, q_fixed, greedy, height, check)
     best_value = _best_value(np.vstack([q_fixed, _q_rows(scene, best_poses)]), weight)
+    if free > 1 and scene.cameras.mount == "anywhere" and not scene.cameras.zones:
+        # A second start from the perimeter: cameras on the walls looking in are a strong
+        # configuration that greedy seeding from the open floor often misses.
+        walls = dataclasses.replace(
+            scene, cameras=dataclasses.replace(scene.cameras, mount="walls")
+        )
+        perimeter, _ = _greedy(walls, problem, q_fixed, ids, height, resolution, check)
+        perimeter = _alternate(scene, problem, q_fixed, perimeter, height, check)
+        v = _best_value(np.vstack([q_fixed, _q_rows(scene, perimeter)]), weight)
+        if v > best_value:
+            best_poses, best_value = perimeter, v
     if starts:
         warm = _alternate(scene, problem, q_fixed, _fill(starts, greedy, ids), height, check)
         v = _best_value(np.vstack([q_fixed, _q_rows(scene, warm)]), weight)
         if v > best_value:
             best_poses, best_value = warm, v
     if free > 1:
+        for _ in range(REPLACE_ROUNDS):
+            trial = _replace_globally(
+                scene, problem, q_fixed, best_poses, height, resolution, check
+            )
+            v = _best_value(np.vstack([q_fixed, _q_rows(scene, trial)]), weight)
+            if v <= best_value * (1.0 + 1e-9):
+                break
+            best_poses = _alternate(scene, problem, q_fixed, trial, height, check)
+            best_value = _best_value(np.vstack([q_fixed, _q_rows(scene, best_poses)]), weight)
         for _ in range(RESTARTS):
             check()
             trial = _restart(scene, problem, best_poses, seeds, rng, height)
@@ -359,6 +382,33 @@ def _alternate(scene, problem, q_fixed, poses, height, check):
                 poses[i], q_all, value, improved = pose, trial, v, True
         if not improved:
             break
+    return poses
+
+
+def _replace_globally(scene, problem, q_fixed, poses, height, resolution, check):
+    """Move each camera in turn to the global single-camera optimum of what the others leave.
+
+    Local refinement keeps a camera in its basin; this step lets it jump to another part of the
+    floor when that pays (accepted only when the exact objective rises).
+    """
+    poses = list(poses)
+    nf = q_fixed.shape[0]
+    q_all = np.vstack([q_fixed, _q_rows(scene, poses)])
+    value = _best_value(q_all, problem.weight)
+    for i in range(len(poses)):
+        check()
+        w = problem.weight * np.maximum(0.0, 1.0 - _others_best(q_all, nf + i))
+        if w.sum() <= 0:
+            continue
+        cand, _ = best_single_camera(
+            scene, problem, w, resolution=max(24, resolution * 3 // 4), peaks=2, check=check
+        )
+        pose = _pose(poses[i].id, cand, height)
+        trial = q_all.copy()
+        trial[nf + i] = _q_rows(scene, [pose])[0]
+        v = _best_value(trial, problem.weight)
+        if v > value * (1.0 + 1e-9):
+            poses[i], q_all, value = pose, trial, v
     return poses
 
 

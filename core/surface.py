@@ -79,9 +79,14 @@ def objective_surface(
     problem = problem or build_problem(scene)
     xs, ys, cell = surface_grid(scene, resolution)
     gx, gy = np.meshgrid(xs, ys)
-    mask = (
-        mount_region(scene).contains(np.stack([gx.ravel(), gy.ravel()], axis=1)).reshape(gx.shape)
-    )
+    region = mount_region(scene)
+    cells = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    if region.lines is None:
+        mask = region.contains(cells).reshape(gx.shape)
+    else:
+        # Wall mounting: the cells a wall or the outline passes through (values at cell centres).
+        near = region.near_mount(cells, 0.75 * cell)
+        mask = (near & region.contains(region.project(cells))).reshape(gx.shape)
     w = residual_weight(scene, problem, fixed) if weight is None else weight
     value, yaw, pitch = problem.surface(xs, ys, mask, w, full=full)
     total = problem.total_weight

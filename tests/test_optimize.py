@@ -170,3 +170,37 @@ def test_sum_objective_piles_all_cameras_onto_one_spot():
         for i, w in enumerate(scene.walks[:3])
     ]
     assert evaluate(scene, spread, objective="sum").objective_value <= result.objective_value
+
+
+def test_wall_mounting_puts_cameras_on_the_outline_or_a_wall():
+    """cameras.mount = "walls": every optimised position lies on an outline edge or a wall."""
+    from vantage.core.demo import demo_scene
+    from vantage.core.floorplan import mount_region
+
+    demo = demo_scene()
+    scene = dataclasses.replace(demo, cameras=dataclasses.replace(demo.cameras, mount="walls"))
+    result = optimize(scene, cameras=2)
+    region = mount_region(scene)
+    segments = np.array(
+        [(*a, *b) for a, b in zip(scene.outline(), scene.outline()[1:] + scene.outline()[:1])]
+        + [(*w.a, *w.b) for w in scene.floor.walls]
+    )
+    for cam in result.cameras:
+        p = np.array(cam.pose.position[:2])
+        a, b = segments[:, :2], segments[:, 2:]
+        t = np.clip(((p - a) * (b - a)).sum(1) / ((b - a) ** 2).sum(1), 0, 1)
+        gap = np.linalg.norm(a + t[:, None] * (b - a) - p, axis=1).min()
+        assert gap < 1e-6, f"{cam.pose.id} is {gap:.3g} m off every wall"
+        assert region.contains(p[None])[0]
+    assert result.normalized > 0.2  # the walls of the concourse see its walks well
+
+
+def test_wall_mounted_design_is_no_better_than_anywhere():
+    """Wall positions are a subset of 'anywhere': the unrestricted search must not do worse."""
+    from vantage.core.demo import demo_scene
+
+    demo = demo_scene()
+    walls = dataclasses.replace(demo, cameras=dataclasses.replace(demo.cameras, mount="walls"))
+    anywhere = optimize(demo, cameras=3).objective_value
+    on_walls = optimize(walls, cameras=3).objective_value
+    assert anywhere >= on_walls * 0.99
