@@ -181,10 +181,9 @@ def test_wall_mounting_puts_cameras_on_the_outline_or_a_wall():
     scene = dataclasses.replace(demo, cameras=dataclasses.replace(demo.cameras, mount="walls"))
     result = optimize(scene, cameras=2)
     region = mount_region(scene)
-    segments = np.array(
-        [(*a, *b) for a, b in zip(scene.outline(), scene.outline()[1:] + scene.outline()[:1])]
-        + [(*w.a, *w.b) for w in scene.floor.walls]
-    )
+    outline = scene.outline()
+    ring = zip(outline, outline[1:] + outline[:1], strict=True)
+    segments = np.array([(*a, *b) for a, b in ring] + [(*w.a, *w.b) for w in scene.floor.walls])
     for cam in result.cameras:
         p = np.array(cam.pose.position[:2])
         a, b = segments[:, :2], segments[:, 2:]
