@@ -15,22 +15,8 @@ import json
 import sys
 from typing import Any
 
-import cv2
-from vantage.core.video import (
-    MAX_VIDEO_BYTES,
-    TRACK_FORMATS,
-    AnalysisCancelled,
-    CalibrationError,
-    TrackFileError,
-    VideoError,
-    analyze_video,
-    calibrate_from_chessboard,
-    load_calibration,
-    load_tracks,
-    probe_video,
-    tracks_to_dicts,
-    walks_from_tracks,
-)
+from vantage.core.video.errors import MAX_VIDEO_BYTES
+from vantage.core.video.tracks import TRACK_FORMATS
 
 __all__ = ["add_parser", "run"]
 
@@ -93,6 +79,22 @@ def _write(doc: dict[str, Any], output: str | None) -> None:
 
 
 def _document(walks, source: dict[str, Any], tracks) -> dict[str, Any]:
+    import cv2  # noqa: F401  (heavy: imported when the command runs, not at CLI start-up)
+
+    from vantage.core.video import (  # noqa: F401
+        AnalysisCancelled,
+        CalibrationError,
+        TrackFileError,
+        VideoError,
+        analyze_video,
+        calibrate_from_chessboard,
+        load_calibration,
+        load_tracks,
+        probe_video,
+        tracks_to_dicts,
+        walks_from_tracks,
+    )
+
     try:
         from vantage.core.io.paths_file import paths_to_dict
     except ImportError:  # the io package is optional for this command
@@ -121,6 +123,22 @@ def _document(walks, source: dict[str, Any], tracks) -> dict[str, Any]:
 
 
 def _pair(text: str, name: str) -> tuple[float, float]:
+    import cv2  # noqa: F401  (heavy: imported when the command runs, not at CLI start-up)
+
+    from vantage.core.video import (  # noqa: F401
+        AnalysisCancelled,
+        CalibrationError,
+        TrackFileError,
+        VideoError,
+        analyze_video,
+        calibrate_from_chessboard,
+        load_calibration,
+        load_tracks,
+        probe_video,
+        tracks_to_dicts,
+        walks_from_tracks,
+    )
+
     try:
         a, b = (float(v) for v in text.split(","))
     except ValueError:
@@ -129,6 +147,22 @@ def _pair(text: str, name: str) -> tuple[float, float]:
 
 
 def _video_calibration(args: argparse.Namespace):
+    import cv2  # noqa: F401  (heavy: imported when the command runs, not at CLI start-up)
+
+    from vantage.core.video import (  # noqa: F401
+        AnalysisCancelled,
+        CalibrationError,
+        TrackFileError,
+        VideoError,
+        analyze_video,
+        calibrate_from_chessboard,
+        load_calibration,
+        load_tracks,
+        probe_video,
+        tracks_to_dicts,
+        walks_from_tracks,
+    )
+
     if args.calibration:
         return load_calibration(args.calibration)
     cols_rows = args.chessboard.lower().split("x")
@@ -155,6 +189,22 @@ def _video_calibration(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     """The `paths` command; returns the exit code."""
+    import cv2  # noqa: F401  (heavy: imported when the command runs, not at CLI start-up)
+
+    from vantage.core.video import (  # noqa: F401
+        AnalysisCancelled,
+        CalibrationError,
+        TrackFileError,
+        VideoError,
+        analyze_video,
+        calibrate_from_chessboard,
+        load_calibration,
+        load_tracks,
+        probe_video,
+        tracks_to_dicts,
+        walks_from_tracks,
+    )
+
     try:
         if args.format:
             tracks = load_tracks(args.input, args.format, fps=args.fps)

@@ -1030,3 +1030,32 @@ def pose_scores(walks, x, y, h, yaw, pitch, aim_h, subj_h, tan_h, tan_v, body):
         ratio = min(1.0, d0 / d)
         q[j] = ratio * ratio * cos_theta * cos_phi
     return q
+
+
+@nb.njit(cache=True)
+def push_out_of_circles(points, centres, radii):
+    """Each point moved radially onto the circle it is deepest inside; two passes for overlaps."""
+    out = points.copy()
+    for _ in range(2):
+        moved = False
+        for r in range(out.shape[0]):
+            deepest = 0.0
+            best = -1
+            for j in range(centres.shape[0]):
+                dx = out[r, 0] - centres[j, 0]
+                dy = out[r, 1] - centres[j, 1]
+                depth = radii[j] - math.sqrt(dx * dx + dy * dy)
+                if depth > deepest:
+                    deepest = depth
+                    best = j
+            if best >= 0:
+                dx = out[r, 0] - centres[best, 0]
+                dy = out[r, 1] - centres[best, 1]
+                d = math.sqrt(dx * dx + dy * dy)
+                ux, uy = (dx / d, dy / d) if d > 0.0 else (1.0, 0.0)
+                out[r, 0] = centres[best, 0] + ux * radii[best]
+                out[r, 1] = centres[best, 1] + uy * radii[best]
+                moved = True
+        if not moved:
+            break
+    return out

@@ -37,7 +37,7 @@ SURFACE_RESOLUTION = 64
 PEAKS_TO_REFINE = 4
 FINE_REFINES = 2  # coarse-refined peaks that are then refined to POSITION_TOLERANCE_M
 RESTARTS = 3
-REPLACE_ROUNDS = 2  # rounds of global re-placement of each camera (see _replace_globally)
+REPLACE_ROUNDS = 1  # rounds of global re-placement of each camera (see _replace_globally)
 MAX_ROUNDS = 6
 # Probe directions of the compass search: the axes and the diagonals.
 _DIRECTIONS = np.array(
@@ -132,21 +132,11 @@ def _seen_walks(scene, problem, xy, yaw, pitch, weight) -> np.ndarray:
 
 def _push_out(points: np.ndarray, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
     """Move each point radially out of every circle it is inside (two passes for overlaps)."""
-    out = points.copy()
-    for _ in range(2):
-        v = out[:, None, :] - centres[None, :, :]
-        dist = np.linalg.norm(v, axis=2)
-        depth = np.where(dist < radii[None, :], radii[None, :] - dist, 0.0)
-        if not depth.any():
-            break
-        j = np.argmax(depth, axis=1)
-        rows = np.nonzero(depth[np.arange(len(out)), j] > 0)[0]
-        for r in rows:
-            c = centres[j[r]]
-            d = dist[r, j[r]]
-            direction = v[r, j[r]] / d if d > 0 else np.array([1.0, 0.0])
-            out[r] = c + direction * radii[j[r]]
-    return out
+    return kernels.push_out_of_circles(
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(centres, dtype=np.float64),
+        np.ascontiguousarray(radii, dtype=np.float64),
+    )
 
 
 def surface_peaks(surface: Surface, count: int) -> list[tuple[float, float]]:

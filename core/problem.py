@@ -17,6 +17,7 @@ from vantage.core.scene import Scene
 
 PITCH_LIMIT_RAD = math.radians(89.0)
 ASCENT_ROUNDS = 3
+PROBE_ROUNDS = 1  # a local probe next to a solved pose: one yaw-pitch-yaw round
 SURFACE_PITCH_STEP_DEG = 2.0
 SURFACE_EXPLORE = 1  # strongest walks each surface cell also looks straight at
 EXPLORE_STRONGEST = 2  # a final pose also looks straight at its strongest walks
@@ -89,7 +90,7 @@ class Problem:
             self.tan_v,
             self.body,
             self.fit_pitch,
-            ASCENT_ROUNDS,
+            ASCENT_ROUNDS if polish else PROBE_ROUNDS,
             PITCH_LIMIT_RAD,
             EXPLORE_STRONGEST if polish else 0,
         )

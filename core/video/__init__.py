@@ -12,44 +12,45 @@ The public face; modules behind it are one concept each (`calibration`, `detecti
 
 from __future__ import annotations
 
-from .calibration import (
-    Calibration,
-    PinholeCamera,
-    calibrate_from_aruco,
-    calibrate_from_chessboard,
-    calibration_from_dict,
-    camera_from_homography,
-    check_homography,
-    homography_from_correspondences,
-    load_calibration,
-    save_calibration,
-)
-from .detection import Detection, PersonDetector
-from .errors import (
-    AnalysisCancelled,
-    CalibrationError,
-    TrackFileError,
-    VideoError,
-    VideoTooLargeError,
-)
-from .pipeline import (
-    MAX_VIDEO_BYTES,
-    VideoAnalysis,
-    analyze_frames,
-    analyze_video,
-    check_video_size,
-    probe_video,
-)
-from .tracking import FloorTracker, TrackerSettings
-from .tracks import TRACK_FORMATS, Track, load_tracks, tracks_to_dicts
-from .walks import (
-    Piece,
-    merge_pieces,
-    pieces_from_tracks,
-    segment_track,
-    split_points,
-    walks_from_tracks,
-)
+# Names resolve on first use (PEP 562): `vantage --help` and `vantage optimize` must not pay
+# for OpenCV and filterpy, which the video modules import.
+_EXPORTS = {
+    "AnalysisCancelled": "errors",
+    "Calibration": "calibration",
+    "CalibrationError": "errors",
+    "Detection": "detection",
+    "FloorTracker": "tracking",
+    "MAX_VIDEO_BYTES": "errors",
+    "PersonDetector": "detection",
+    "Piece": "walks",
+    "PinholeCamera": "calibration",
+    "TRACK_FORMATS": "tracks",
+    "Track": "tracks",
+    "TrackFileError": "errors",
+    "TrackerSettings": "tracking",
+    "VideoAnalysis": "pipeline",
+    "VideoError": "errors",
+    "VideoTooLargeError": "errors",
+    "analyze_frames": "pipeline",
+    "analyze_video": "pipeline",
+    "calibrate_from_aruco": "calibration",
+    "calibrate_from_chessboard": "calibration",
+    "calibration_from_dict": "calibration",
+    "camera_from_homography": "calibration",
+    "check_homography": "calibration",
+    "check_video_size": "pipeline",
+    "homography_from_correspondences": "calibration",
+    "load_calibration": "calibration",
+    "load_tracks": "tracks",
+    "merge_pieces": "walks",
+    "pieces_from_tracks": "walks",
+    "probe_video": "pipeline",
+    "save_calibration": "calibration",
+    "segment_track": "walks",
+    "split_points": "walks",
+    "tracks_to_dicts": "tracks",
+    "walks_from_tracks": "walks",
+}
 
 __all__ = [
     "MAX_VIDEO_BYTES",
@@ -88,3 +89,18 @@ __all__ = [
     "tracks_to_dicts",
     "walks_from_tracks",
 ]
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

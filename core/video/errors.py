@@ -54,3 +54,6 @@ class VideoTooLargeError(VideoError):
 
 class AnalysisCancelled(Exception):  # noqa: N818 - a signal, not an error
     """`should_cancel()` returned True; raised so that no half result is mistaken for a full one."""
+
+
+MAX_VIDEO_BYTES = 500 * 1024 * 1024  # the app's upload limit (viser uploads arrive whole in memory)

@@ -21,7 +21,13 @@ import numpy as np
 from ..scene import Walk
 from .calibration import Calibration, check_homography
 from .detection import DEFAULT_WORKING_WIDTH, Detection, PersonDetector
-from .errors import AnalysisCancelled, CalibrationError, VideoError, VideoTooLargeError
+from .errors import (
+    MAX_VIDEO_BYTES,
+    AnalysisCancelled,
+    CalibrationError,
+    VideoError,
+    VideoTooLargeError,
+)
 from .tracking import FloorTracker, TrackerSettings
 from .tracks import Track
 from .walks import (
@@ -42,7 +48,6 @@ __all__ = [
     "probe_video",
 ]
 
-MAX_VIDEO_BYTES = 500 * 1024 * 1024  # the app's upload limit (viser uploads arrive whole in memory)
 
 Progress = Callable[[int, int], None]
 CancelCheck = Callable[[], bool]
