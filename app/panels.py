@@ -509,6 +509,16 @@ PANELS: list[Callable[[AppContext], None]] = [
 """Built in this order; add a panel by appending its builder."""
 
 
+def video_panel(ctx: AppContext) -> None:
+    """Video (or trajectory file) -> walks: upload, calibrate, analyse (vantage.app.video_panel)."""
+    from vantage.app.video_panel import build_video_panel
+
+    build_video_panel(ctx)
+
+
+PANELS.append(video_panel)
+
+
 # --- result text -------------------------------------------------------------------------------
 
 

@@ -38,6 +38,7 @@ CAMERA_COLORS: tuple[tuple[int, int, int], ...] = (
 USER_WALK_LOW, USER_WALK_HIGH = np.array([253, 190, 60]), np.array([200, 20, 30])  # weight 0 -> max
 VIDEO_WALK_LOW, VIDEO_WALK_HIGH = np.array([150, 210, 250]), np.array([20, 60, 170])
 SELECTED_COLOR = (30, 200, 60)
+TRACK_COLOR = (150, 60, 170)  # raw video tracks: thin purple lines, apart from both walk ramps
 SURFACE_ALPHA = 150  # of 255: the floor plan stays readable under the heatmap
 
 # A perceptually ordered map (viridis, 9 stops); enough for a legend-backed heatmap.
@@ -100,6 +101,30 @@ def walk_color(weight: float, max_weight: float, source: str) -> tuple[int, int,
 
 def camera_color(index: int) -> tuple[int, int, int]:
     return CAMERA_COLORS[index % len(CAMERA_COLORS)]
+
+
+def draw_tracks(
+    server: viser.ViserServer,
+    tracks_xy: list[np.ndarray],
+    *,
+    visible: bool = True,
+    name: str = "/video/tracks",
+) -> None:
+    """Floor tracks (each (N, 2) metres) as thin polylines just above the floor."""
+    segments = [np.stack([xy[:-1], xy[1:]], axis=1) for xy in tracks_xy if len(xy) >= 2]
+    if not segments:
+        server.scene.remove_by_name(name)
+        return
+    seg = np.concatenate(segments)
+    seg = np.concatenate([seg, np.full((*seg.shape[:2], 1), 0.03)], axis=2)
+    server.scene.add_line_segments(
+        name,
+        seg.astype(np.float64),
+        colors=TRACK_COLOR,
+        thickness=1.5,
+        thickness_units="screen",
+        visible=visible,
+    )
 
 
 CameraDragHandler = Callable[[str, viser.TransformControlsEvent], Awaitable[None]]

@@ -1,0 +1,1231 @@
+"""The Video panel: a video of people walking (or a trajectory file) -> walks in the design.
+
+`VideoSession` holds the panel's state and does its work without viser, so tests drive it
+directly: the uploaded video (kept in a temporary file for OpenCV) and its first frame, the floor
+calibration (a file, points clicked on the frame, a chessboard or ArUco markers), and one analysis
+at a time on its own thread (`vantage.core.video.analyze_video`, with progress and cancel). The
+result's walks (source "video") go into the design through `DesignState.edit`, which re-runs the
+optimizer when Live is on; its raw tracks are drawn on the floor.
+
+Why a thread of its own and not the design's latest-wins worker: an analysis takes seconds to
+minutes and must not be cancelled by the next slider move, while the optimizer runs that follow
+its result must stay cancellable by one.
+
+`build_video_panel(ctx)` adds the controls (one shared set for every browser) and the first
+frame as an image lying on the floor beside the floor plan: a click on it is a pick ray that
+meets the image's plane at a known place, so it gives the pixel without any browser-side code.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import re
+import shutil
+import tempfile
+import threading
+import time
+import weakref
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from vantage.app.state import DesignState
+from vantage.core.scene import Scene, Walk
+from vantage.core.video import (
+    MAX_VIDEO_BYTES,
+    TRACK_FORMATS,
+    AnalysisCancelled,
+    Calibration,
+    CalibrationError,
+    Track,
+    TrackFileError,
+    VideoError,
+    calibrate_from_aruco,
+    calibrate_from_chessboard,
+    calibration_from_dict,
+    check_video_size,
+    homography_from_correspondences,
+    load_tracks,
+    probe_video,
+    walks_from_tracks,
+)
+
+log = logging.getLogger(__name__)
+
+MAX_VIDEO_MB_ENV = "VANTAGE_MAX_VIDEO_MB"  # overrides the upload limit of `vantage serve` (MiB)
+MAX_TRACK_FILE_BYTES = 50 * 1024 * 1024
+MAX_CALIBRATION_BYTES = 1024 * 1024
+FRAME_DISPLAY_WIDTH = 1280  # the first frame is sent to browsers at most this wide
+PROGRESS_INTERVAL_S = 0.25  # GUI updates while analysing (the browser shows ~4 a second)
+
+
+class VideoPanelError(ValueError):
+    """Something the user asked for cannot be done yet (no video, no calibration, busy)."""
+
+
+@dataclass(frozen=True)
+class VideoInfo:
+    """The uploaded video: its name, size and first frame (BGR)."""
+
+    name: str
+    path: Path
+    width: int
+    height: int
+    fps: float
+    frame_count: int
+    first_frame: np.ndarray
+
+    def describe(self) -> str:
+        frames = f"{self.frame_count} frames" if self.frame_count else "frame count unknown"
+        rate = f" at {self.fps:g} fps" if self.fps > 0 else ""
+        return f"{self.name}: {self.width}×{self.height}, {frames}{rate}"
+
+
+@dataclass(frozen=True)
+class Correspondence:
+    """A point clicked on the first frame and where it lies on the floor."""
+
+    image: tuple[float, float]  # pixels, u right, v down
+    floor: tuple[float, float]  # metres, design frame
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How an analysis (or an import) ended, as shown to the user."""
+
+    kind: Literal["done", "cancelled", "failed"]
+    message: str
+    walks: int = 0
+
+
+@dataclass(frozen=True)
+class Progress:
+    """An analysis under way: frames done of total (0 = unknown) after `elapsed_s` seconds."""
+
+    frames_done: int
+    frames_total: int
+    elapsed_s: float
+
+    @property
+    def fraction(self) -> float:
+        if self.frames_total <= 0:
+            return 0.0
+        return min(1.0, self.frames_done / self.frames_total)
+
+    @property
+    def seconds_left(self) -> float | None:
+        if self.frames_done <= 0 or self.frames_total <= 0:
+            return None
+        rate = self.frames_done / max(self.elapsed_s, 1e-6)
+        return max(0.0, (self.frames_total - self.frames_done) / rate)
+
+    def describe(self) -> str:
+        if self.frames_done == 0:
+            return "Preparing (reading the background)…"
+        total = f" / {self.frames_total}" if self.frames_total else ""
+        left = self.seconds_left
+        eta = f" · {_duration(left)} left" if left is not None else ""
+        return f"{self.frames_done}{total} frames{eta}"
+
+
+@dataclass(frozen=True)
+class FramePlane:
+    """Where the first frame lies in the 3D scene: flat on the floor, pixel u along +x.
+
+    The image is drawn with its top row at +y so it reads upright from the default view; pixel
+    (u, v) (centre of the top-left pixel at 0, 0) lies at centre + ((u + 0.5 - W/2) s,
+    (H/2 - v - 0.5) s) with s metres per pixel.
+    """
+
+    centre: tuple[float, float, float]
+    metres_per_px: float
+    image_size: tuple[int, int]
+
+    @classmethod
+    def beside(cls, scene: Scene, image_size: tuple[int, int]) -> FramePlane:
+        """To the right (+x) of the floor plan, as tall as the plan (at least 6 m)."""
+        outline = np.asarray(scene.outline(), dtype=np.float64)
+        x0, y0 = outline.min(axis=0)
+        x1, y1 = outline.max(axis=0)
+        w, h = image_size
+        s = max(float(y1 - y0), 6.0) / h
+        return cls(
+            centre=(float(x1) + 2.0 + s * w / 2.0, float(y0 + y1) / 2.0, 0.003),
+            metres_per_px=s,
+            image_size=(int(w), int(h)),
+        )
+
+    def camera_view(
+        self, fov_rad: float, aspect: float, *, left: float = 0.03, right: float = 0.45
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """(position, look_at) of a view from above in which the frame fills the page's left.
+
+        The frame spans the fractions `left`..`right` of the canvas width (the control panel
+        covers the right of the page) and fits its height.
+
+        Args:
+            fov_rad: the browser camera's vertical field of view; aspect: its width / height.
+        """
+        w_m, h_m = self.size_m
+        tan_v = math.tan(max(fov_rad, 0.1) / 2.0)
+        tan_h = tan_v * max(aspect, 0.2)
+        height = max(w_m / ((right - left) * 2.0 * tan_h), h_m / (1.8 * tan_v))
+        cx, cy, _ = self.centre
+        # Screen fraction f lies at x = aim + (2 f - 1) * height * tan_h on the floor.
+        aim = cx + w_m / 2.0 - (2.0 * right - 1.0) * height * tan_h
+        return (aim, cy - 0.05 * height, height), (aim, cy, 0.0)
+
+    @property
+    def size_m(self) -> tuple[float, float]:
+        return self.image_size[0] * self.metres_per_px, self.image_size[1] * self.metres_per_px
+
+    def pixel(self, x: float, y: float) -> tuple[float, float] | None:
+        """The pixel under floor point (x, y), or None if the point is off the image."""
+        w, h = self.image_size
+        s = self.metres_per_px
+        u = (x - self.centre[0]) / s + w / 2.0 - 0.5
+        v = h / 2.0 - (y - self.centre[1]) / s - 0.5
+        if not (-0.5 <= u <= w - 0.5 and -0.5 <= v <= h - 0.5):
+            return None
+        return float(u), float(v)
+
+    def point(self, u: float, v: float, *, lift: float = 0.0) -> tuple[float, float, float]:
+        """The scene point over pixel (u, v)."""
+        w, h = self.image_size
+        s = self.metres_per_px
+        return (
+            self.centre[0] + (u + 0.5 - w / 2.0) * s,
+            self.centre[1] + (h / 2.0 - v - 0.5) * s,
+            self.centre[2] + lift,
+        )
+
+
+class VideoSession:
+    """The Video panel's state, shared by every browser on the server.
+
+    Args:
+        state: the design the resulting walks go into.
+        max_bytes: larger videos are refused (viser holds an upload whole in memory).
+        analyze: the analysis function (default `vantage.core.video.analyze_video`; tests may
+            substitute a slower or failing one).
+    """
+
+    def __init__(
+        self,
+        state: DesignState,
+        *,
+        max_bytes: int = MAX_VIDEO_BYTES,
+        analyze: Callable[..., Any] | None = None,
+    ):
+        self.state = state
+        self.max_bytes = int(max_bytes)
+        self.replace_video_walks = True  # results replace earlier video walks (else add to them)
+        self.fps: float | None = None  # override the file's frame rate
+        self._analyze = analyze
+        self._lock = threading.RLock()
+        self._dir = Path(tempfile.mkdtemp(prefix="vantage-video-"))
+        self._cleanup = weakref.finalize(self, shutil.rmtree, self._dir, ignore_errors=True)
+        self._video: VideoInfo | None = None
+        self._calibration: Calibration | None = None
+        self._calibration_source = ""
+        self._points: list[Correspondence] = []
+        self._points_error: str | None = None
+        self._tracks: list[Track] = []
+        self._progress: Progress | None = None
+        self._started = 0.0
+        self._cancel = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._last: Outcome | None = None
+        self._listeners: list[Callable[[], None]] = []
+
+    # --- reading -------------------------------------------------------------------------------
+
+    @property
+    def video(self) -> VideoInfo | None:
+        with self._lock:
+            return self._video
+
+    @property
+    def calibration(self) -> Calibration | None:
+        with self._lock:
+            return self._calibration
+
+    @property
+    def points(self) -> tuple[Correspondence, ...]:
+        with self._lock:
+            return tuple(self._points)
+
+    @property
+    def tracks(self) -> list[Track]:
+        """The tracks of the last analysis or import (drawn on the floor)."""
+        with self._lock:
+            return list(self._tracks)
+
+    @property
+    def progress(self) -> Progress | None:
+        """The analysis under way, or None."""
+        with self._lock:
+            return self._progress
+
+    @property
+    def running(self) -> bool:
+        with self._lock:
+            return self._thread is not None
+
+    @property
+    def last_outcome(self) -> Outcome | None:
+        with self._lock:
+            return self._last
+
+    def calibration_text(self) -> str:
+        with self._lock:
+            cal = self._calibration
+            if cal is None:
+                if self._points_error and self._points:
+                    return f"Not calibrated: {self._points_error}"
+                return "Not calibrated"
+            rms = (
+                f", RMS {cal.reprojection_error_m * 100:.1f} cm"
+                if cal.reprojection_error_m is not None
+                else ""
+            )
+            points = f", {cal.points} points" if cal.points else ""
+            return f"Calibrated from {self._calibration_source}{points}{rms}"
+
+    def on_change(self, listener: Callable[[], None]) -> None:
+        """Call `listener()` (on any thread) when anything the panel shows has changed."""
+        self._listeners.append(listener)
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Block until no analysis is running; False on timeout."""
+        with self._lock:
+            thread = self._thread
+        if thread is not None:
+            thread.join(timeout)
+            return not thread.is_alive()
+        return True
+
+    def close(self) -> None:
+        self.cancel()
+        self.wait(10.0)
+        self._cleanup()
+
+    # --- the video -----------------------------------------------------------------------------
+
+    def check_size(self, name: str, size: int) -> None:
+        """Raise `VideoTooLargeError` for an upload over the limit (before it is kept)."""
+        check_video_size(int(size), limit=self.max_bytes, name=name)
+
+    def load_video(self, name: str, content: bytes) -> VideoInfo:
+        """Keep an uploaded video (in a temporary file) and read its first frame.
+
+        Raises:
+            VideoTooLargeError: over `max_bytes`; VideoError: OpenCV cannot decode it.
+        """
+        name = _display_name(name, "video")
+        self.check_size(name, len(content))
+        if self.running:
+            raise VideoPanelError("an analysis is running: cancel it before loading a video")
+        folder = Path(tempfile.mkdtemp(dir=self._dir))
+        path = folder / _safe_filename(name, "video")
+        try:
+            path.write_bytes(content)
+            width, height, fps, count = _located(probe_video, path, name)
+            frame = _first_frame(path, name)
+        except Exception:
+            shutil.rmtree(folder, ignore_errors=True)
+            raise
+        info = VideoInfo(name, path, width, height, fps, count, frame)
+        with self._lock:
+            old = self._video
+            self._video = info
+        if old is not None:
+            shutil.rmtree(old.path.parent, ignore_errors=True)
+        self._changed()
+        return info
+
+    # --- calibration ---------------------------------------------------------------------------
+
+    def load_calibration(self, name: str, content: bytes) -> Calibration:
+        """A `vantage-calibration` file (homography or correspondences).
+
+        Raises:
+            CalibrationError: unreadable, malformed or implausible (message names file and field).
+        """
+        name = _display_name(name, "calibration.json")
+        if len(content) > MAX_CALIBRATION_BYTES:
+            raise CalibrationError("is too large for a calibration file", file=name, field="(file)")
+        try:
+            data = json.loads(content.decode("utf-8"))
+        except UnicodeDecodeError:
+            raise CalibrationError("is not UTF-8 text", file=name, field="(file)") from None
+        except json.JSONDecodeError as e:
+            raise CalibrationError(
+                f"not JSON (line {e.lineno} column {e.colno})", file=name, field="(file)"
+            ) from None
+        video = self.video
+        size = (video.width, video.height) if video else None
+        cal = calibration_from_dict(data, file=name, image_size=size)
+        self._set_calibration(cal, f"file {name}")
+        return cal
+
+    def add_point(self, image: Sequence[float], floor: Sequence[float]) -> int:
+        """Add a correspondence; returns how many there are. Four or more are fitted at once."""
+        u, v, x, y = (float(image[0]), float(image[1]), float(floor[0]), float(floor[1]))
+        if not all(math.isfinite(c) for c in (u, v, x, y)):
+            raise VideoPanelError("image and floor coordinates must be finite numbers")
+        video = self.video
+        if video is not None and not (
+            -0.5 <= u <= video.width - 0.5 and -0.5 <= v <= video.height - 0.5
+        ):
+            raise VideoPanelError(
+                f"pixel ({u:.0f}, {v:.0f}) is outside the {video.width}×{video.height} frame"
+            )
+        with self._lock:
+            self._points.append(Correspondence((u, v), (x, y)))
+            n = len(self._points)
+        self._fit_points()
+        return n
+
+    def remove_point(self, index: int) -> None:
+        with self._lock:
+            if not 0 <= index < len(self._points):
+                raise VideoPanelError(f"there is no point {index + 1}")
+            del self._points[index]
+        self._fit_points()
+
+    def clear_points(self) -> None:
+        with self._lock:
+            self._points.clear()
+        self._fit_points()
+
+    def calibrate_chessboard(
+        self,
+        inner_corners: tuple[int, int],
+        square_m: float,
+        *,
+        origin_m: Sequence[float] = (0.0, 0.0),
+        yaw_deg: float = 0.0,
+    ) -> Calibration:
+        """Find a chessboard lying on the floor in the first frame (`calibrate_from_chessboard`)."""
+        frame = self._frame_for("a chessboard")
+        cal = calibrate_from_chessboard(
+            frame,
+            inner_corners=(int(inner_corners[0]), int(inner_corners[1])),
+            square_m=float(square_m),
+            origin_m=(float(origin_m[0]), float(origin_m[1])),
+            yaw_deg=float(yaw_deg),
+        )
+        self._set_calibration(cal, f"a {inner_corners[0]}×{inner_corners[1]} chessboard")
+        return cal
+
+    def calibrate_aruco(self, markers_text: str, marker_size_m: float) -> Calibration:
+        """ArUco markers (4×4_50) at known places: `markers_text` is "id: x, y[, yaw]; ..."."""
+        frame = self._frame_for("ArUco markers")
+        markers = parse_markers(markers_text)
+        cal = calibrate_from_aruco(frame, markers, marker_size_m=float(marker_size_m))
+        self._set_calibration(cal, f"{len(markers)} ArUco markers")
+        return cal
+
+    def calibration_bytes(self) -> bytes:
+        """The current calibration as a `vantage-calibration` file (for `vantage paths`)."""
+        cal = self.calibration
+        if cal is None:
+            raise VideoPanelError("there is no calibration yet")
+        return (json.dumps(cal.to_dict(), indent=2) + "\n").encode("utf-8")
+
+    def _frame_for(self, what: str) -> np.ndarray:
+        video = self.video
+        if video is None:
+            raise VideoPanelError(f"upload a video first: {what} is found in its first frame")
+        return video.first_frame
+
+    def _set_calibration(self, cal: Calibration, source: str) -> None:
+        with self._lock:
+            self._calibration = cal
+            self._calibration_source = source
+            self._points_error = None
+        self._changed()
+
+    def _fit_points(self) -> None:
+        with self._lock:
+            points = list(self._points)
+            video = self._video
+        cal, error = None, None
+        if len(points) >= 4:
+            try:
+                cal = homography_from_correspondences(
+                    np.array([p.image for p in points]),
+                    np.array([p.floor for p in points]),
+                    image_size=(video.width, video.height) if video else None,
+                )
+            except CalibrationError as e:
+                error = e.reason
+        elif points:
+            error = f"{len(points)} of at least 4 points"
+        with self._lock:
+            if cal is not None:
+                self._calibration = cal
+                self._calibration_source = "points on the frame"
+            elif self._calibration_source == "points on the frame":
+                self._calibration = None  # the points no longer support it
+            self._points_error = error
+        self._changed()
+
+    # --- analysis ------------------------------------------------------------------------------
+
+    def start_analysis(self, *, on_finished: Callable[[Outcome], None] | None = None) -> None:
+        """Analyse the video on a thread of its own; `on_finished(outcome)` is called there.
+
+        Raises:
+            VideoPanelError: no video, no calibration, or an analysis already running.
+        """
+        with self._lock:
+            if self._thread is not None:
+                raise VideoPanelError("an analysis is already running")
+            video, cal = self._video, self._calibration
+            if video is None:
+                raise VideoPanelError("upload a video first")
+            if cal is None:
+                raise VideoPanelError(
+                    "calibrate first: open a calibration file, click ≥ 4 points on the frame, "
+                    "or find a chessboard"
+                )
+            self._cancel = threading.Event()
+            self._started = time.perf_counter()
+            self._progress = Progress(0, video.frame_count, 0.0)
+            self._thread = threading.Thread(
+                target=self._run,
+                args=(video, cal, self._cancel, on_finished),
+                name="vantage-video",
+                daemon=True,
+            )
+            self._thread.start()
+        self._changed()
+
+    def cancel(self) -> bool:
+        """Stop the running analysis (it ends within a frame); False if none was running."""
+        with self._lock:
+            if self._thread is None:
+                return False
+            self._cancel.set()
+            return True
+
+    def _run(
+        self,
+        video: VideoInfo,
+        cal: Calibration,
+        cancel: threading.Event,
+        on_finished: Callable[[Outcome], None] | None,
+    ) -> None:
+        last_push = [0.0]
+
+        def progress(done: int, total: int) -> None:
+            now = time.perf_counter()
+            with self._lock:
+                self._progress = Progress(done, total, now - self._started)
+            if now - last_push[0] >= PROGRESS_INTERVAL_S:
+                last_push[0] = now
+                self._changed()
+
+        try:
+            analyze = self._analyze
+            if analyze is None:
+                from vantage.core.video import analyze_video as analyze
+            result = analyze(
+                video.path,
+                cal,
+                fps=self.fps,
+                max_bytes=self.max_bytes,
+                progress=progress,
+                should_cancel=cancel.is_set,
+            )
+            outcome = self._accept(result.walks, result.tracks, f"{video.name}")
+        except AnalysisCancelled:
+            outcome = Outcome("cancelled", "Analysis cancelled; the design is unchanged.")
+        except ValueError as e:  # VideoError, CalibrationError: the user's file, say what is wrong
+            outcome = Outcome("failed", str(e).replace(str(video.path), video.name))
+        except Exception as e:  # a bug must not take the server down; the design is untouched
+            log.exception("video analysis failed")
+            outcome = Outcome("failed", f"Video analysis failed: {e}")
+        with self._lock:
+            self._thread = None
+            self._progress = None
+            self._last = outcome
+        self._changed()
+        if on_finished is not None:
+            try:
+                on_finished(outcome)
+            except Exception:
+                log.exception("video outcome report failed")
+
+    # --- trajectory files ----------------------------------------------------------------------
+
+    def import_tracks(
+        self, name: str, content: bytes, format: str, *, fps: float | None = None
+    ) -> Outcome:
+        """A trajectory file (ETH obsmat, UCY, MOT gt) -> walks in the design.
+
+        Raises:
+            TrackFileError: unreadable file or unknown format (message names file and field).
+        """
+        name = _display_name(name, "tracks.txt")
+        if len(content) > MAX_TRACK_FILE_BYTES:
+            raise TrackFileError(
+                f"{len(content) / 1e6:.0f} MB is over the {MAX_TRACK_FILE_BYTES / 1e6:.0f} MB "
+                "limit for trajectory files",
+                file=name,
+                field="(file)",
+            )
+        if format not in TRACK_FORMATS:
+            raise TrackFileError(f"unknown format {format!r}", file=name, field="format")
+        folder = Path(tempfile.mkdtemp(dir=self._dir))
+        path = folder / _safe_filename(name, "tracks.txt")
+        try:
+            path.write_bytes(content)
+            tracks = _located(load_tracks, path, name, format, fps=fps)  # type: ignore[arg-type]
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+        return self._accept(walks_from_tracks(tracks), tracks, name)
+
+    # --- into the design -----------------------------------------------------------------------
+
+    def _accept(self, walks: Sequence[Walk], tracks: Sequence[Track], origin: str) -> Outcome:
+        with self._lock:
+            self._tracks = list(tracks)
+        if not walks:
+            self._changed()
+            return Outcome(
+                "done",
+                f"{origin}: {len(tracks)} tracks but no straight walks of 2 m or more; "
+                "the design is unchanged.",
+            )
+        replace_old = self.replace_video_walks
+        self.state.edit(lambda scene: with_video_walks(scene, walks, replace_earlier=replace_old))
+        self._changed()
+        return Outcome(
+            "done",
+            f"{origin}: {len(walks)} walks from {len(tracks)} tracks added to the design.",
+            walks=len(walks),
+        )
+
+    def _changed(self) -> None:
+        for listener in list(self._listeners):
+            try:
+                listener()
+            except Exception:
+                log.exception("video panel update failed")
+
+
+def with_video_walks(scene: Scene, walks: Sequence[Walk], *, replace_earlier: bool = True) -> Scene:
+    """`scene` with `walks` added (as source "video"), ids renamed where they collide.
+
+    Args:
+        replace_earlier: drop the scene's earlier video walks first (a re-analysis replaces
+            them rather than doubling them).
+    """
+    kept = [w for w in scene.walks if not (replace_earlier and w.source == "video")]
+    taken = {w.id for w in kept}
+    added = []
+    n = 1
+    for w in walks:
+        ident = w.id
+        if not ident or ident in taken:
+            while f"v{n}" in taken:
+                n += 1
+            ident = f"v{n}"
+        taken.add(ident)
+        added.append(replace(w, id=ident, source="video"))
+    return replace(scene, walks=(*kept, *added))
+
+
+def parse_markers(text: str) -> dict[int, tuple[float, ...]]:
+    """ "0: 1, 2; 3: 4.5, 2, 90" -> {0: (1, 2), 3: (4.5, 2, 90)} (marker id -> x, y[, yaw])."""
+    markers: dict[int, tuple[float, ...]] = {}
+    for part in filter(None, (p.strip() for p in re.split(r"[;\n]", text))):
+        ident, sep, rest = part.partition(":")
+        try:
+            values = tuple(float(v) for v in rest.split(","))
+            key = int(ident)
+        except ValueError:
+            values, key = (), -1
+        if not sep or key < 0 or len(values) not in (2, 3):
+            raise CalibrationError(
+                f"{part!r}: write each marker as 'id: x, y' or 'id: x, y, yaw'", field="aruco"
+            )
+        markers[key] = values
+    if not markers:
+        raise CalibrationError("list the markers as 'id: x, y; id: x, y; ...'", field="aruco")
+    return markers
+
+
+def _located(func: Callable[..., Any], path: Path, name: str, *args: Any, **kwargs: Any) -> Any:
+    """Call a core reader on the temporary file; its errors name the upload, not the temp path."""
+    try:
+        return func(path, *args, **kwargs)
+    except (VideoError, TrackFileError, CalibrationError) as e:
+        field = e.field
+        raise type(e)(e.reason.replace(str(path), name), file=name, field=field) from None
+
+
+def _first_frame(path: Path, name: str) -> np.ndarray:
+    import cv2
+
+    cap = cv2.VideoCapture(os.fspath(path))
+    try:
+        ok, frame = cap.read()
+    finally:
+        cap.release()
+    if not ok or frame is None:
+        raise VideoError("has no decodable frames", file=name, field="(file)")
+    if frame.ndim == 2:
+        frame = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
+    return frame
+
+
+def _display_name(name: str, default: str) -> str:
+    base = Path(str(name or "")).name.strip()
+    return base or default
+
+
+def _safe_filename(name: str, default: str) -> str:
+    """A plain file name keeping the extension (some OpenCV back ends pick the demuxer by it)."""
+    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", Path(name).stem)[:60] or Path(default).stem
+    suffix = Path(name).suffix
+    if not re.fullmatch(r"\.[A-Za-z0-9]{1,8}", suffix):
+        suffix = Path(default).suffix
+    return stem + suffix
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 60:
+        return f"{seconds:.0f} s"
+    return f"{seconds // 60:.0f} min {seconds % 60:02.0f} s"
+
+
+def max_video_bytes_from_env(default: int = MAX_VIDEO_BYTES) -> int:
+    """The upload limit: `VANTAGE_MAX_VIDEO_MB` (MiB, like the 500 MB default) if set."""
+    raw = os.environ.get(MAX_VIDEO_MB_ENV, "").strip()
+    if not raw:
+        return default
+    try:
+        mb = float(raw)
+    except ValueError:
+        log.warning("%s=%r is not a number; using the default", MAX_VIDEO_MB_ENV, raw)
+        return default
+    return max(1, int(mb * 1024 * 1024))
+
+
+# --- the panel (viser) -------------------------------------------------------------------------
+
+FRAME_POINT_COLOR = (255, 40, 160)
+PENDING_POINT_COLOR = (255, 220, 0)
+
+
+def build_video_panel(ctx: Any, *, max_bytes: int | None = None) -> VideoSession:
+    """Add the "Video" folder and the first-frame image; returns the panel's `VideoSession`.
+
+    Args:
+        ctx: the app's `AppContext`.
+        max_bytes: the upload limit (default: `VANTAGE_MAX_VIDEO_MB` or 500 MB); the session's
+            `max_bytes` may be changed later (tests do).
+    """
+    import viser
+
+    from vantage.app.panels import user_event
+    from vantage.app.render import draw_tracks
+    from vantage.core.footprint import floor_point
+
+    server, state = ctx.server, ctx.state
+    gui = server.gui
+    limit = max_video_bytes_from_env() if max_bytes is None else max_bytes
+    session = VideoSession(state, max_bytes=limit)
+    # What the scene shows now (drawn again only when it changes), and the pixel last clicked.
+    shown: dict[str, Any] = {"video": None, "plane": None, "pending": None}
+    draw_lock = threading.RLock()
+
+    with gui.add_folder("Video", expand_by_default=False):
+        video_status = gui.add_markdown("")
+        upload = gui.add_upload_button("Upload video", icon=viser.Icon.UPLOAD, mime_type="video/*")
+        fps = gui.add_number("Frame rate (fps, 0 = file's)", 0.0, min=0.0, max=240.0, step=0.1)
+        with gui.add_folder("Calibration"):
+            cal_status = gui.add_markdown("Not calibrated")
+            cal_upload = gui.add_upload_button(
+                "Open calibration", icon=viser.Icon.UPLOAD, mime_type="application/json"
+            )
+            with gui.add_folder("Points on the frame", expand_by_default=False):
+                gui.add_markdown(
+                    "Click a point on the first frame (beside the floor plan), enter where it "
+                    "lies on the floor, then *Add point*. Four or more spread-out points."
+                )
+                view_frame = gui.add_button("View frame", icon=viser.Icon.PHOTO)
+                image_pt = gui.add_vector2("Image point (px)", (0.0, 0.0), step=0.1)
+                floor_pt = gui.add_vector2("Floor point (m)", (0.0, 0.0), step=0.01)
+                add_point = gui.add_button("Add point", icon=viser.Icon.PLUS)
+                points_table = gui.add_markdown("")
+                chosen_point = gui.add_dropdown("Point", ["(none)"], initial_value="(none)")
+                remove_point = gui.add_button("Remove point", icon=viser.Icon.TRASH)
+                clear_points = gui.add_button("Clear points")
+            with gui.add_folder("Chessboard", expand_by_default=False):
+                board_cols = gui.add_number("Inner corners across", 9, min=3, max=40, step=1)
+                board_rows = gui.add_number("Inner corners down", 6, min=3, max=40, step=1)
+                board_square = gui.add_number("Square (m)", 0.3, min=0.005, max=5.0, step=0.005)
+                board_origin = gui.add_vector2("Board origin (m)", (0.0, 0.0), step=0.01)
+                board_yaw = gui.add_number("Board yaw (°)", 0.0, min=-360.0, max=360.0, step=1.0)
+                find_board = gui.add_button("Find chessboard", icon=viser.Icon.SEARCH)
+            with gui.add_folder("ArUco markers", expand_by_default=False):
+                markers_text = gui.add_text("Markers (id: x, y[, yaw]; …)", "")
+                marker_size = gui.add_number("Marker size (m)", 0.5, min=0.01, max=5.0, step=0.01)
+                find_markers = gui.add_button("Find markers", icon=viser.Icon.SEARCH)
+            download_cal = gui.add_button("Download calibration", icon=viser.Icon.DOWNLOAD)
+        replace_walks = gui.add_checkbox("Replace earlier video walks", True)
+        analyze = gui.add_button("Analyze video", icon=viser.Icon.PLAYER_PLAY)
+        progress_bar = gui.add_progress_bar(0.0, visible=False)
+        progress_text = gui.add_markdown("")
+        cancel = gui.add_button("Cancel", color="red", icon=viser.Icon.X, visible=False)
+        show_tracks = gui.add_checkbox("Show tracks", True)
+        show_frame = gui.add_checkbox("Show frame", True)
+        with gui.add_folder("Trajectory file", expand_by_default=False):
+            track_format = gui.add_dropdown(
+                "Track format", list(TRACK_FORMATS), initial_value="eth"
+            )
+            track_fps = gui.add_number("Track rate (Hz, 0 = format's)", 0.0, min=0.0, max=240.0)
+            track_upload = gui.add_upload_button("Import tracks", icon=viser.Icon.UPLOAD)
+
+    def tell(client: Any, title: str, body: str, *, error: bool = False) -> None:
+        if client is None:
+            return
+        try:
+            client.add_notification(
+                title,
+                body,
+                auto_close_seconds=None if error else 6.0,
+                color="red" if error else None,
+            )
+        except Exception:  # the browser may have gone away meanwhile
+            log.debug("notification to a closed client dropped", exc_info=True)
+
+    # --- uploads ---------------------------------------------------------------------------------
+
+    def refuse(client: Any, name: str, size: int) -> None:
+        try:
+            session.check_size(name, size)
+        except VideoError as e:
+            tell(client, "Video not loaded", f"{e} (nothing was kept)", error=True)
+
+    _refuse_oversize_uploads(server, upload, lambda: session.max_bytes, refuse)
+
+    @upload.on_upload
+    @user_event
+    def _(event: Any) -> None:
+        uploaded = upload.value
+        _release_upload(upload)
+        try:
+            info = session.load_video(uploaded.name, uploaded.content)
+        except ValueError as e:
+            tell(event.client, "Video not loaded", str(e), error=True)
+            return
+        tell(
+            event.client,
+            "Video loaded",
+            f"{info.describe()}. Calibrate it, then press Analyze video.",
+        )
+
+    @cal_upload.on_upload
+    @user_event
+    def _(event: Any) -> None:
+        uploaded = cal_upload.value
+        _release_upload(cal_upload)
+        try:
+            session.load_calibration(uploaded.name, uploaded.content)
+        except ValueError as e:
+            tell(event.client, "Calibration not loaded", str(e), error=True)
+            return
+        tell(event.client, "Calibration loaded", session.calibration_text())
+
+    @track_upload.on_upload
+    @user_event
+    def _(event: Any) -> None:
+        uploaded = track_upload.value
+        _release_upload(track_upload)
+        rate = float(track_fps.value) or None
+        session.replace_video_walks = bool(replace_walks.value)
+        try:
+            outcome = session.import_tracks(
+                uploaded.name, uploaded.content, str(track_format.value), fps=rate
+            )
+        except ValueError as e:
+            tell(event.client, "Tracks not imported", str(e), error=True)
+            return
+        tell(event.client, "Tracks imported", outcome.message)
+
+    # --- calibration -----------------------------------------------------------------------------
+
+    def calibrate(event: Any, action: Callable[[], Any]) -> None:
+        try:
+            action()
+        except ValueError as e:
+            tell(event.client, "Not calibrated", str(e), error=True)
+            return
+        tell(event.client, "Calibrated", session.calibration_text())
+
+    @view_frame.on_click
+    @user_event
+    def _(event: Any) -> None:
+        plane = shown["plane"]
+        if plane is None:
+            tell(event.client, "No frame", "Upload a video first.", error=True)
+            return
+        show_frame.value = True
+        set_frame_visible(True)
+        camera = event.client.camera
+        position, look_at = plane.camera_view(float(camera.fov), float(camera.aspect))
+        # Position first: viser moves look_at along with it (keeping the view direction).
+        camera.position = position
+        camera.look_at = look_at
+
+    @server.scene.on_click()
+    def _(event: Any) -> None:
+        try:
+            plane = shown["plane"]
+            if plane is None or not show_frame.value:
+                return
+            hit = floor_point(event.ray_origin, event.ray_direction)
+            pixel = plane.pixel(*hit) if hit is not None else None
+            if pixel is None:
+                return
+            u, v = round(pixel[0], 1), round(pixel[1], 1)
+            image_pt.value = (u, v)
+            shown["pending"] = (u, v)
+            safe_refresh()
+            tell(
+                event.client,
+                "Point on the frame",
+                f"Pixel ({u:.0f}, {v:.0f}): enter where it lies on the floor, then Add point.",
+            )
+        except Exception:
+            log.exception("frame click failed")
+
+    @add_point.on_click
+    @user_event
+    def _(event: Any) -> None:
+        try:
+            n = session.add_point(image_pt.value, floor_pt.value)
+        except ValueError as e:
+            tell(event.client, "Point not added", str(e), error=True)
+            return
+        shown["pending"] = None
+        left = max(0, 4 - n)
+        more = f" {left} more needed." if left else ""
+        tell(event.client, f"Point {n} added", session.calibration_text() + "." + more)
+
+    @remove_point.on_click
+    @user_event
+    def _(event: Any) -> None:
+        if chosen_point.value != "(none)":
+            session.remove_point(int(chosen_point.value) - 1)
+
+    @clear_points.on_click
+    @user_event
+    def _(event: Any) -> None:
+        session.clear_points()
+
+    @find_board.on_click
+    @user_event
+    def _(event: Any) -> None:
+        calibrate(
+            event,
+            lambda: session.calibrate_chessboard(
+                (int(board_cols.value), int(board_rows.value)),
+                float(board_square.value),
+                origin_m=board_origin.value,
+                yaw_deg=float(board_yaw.value),
+            ),
+        )
+
+    @find_markers.on_click
+    @user_event
+    def _(event: Any) -> None:
+        calibrate(
+            event,
+            lambda: session.calibrate_aruco(str(markers_text.value), float(marker_size.value)),
+        )
+
+    @download_cal.on_click
+    @user_event
+    def _(event: Any) -> None:
+        try:
+            data = session.calibration_bytes()
+        except ValueError as e:
+            tell(event.client, "No calibration", str(e), error=True)
+            return
+        event.client.send_file_download("calibration.json", data, save_immediately=True)
+
+    # --- analysis --------------------------------------------------------------------------------
+
+    @analyze.on_click
+    @user_event
+    def _(event: Any) -> None:
+        client = event.client
+        session.fps = float(fps.value) or None
+        session.replace_video_walks = bool(replace_walks.value)
+
+        def finished(outcome: Outcome) -> None:
+            titles = {"done": "Video analysed", "cancelled": "Analysis cancelled"}
+            title = titles.get(outcome.kind, "Video analysis failed")
+            tell(client, title, outcome.message, error=outcome.kind == "failed")
+
+        try:
+            session.start_analysis(on_finished=finished)
+        except ValueError as e:
+            tell(client, "Cannot analyse yet", str(e), error=True)
+
+    @cancel.on_click
+    @user_event
+    def _(event: Any) -> None:
+        session.cancel()
+
+    @show_tracks.on_update
+    def _(event: Any) -> None:
+        handle = server.scene.get_handle_by_name("/video/tracks")
+        if handle is not None:
+            handle.visible = bool(show_tracks.value)
+
+    def set_frame_visible(visible: bool) -> None:
+        handle = server.scene.get_handle_by_name("/video/frame")
+        if handle is not None:
+            handle.visible = visible
+        shown["points_key"] = None  # redrawn with the new visibility
+        safe_refresh()
+
+    @show_frame.on_update
+    def _(event: Any) -> None:
+        set_frame_visible(bool(show_frame.value))
+
+    # --- following the session -------------------------------------------------------------------
+
+    def draw_frame(info: VideoInfo | None) -> None:
+        server.scene.remove_by_name("/video/frame")
+        if info is None:
+            shown["plane"] = None
+            return
+        plane = FramePlane.beside(state.scene, (info.width, info.height))
+        shown["plane"] = plane
+        rgb = info.first_frame[..., ::-1]
+        step = max(1, math.ceil(info.width / FRAME_DISPLAY_WIDTH))
+        # Rows flipped: viser lays image row 0 along the node's -y edge; the photo's top row
+        # belongs at +y to read upright from the default view (see FramePlane).
+        image = np.ascontiguousarray(rgb[::-step, ::step])
+        w_m, h_m = plane.size_m
+        server.scene.add_image(
+            "/video/frame",
+            image,
+            render_width=w_m,
+            render_height=h_m,
+            format="jpeg",
+            jpeg_quality=85,
+            position=plane.centre,
+            visible=bool(show_frame.value),
+            cast_shadow=False,
+            receive_shadow=False,
+        )
+
+    def draw_points() -> None:
+        plane = shown["plane"]
+        server.scene.remove_by_name("/video/frame_labels")
+        server.scene.remove_by_name("/video/frame_points")
+        server.scene.remove_by_name("/video/pending")
+        if plane is None:
+            return
+        visible = bool(show_frame.value)
+        size = max(6.0 * plane.metres_per_px, 0.08)
+        points = session.points
+        if points:
+            xyz = np.array([plane.point(*p.image, lift=0.01) for p in points], dtype=np.float64)
+            server.scene.add_point_cloud(
+                "/video/frame_points",
+                xyz,
+                FRAME_POINT_COLOR,
+                point_size=size,
+                point_shape="circle",
+                precision="float32",
+                visible=visible,
+            )
+            for i, p in enumerate(points):
+                server.scene.add_label(
+                    f"/video/frame_labels/{i + 1}",
+                    f"{i + 1}: ({p.floor[0]:g}, {p.floor[1]:g})",
+                    position=plane.point(*p.image, lift=0.05),
+                    anchor="bottom-center",
+                    visible=visible,
+                )
+        pending = shown["pending"]
+        if pending is not None:
+            server.scene.add_point_cloud(
+                "/video/pending",
+                np.array([plane.point(*pending, lift=0.012)], dtype=np.float64),
+                PENDING_POINT_COLOR,
+                point_size=size,
+                point_shape="diamond",
+                precision="float32",
+                visible=visible,
+            )
+
+    def refresh() -> None:
+        with draw_lock, server.atomic():
+            info = session.video
+            limit = f"≤ {session.max_bytes / 2**20:.0f} MB"
+            video_status.content = (
+                f"**{_md(info.describe())}**" if info else f"No video yet ({limit})."
+            )
+            if info is not shown["video"]:
+                shown["video"] = info
+                shown["pending"] = None
+                draw_frame(info)
+            cal_status.content = _md(session.calibration_text())
+            points = session.points
+            points_table.content = _points_markdown(points)
+            options = ("(none)", *(str(i + 1) for i in range(len(points))))
+            if tuple(chosen_point.options) != options:
+                chosen_point.options = options
+                chosen_point.value = options[-1]
+            remove_point.disabled = not points
+            clear_points.disabled = not points
+            points_key = (points, shown["pending"], shown["plane"], bool(show_frame.value))
+            if points_key != shown.get("points_key"):
+                shown["points_key"] = points_key
+                draw_points()
+            running = session.running
+            analyze.disabled = running
+            upload.disabled = running
+            cancel.visible = running
+            progress = session.progress
+            progress_bar.visible = running
+            if progress is not None:
+                progress_bar.value = 100.0 * progress.fraction
+                progress_text.content = progress.describe()
+            else:
+                last = session.last_outcome
+                progress_text.content = f"*{_md(last.message)}*" if last else ""
+            tracks = session.tracks
+            key = tuple(id(t) for t in tracks)
+            if key != shown.get("tracks_key"):
+                shown["tracks_key"] = key
+                draw_tracks(server, [t.xy for t in tracks], visible=bool(show_tracks.value))
+
+    def safe_refresh() -> None:
+        try:
+            refresh()
+        except Exception:
+            log.exception("video panel refresh failed")
+
+    session.on_change(safe_refresh)
+    safe_refresh()
+    ctx.handles.update(
+        {
+            "video": session,
+            "Upload video": upload,
+            "Open calibration": cal_upload,
+            "Image point (px)": image_pt,
+            "Floor point (m)": floor_pt,
+            "Add point": add_point,
+            "Analyze video": analyze,
+            "Cancel": cancel,
+            "video progress": progress_bar,
+            "Import tracks": track_upload,
+            "Track format": track_format,
+        }
+    )
+    return session
+
+
+def _points_markdown(points: Sequence[Correspondence]) -> str:
+    if not points:
+        return "*No points yet.*"
+    rows = ["| # | Image u, v (px) | Floor x, y (m) |", "|---|---|---|"]
+    for i, p in enumerate(points, start=1):
+        rows.append(
+            f"| {i} | {p.image[0]:.1f}, {p.image[1]:.1f} | {p.floor[0]:.2f}, {p.floor[1]:.2f} |"
+        )
+    return "\n".join(rows)
+
+
+def _md(text: str) -> str:
+    return text.replace("|", "\\|").replace("*", "\\*").replace("_", "\\_")
+
+
+def _release_upload(button: Any) -> None:
+    """Drop the upload's bytes from the button: viser keeps the last file as its value."""
+    try:
+        from viser import UploadedFile
+
+        button._impl.value = UploadedFile("", b"")
+    except Exception:  # a viser without these internals: the bytes just stay until the next one
+        log.debug("could not release an upload's bytes", exc_info=True)
+
+
+def _refuse_oversize_uploads(
+    server: Any,
+    button: Any,
+    limit: Callable[[], int],
+    refuse: Callable[[Any, str, int], None],
+) -> bool:
+    """Refuse an upload over `limit()` bytes as it starts, not after it has all arrived.
+
+    viser has no upload limit of its own and buffers every part in memory until the file is
+    complete (a 4 GB file would be held whole before `on_upload` could refuse it). The browser
+    announces the size first (`FileTransferStartUpload`); this handler runs right after viser's
+    own, drops the transfer's buffer so that later parts are discarded on arrival, and acks the
+    whole size so the button is usable again. The size check in `load_video` stays as the
+    guard if these viser internals change (then this returns False and does nothing).
+    """
+    try:
+        from viser import _messages
+
+        gui = server.gui
+        transfers = gui._current_file_upload_states
+        interface = gui._websock_interface
+        uuid = button._impl.uuid
+    except (ImportError, AttributeError):
+        return False
+
+    def on_start(client_id: Any, message: Any) -> None:
+        try:
+            if message.source_component_uuid != uuid or message.size_bytes <= limit():
+                return
+            transfers.pop(message.transfer_uuid, None)
+            interface.queue_message(
+                _messages.FileTransferPartAck(
+                    source_component_uuid=uuid,
+                    transfer_uuid=message.transfer_uuid,
+                    transferred_bytes=message.size_bytes,
+                    total_bytes=message.size_bytes,
+                )
+            )
+            refuse(server.get_clients().get(client_id), message.filename, message.size_bytes)
+        except Exception:
+            log.exception("upload size check failed")
+
+    interface.register_handler(_messages.FileTransferStartUpload, on_start)
+    return True
+
+
+__all__ = [
+    "Correspondence",
+    "FramePlane",
+    "Outcome",
+    "Progress",
+    "VideoInfo",
+    "VideoPanelError",
+    "VideoSession",
+    "build_video_panel",
+    "max_video_bytes_from_env",
+    "parse_markers",
+    "with_video_walks",
+]
