@@ -239,19 +239,23 @@ def main() -> None:
         scene = random_scene(200, planar=planar)
         pb = build_problem(scene)
         for res in (128, 256):
-            for full in (False, True) if not planar else (False,):
+            # The full mounted search costs tens of times more: one size, one repeat.
+            modes = (False,) if planar else ((False, True) if res == 128 else (False,))
+            for full in modes:
                 ours, surf = median_time(
                     lambda res=res, full=full, scene=scene, pb=pb: objective_surface(
                         scene, resolution=res, problem=pb, full=full
                     ),
-                    reps,
+                    1 if full else reps,
                 )
                 if planar:
                     # The sort-based sweep is exact per cell in the planar model.
                     base, ref = median_time(
                         lambda res=res, scene=scene: reference_surface(scene, res), 1
                     )
-                    worst = float(np.max((ref - surf.value) / np.maximum(ref, 1e-12)))
+                    inside = surf.mask  # the sweep ran on every cell; compare the floor's
+                    gap = (ref - surf.value)[inside] / np.maximum(ref[inside], 1e-12)
+                    worst = float(np.max(gap))
                     note = (
                         f"max {surf.value.max():.3f} vs {ref.max():.3f}; worst cell "
                         f"{100 * worst:+.5f}% vs the exact sweep"

@@ -896,8 +896,10 @@ def surface_kernel(
             if not mask[iy, ix]:
                 continue
             # The left neighbour's best pitch joins the starts: the best pitch varies slowly.
-            starts[0] = pitch[iy, ix - 1] if have_prev and mask[iy, ix - 1] else pitch_starts[0]
-            s = starts
+            warm = have_prev and mask[iy, ix - 1]
+            starts[0] = pitch[iy, ix - 1] if warm else pitch_starts[0]
+            # The fast map (explore == 0) trusts the neighbour's pitch alone once it has one.
+            s = starts[:2] if (warm and explore == 0) else starts
             v, a, t = best_orientation(
                 walks,
                 weight,

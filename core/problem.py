@@ -21,7 +21,7 @@ PROBE_ROUNDS = 1  # a local probe next to a solved pose: one yaw-pitch-yaw round
 SURFACE_PITCH_STEP_DEG = 2.0
 SURFACE_EXPLORE = 1  # strongest walks each surface cell also looks straight at
 EXPLORE_STRONGEST = 2  # a final pose also looks straight at its strongest walks
-SURFACE_ROUNDS = 2  # the map's cells: a coarser pitch search (see kernels.surface_kernel)
+SURFACE_ROUNDS = 1  # the map's cells: a coarser pitch search (see kernels.surface_kernel)
 # The pitch grid the full search scans with exact yaw sweeps (one position, so cheap).
 POLISH_PITCH_DEG = np.arange(-89.0, 45.1, 1.0)
 # The coarser grid each surface cell scans (plus its neighbour's best pitch).
