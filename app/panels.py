@@ -61,6 +61,7 @@ class AppContext:
     view: Any  # vantage.app.render.SceneView
     snapshot_hooks: list[Callable[[Snapshot], None]] = field(default_factory=list)
     busy_hooks: list[Callable[[bool], None]] = field(default_factory=list)
+    close_hooks: list[Callable[[], None]] = field(default_factory=list)  # run on server stop
     handles: dict[str, Any] = field(default_factory=dict)  # by label, for tests and other panels
     walk_drafts: dict[int, tuple[float, float] | None] = field(default_factory=dict)
     drafts_lock: threading.Lock = field(default_factory=threading.Lock)
@@ -513,7 +514,8 @@ def video_panel(ctx: AppContext) -> None:
     """Video (or trajectory file) -> walks: upload, calibrate, analyse (vantage.app.video_panel)."""
     from vantage.app.video_panel import build_video_panel
 
-    build_video_panel(ctx)
+    session = build_video_panel(ctx)
+    ctx.close_hooks.append(session.close)  # removes the uploaded video's temporary folder
 
 
 PANELS.append(video_panel)

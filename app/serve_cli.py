@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 import threading
 from pathlib import Path
@@ -35,6 +36,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         default=DEFAULT_SAVE,
         metavar="FILE",
         help=f"autosave file, restored on the next start (default: ./{DEFAULT_SAVE})",
+    )
+    parser.add_argument(
+        "--max-video-mb",
+        type=float,
+        default=None,
+        metavar="MB",
+        help="largest video the Video panel accepts (default 500, or $VANTAGE_MAX_VIDEO_MB)",
     )
     parser.add_argument(
         "--no-env-map",
@@ -68,6 +76,12 @@ def run(
     from vantage.core.io import VantageInputError
 
     save = Path(args.save)
+    max_mb = getattr(args, "max_video_mb", None)
+    if max_mb is not None:
+        if not max_mb > 0:
+            print(f"vantage serve: --max-video-mb: must be > 0, got {max_mb}", file=sys.stderr)
+            return 2
+        os.environ["VANTAGE_MAX_VIDEO_MB"] = str(max_mb)  # read by the Video panel
     try:
         scene, origin = choose_scene(args.scene, save)
     except VantageInputError as exc:

@@ -83,6 +83,11 @@ class VantageApp:
         return f"http://{self.host}:{self.port}"
 
     def stop(self) -> None:
+        for hook in self.ctx.close_hooks:
+            try:
+                hook()
+            except Exception:
+                log.exception("panel close failed")
         self.state.close()
         self.server.stop()
 
