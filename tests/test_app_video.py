@@ -372,6 +372,25 @@ def test_panel_draws_frame_and_tracks(app, clip) -> None:
     assert any(w.source == "video" for w in app.state.shown().scene.walks)
 
 
+def _run_in_fresh_loop(coro) -> None:
+    """asyncio.run on its own thread: playwright's sync API (browser tests earlier in the same
+    session) leaves an event loop running on the main thread, where asyncio.run refuses."""
+    errors: list[BaseException] = []
+
+    def target() -> None:
+        try:
+            asyncio.run(coro)
+        except BaseException as exc:  # re-raised below, in the test's thread
+            errors.append(exc)
+
+    thread = threading.Thread(target=target)
+    thread.start()
+    thread.join(timeout=30)
+    assert not thread.is_alive(), "message handler did not finish"
+    if errors:
+        raise errors[0]
+
+
 def test_oversize_upload_refused_as_it_starts(app) -> None:
     """The size announced at the start of an upload is checked before any part is kept."""
     from viser import _messages
@@ -388,7 +407,7 @@ def test_oversize_upload_refused_as_it_starts(app) -> None:
         part_count=3,
         size_bytes=2000,
     )
-    asyncio.run(gui._websock_interface._handle_incoming_message(0, message))
+    _run_in_fresh_loop(gui._websock_interface._handle_incoming_message(0, message))
     assert "t-1" not in gui._current_file_upload_states
     small = _messages.FileTransferStartUpload(
         source_component_uuid=button._impl.uuid,
@@ -398,7 +417,7 @@ def test_oversize_upload_refused_as_it_starts(app) -> None:
         part_count=1,
         size_bytes=500,
     )
-    asyncio.run(gui._websock_interface._handle_incoming_message(0, small))
+    _run_in_fresh_loop(gui._websock_interface._handle_incoming_message(0, small))
     assert "t-2" in gui._current_file_upload_states
 
 

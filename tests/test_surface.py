@@ -122,8 +122,9 @@ def test_parallel_walks_same_shape_taller(planar, offset):
         scenes.rotated_walk(i, (8.0 + k * offset * nx, 8.0 + k * offset * ny), LENGTH, ANGLE)
         for i, k in enumerate((-1, 0, 1))
     ]
-    single = objective_surface(make(planar, [w]), resolution=96)
-    par = objective_surface(make(planar, parallel), resolution=96)
+    # The shape is the model's: the mounted model's full pitch search, not the fast map.
+    single = objective_surface(make(planar, [w]), resolution=96, full=True)
+    par = objective_surface(make(planar, parallel), resolution=96, full=True)
     # Taller: from beside the outer walk's d0 circle all three score nearly as much as one.
     d0 = scenes.d0_of(scenes.sensor(), LENGTH)
     assert par.value.max() > single.value.max() * (1 + 2 * 0.95 * (d0 / (d0 + 2 * offset)) ** 2)
