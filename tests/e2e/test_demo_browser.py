@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 
@@ -60,5 +61,8 @@ def test_docs_screenshot(open_page, design):
         close.nth(i).click()
     out = ARTIFACTS / "demo-1280.png"
     settled_screenshot(page, out, timeout=60.0)
-    DOCS_SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(out, DOCS_SCREENSHOT)
+    assert out.stat().st_size > 10_000  # a rendered page, not an empty canvas
+    # The README's picture is refreshed on request only: a test run leaves the tree clean.
+    if os.environ.get("VANTAGE_UPDATE_SCREENSHOT") == "1":
+        DOCS_SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(out, DOCS_SCREENSHOT)
