@@ -38,8 +38,6 @@ from vantage.core.sweep import (
     SX,
     SY,
     WALK_FIELDS,
-    _pitch_terms,
-    _sweep,
     pack_walks,
 )
 
@@ -337,6 +335,127 @@ def _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
 
 
 @nb.njit(cache=True, inline="always")
+def _arc_keys(lx, ly, hx, hy, cx, cy):
+    """Keys (-2..2] of an arc's ends relative to pitch 0, unwrapped towards its centre (cx, cy).
+
+    A pitch arc is at most half a turn; when it crosses +-pi the part beyond lies outside the
+    pitch range (-90, 90) degrees, so the crossing end is pinned at +-pi.
+    """
+    klo = _relative(lx, ly)
+    khi = _relative(hx, hy)
+    if klo > khi:
+        if _relative(cx, cy) > 0.0:
+            khi = 2.0
+        else:
+            klo = -2.0
+    return klo, khi
+
+
+@nb.njit(cache=True)
+def _pitch_arcs(cols, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, arcs):
+    """Each live walk's pitch arc (within [-lim, lim]) and coefficients, without trigonometry
+    per walk: the trig-free counterpart of `vantage.core.sweep._pitch_terms`."""
+    n = cols.shape[1]
+    cyaw = math.cos(yaw)
+    syaw = math.sin(yaw)
+    cl = math.cos(lim)
+    sl = math.sin(lim)
+    k_lim = _relative(cl, sl)
+    vz = aim_h - h
+    lim_f = (1.0 - D0_TOLERANCE) ** 2
+    nh = 2 if body else 1
+    count = 0
+    for j in range(n):
+        wj = weight[j] * vis[j]
+        if wj <= 0.0:
+            continue
+        vx = cols[CX, j] - x
+        vy = cols[CY, j] - y
+        d2 = vx * vx + vy * vy + vz * vz
+        d0 = cols[D0, j]
+        if d2 <= 0.0 or d2 < d0 * d0 * lim_f:
+            continue
+        lo_k = -k_lim
+        lo_c = cl
+        lo_s = -sl
+        hi_k = k_lim
+        hi_c = cl
+        hi_s = sl
+        alive = True
+        for e in range(2):
+            ux = cols[SX + 2 * e, j] - x
+            uy = cols[SY + 2 * e, j] - y
+            along = cyaw * ux + syaw * uy
+            across = syaw * ux - cyaw * uy
+            for hk in range(nh):
+                if body:
+                    uz = (0.0 if hk == 0 else subj_h) - h
+                else:
+                    uz = aim_h - h
+                # Horizontal: (along, uz) . (cos p, sin p) >= |across| / tan_h.
+                m = math.sqrt(along * along + uz * uz)
+                need = abs(across) / tan_h
+                if m <= 0.0 or m < need:
+                    alive = False
+                    break
+                gc = along / m
+                gs = uz / m
+                ch = need / m
+                sh = math.sqrt(max(0.0, 1.0 - ch * ch))
+                lx = gc * ch + gs * sh
+                ly = gs * ch - gc * sh
+                hx = gc * ch - gs * sh
+                hy = gs * ch + gc * sh
+                klo, khi = _arc_keys(lx, ly, hx, hy, gc, gs)
+                if klo > lo_k:
+                    lo_k, lo_c, lo_s = klo, lx, ly
+                if khi < hi_k:
+                    hi_k, hi_c, hi_s = khi, hx, hy
+                if body:
+                    # tan_v z -/+ y >= 0: each a half-turn arc around (pa, pb).
+                    for cond in range(2):
+                        if cond == 0:
+                            pa = tan_v * along - uz
+                            pb = tan_v * uz + along
+                        else:
+                            pa = tan_v * along + uz
+                            pb = tan_v * uz - along
+                        r = math.sqrt(pa * pa + pb * pb)
+                        if r <= 0.0:
+                            continue
+                        gc = pa / r
+                        gs = pb / r
+                        klo, khi = _arc_keys(gs, -gc, -gs, gc, gc, gs)
+                        if klo > lo_k:
+                            lo_k, lo_c, lo_s = klo, gs, -gc
+                        if khi < hi_k:
+                            hi_k, hi_c, hi_s = khi, -gs, gc
+                if lo_k > hi_k:
+                    alive = False
+                    break
+            if not alive:
+                break
+        if not alive:
+            continue
+        inv_d = 1.0 / math.sqrt(d2)
+        cos_theta = abs(cols[NX, j] * vx + cols[NY, j] * vy) * inv_d
+        ratio = min(1.0, d0 * inv_d)
+        amp = wj * ratio * ratio * cos_theta * inv_d
+        r = count
+        arcs[LOX, r] = lo_c
+        arcs[LOY, r] = lo_s
+        arcs[HIX, r] = hi_c
+        arcs[HIY, r] = hi_s
+        arcs[P, r] = amp * (cyaw * vx + syaw * vy)
+        arcs[Q, r] = amp * vz
+        arcs[C, r] = 0.0
+        arcs[KLO, r] = _diamond(lo_c, lo_s)
+        arcs[KHI, r] = _diamond(hi_c, hi_s)
+        count += 1
+    return count
+
+
+@nb.njit(cache=True, inline="always")
 def _bin_of(key):
     b = int(key * (BINS / 4.0))
     return BINS - 1 if b >= BINS else b
@@ -451,10 +570,30 @@ def _solve_bin(b, arcs, entry_arc, entry_kind, start, stop, fx, fy, fc, edges, e
 @nb.njit(cache=True)
 def best_yaw(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, work):
     """Exact best (value, yaw) at a position for a fixed pitch. `work` from `make_work`."""
-    arcs, entry_arc, entry_kind, entry_bin, ev_key, ev_idx, bins_f, tmp, cols, order, per_bin = work
+    arcs = work[0]
+    tmp = work[7]
+    cols = work[8]
     ct = math.cos(pitch)
     st = math.sin(pitch)
     n = _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs, tmp)
+    value, dx, dy = _bnb(n, work)
+    return value, math.atan2(dy, dx)
+
+
+@nb.njit(cache=True)
+def best_pitch(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, work):
+    """Exact best (value, pitch) in [-lim, lim] at a position for a fixed yaw."""
+    arcs = work[0]
+    cols = work[8]
+    n = _pitch_arcs(cols, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, arcs)
+    value, dx, dy = _bnb(n, work)
+    return value, math.atan2(dy, dx)
+
+
+@nb.njit(cache=True)
+def _bnb(n, work):
+    """Branch and bound over angle bins for the n arcs in work[0]: (value, direction x, y)."""
+    arcs, entry_arc, entry_kind, entry_bin, ev_key, ev_idx, bins_f, tmp, cols, order, per_bin = work
     # bins_f rows: 0..2 difference arrays of p, q, c; 3 partial bound; 4 entry counts.
     for b in range(BINS + 1):
         for r in range(5):
@@ -549,7 +688,7 @@ def best_yaw(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, bo
             top = max(sx * e0x + sy * e0y, sx * e1x + sy * e1y)
         ub[b] = top + sc + bins_f[3, b]
     if first_live < 0:
-        return 0.0, 0.0
+        return 0.0, 1.0, 0.0
     best = 0.0
     best_x = arcs[LOX, first_live]
     best_y = arcs[LOY, first_live]
@@ -576,7 +715,7 @@ def best_yaw(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, bo
             best = v
             best_x = dx
             best_y = dy
-    return best, math.atan2(best_y, best_x)
+    return best, best_x, best_y
 
 
 @nb.njit(cache=True)
@@ -630,11 +769,8 @@ def _ascend(
     do_pitch = pitch_first
     for _ in range(2 * rounds + 1):
         if do_pitch:
-            cnt = _pitch_terms(
-                walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, pitch_lim, buf
-            )
-            v, a = _sweep(
-                buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4], cnt, False
+            v, a = best_pitch(
+                walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, pitch_lim, work
             )
             if v <= best * (1.0 + 1e-12) and best >= 0.0:
                 break
