@@ -37,8 +37,10 @@ from vantage.core.sweep import (
     NY,
     SX,
     SY,
+    TWO_PI,
     WALK_FIELDS,
     pack_walks,
+    walk_yaw_interval,
 )
 
 __all__ = [
@@ -103,7 +105,7 @@ def _relative(c, s):
 
 
 @nb.njit(cache=True)
-def _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs, tmp):
+def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs, tmp):
     """Each live walk's yaw arc (unit end directions, pseudo-angle keys) and coefficients.
 
     `cols` is the packed walk array transposed (fields x walks). Returns the number of arcs
@@ -113,6 +115,8 @@ def _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
     n = cols.shape[1]
     ce = 1.0 / math.sqrt(1.0 + tan_h * tan_h * ct * ct)  # cos(eps), tan(eps) = tan_h ct
     se = tan_h * ct * ce
+    eps = math.atan(tan_h * ct)
+    mh = 1.0 / ce
     a1 = tan_v * ct + st
     a2 = tan_v * ct - st
     b1f = tan_v * st - ct
@@ -193,6 +197,7 @@ def _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
         alive0 = True
         alive1 = True
         any_hole = False
+        wide = False  # a corner's half-width beyond 90 degrees: solved by angles below
         for e in range(2):
             ux = cols[SX + 2 * e, j] - x
             uy = cols[SY + 2 * e, j] - y
@@ -218,6 +223,7 @@ def _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
                 if s >= 1.0:
                     cd = 0.0
                     sd = 1.0
+                    wide = True
                 else:
                     cs = math.sqrt(1.0 - s * s)
                     cd = ce * cs - se * s
@@ -229,6 +235,7 @@ def _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
                     if cd < 0.0:
                         cd = 0.0
                         sd = 1.0
+                        wide = True
                 hole = False
                 cm = 1.0
                 sm = 0.0
@@ -301,6 +308,19 @@ def _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
                 break
         if not any_hole:
             alive1 = False  # both sides hold the same single arc
+        if wide and not any_hole:
+            # Wide lens or steep view: a corner's arc exceeds 90 degrees and the direction-vector
+            # intersection above (capped at 90) would lose yaws. Redo this walk with angles.
+            ok, lo, hi = walk_yaw_interval(
+                walks, j, x, y, h, st, eps, mh, a1, a2, b1f, b2f, tan_h, aim_h, subj_h, body
+            )
+            alive0 = ok
+            if ok:
+                hi = min(hi, lo + TWO_PI - 1e-9)  # a full turn stays a (wrapped) arc
+                lo_c0 = math.cos(lo)
+                lo_s0 = math.sin(lo)
+                hi_c0 = math.cos(hi)
+                hi_s0 = math.sin(hi)
         if not (alive0 or alive1):
             continue
         inv_d = 1.0 / math.sqrt(d2)
@@ -575,7 +595,9 @@ def best_yaw(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, bo
     cols = work[8]
     ct = math.cos(pitch)
     st = math.sin(pitch)
-    n = _arcs(cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs, tmp)
+    n = _arcs(
+        walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs, tmp
+    )
     value, dx, dy = _bnb(n, work)
     return value, math.atan2(dy, dx)
 

@@ -1,4 +1,7 @@
-"""Numba kernels: the exact best orientation of one camera at a position.
+"""The straightforward exact kernel: sort every in-view arc end point, sweep (reference, baseline).
+
+Kept beside the fast kernels of `vantage.core.kernels` as the plain implementation they are
+tested against (tests/test_kernels_vs_sweep.py) and as the benchmark's baseline surface.
 
 For a camera at a fixed position and pitch, a walk's contribution to the single-camera objective is
 `P cos(yaw) + Q sin(yaw) + C` on the arc of yaws that keeps the walk in view, and zero elsewhere
@@ -109,6 +112,80 @@ def _sweep(lo, hi, p, q, c, n, wrap):
 
 
 @nb.njit(cache=True)
+def walk_yaw_interval(walks, j, x, y, h, st, eps, mh, a1, a2, b1f, b2f, tan_h, aim_h, subj_h, body):
+    """Walk j's in-view yaw interval (alive, lo, hi), in radians relative to its centre bearing.
+
+    Corners visible only when looking past them count as out of view, and the interval is cut
+    to (-pi, pi): both conservative.
+    """
+    vx = walks[j, CX] - x
+    vy = walks[j, CY] - y
+    rho_c = math.hypot(vx, vy)
+    lo = -math.pi
+    hi = math.pi
+    alive = True
+    for e in range(2):
+        ux = walks[j, SX + 2 * e] - x
+        uy = walks[j, SY + 2 * e] - y
+        rho = math.hypot(ux, uy)
+        if rho > 0.0 and rho_c > 0.0:
+            rel = math.atan2(vx * uy - vy * ux, vx * ux + vy * uy)
+        else:
+            rel = 0.0
+        nh = 2 if body else 1
+        for hk in range(nh):
+            if body:
+                uz = (0.0 if hk == 0 else subj_h) - h
+            else:
+                uz = aim_h - h
+            # Horizontal: rho |sin dl| <= tan_h (ct rho cos dl + st uz), |dl| <= half.
+            if rho > 0.0:
+                s = tan_h * st * uz / (rho * mh)
+                if s >= 1.0:
+                    half = math.pi
+                elif s <= -1.0:
+                    alive = False
+                    break
+                else:
+                    half = eps + math.asin(s)
+                    if half < 0.0:
+                        alive = False
+                        break
+            else:
+                if st * uz < 0.0:
+                    alive = False
+                    break
+                half = math.pi
+            if body:
+                # cos(dl) must lie in [c_lo, c_hi]; a window that excludes cos = 1 (the point
+                # visible only when looking past it) is treated as out of view: conservative.
+                c_lo = -1.0
+                c_hi = 1.0
+                for cond in range(2):
+                    a = (a1 if cond == 0 else a2) * rho
+                    b = (b1f if cond == 0 else b2f) * uz
+                    if a > 0.0:
+                        c_lo = max(c_lo, -b / a)
+                    elif a < 0.0:
+                        c_hi = min(c_hi, -b / a)
+                    elif b < 0.0:
+                        c_hi = -2.0
+                if c_hi < 1.0 or c_lo > 1.0:
+                    alive = False
+                    break
+                if c_lo > -1.0:
+                    half = min(half, math.acos(c_lo))
+            lo = max(lo, rel - half)
+            hi = min(hi, rel + half)
+            if lo > hi:
+                alive = False
+                break
+        if not alive:
+            break
+    return alive, lo, hi
+
+
+@nb.njit(cache=True)
 def _yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, out):
     """Fill `out` (N, 5: lo, hi, p, q, c) with each walk's yaw arc and cosine coefficients.
 
@@ -138,67 +215,9 @@ def _yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, 
         d = math.sqrt(d2)
         rho_c = math.hypot(vx, vy)
         beta_c = math.atan2(vy, vx) if rho_c > 0.0 else 0.0
-        lo = -math.pi
-        hi = math.pi
-        alive = True
-        for e in range(2):
-            ux = walks[j, SX + 2 * e] - x
-            uy = walks[j, SY + 2 * e] - y
-            rho = math.hypot(ux, uy)
-            if rho > 0.0 and rho_c > 0.0:
-                rel = math.atan2(vx * uy - vy * ux, vx * ux + vy * uy)
-            else:
-                rel = 0.0
-            nh = 2 if body else 1
-            for hk in range(nh):
-                if body:
-                    uz = (0.0 if hk == 0 else subj_h) - h
-                else:
-                    uz = aim_h - h
-                # Horizontal: rho |sin dl| <= tan_h (ct rho cos dl + st uz), |dl| <= half.
-                if rho > 0.0:
-                    s = tan_h * st * uz / (rho * mh)
-                    if s >= 1.0:
-                        half = math.pi
-                    elif s <= -1.0:
-                        alive = False
-                        break
-                    else:
-                        half = eps + math.asin(s)
-                        if half < 0.0:
-                            alive = False
-                            break
-                else:
-                    if st * uz < 0.0:
-                        alive = False
-                        break
-                    half = math.pi
-                if body:
-                    # cos(dl) must lie in [c_lo, c_hi]; a window that excludes cos = 1 (the point
-                    # visible only when looking past it) is treated as out of view: conservative.
-                    c_lo = -1.0
-                    c_hi = 1.0
-                    for cond in range(2):
-                        a = (a1 if cond == 0 else a2) * rho
-                        b = (b1f if cond == 0 else b2f) * uz
-                        if a > 0.0:
-                            c_lo = max(c_lo, -b / a)
-                        elif a < 0.0:
-                            c_hi = min(c_hi, -b / a)
-                        elif b < 0.0:
-                            c_hi = -2.0
-                    if c_hi < 1.0 or c_lo > 1.0:
-                        alive = False
-                        break
-                    if c_lo > -1.0:
-                        half = min(half, math.acos(c_lo))
-                lo = max(lo, rel - half)
-                hi = min(hi, rel + half)
-                if lo > hi:
-                    alive = False
-                    break
-            if not alive:
-                break
+        alive, lo, hi = walk_yaw_interval(
+            walks, j, x, y, h, st, eps, mh, a1, a2, b1f, b2f, tan_h, aim_h, subj_h, body
+        )
         if not alive:
             continue
         cos_theta = abs(walks[j, NX] * vx + walks[j, NY] * vy) / d
@@ -464,54 +483,4 @@ def surface_kernel(
             value[iy, ix] = v
             yaw[iy, ix] = a
             pitch[iy, ix] = t
-    return value, yaw, pitch
-
-
-@nb.njit(cache=True, parallel=True)
-def points_kernel(
-    walks,
-    weight,
-    vis,
-    px,
-    py,
-    h,
-    pitch_starts,
-    aim_h,
-    subj_h,
-    tan_h,
-    tan_v,
-    body,
-    fit_pitch,
-    rounds,
-    pitch_lim,
-):
-    """`best_orientation` at a list of positions (the optimizer's pattern-search probes)."""
-    m = px.shape[0]
-    value = np.zeros(m)
-    yaw = np.zeros(m)
-    pitch = np.zeros(m)
-    n = walks.shape[0]
-    for i in nb.prange(m):
-        buf = np.empty((2 * n + 1, 5))
-        v, a, t = best_orientation(
-            walks,
-            weight,
-            vis,
-            px[i],
-            py[i],
-            h,
-            pitch_starts,
-            aim_h,
-            subj_h,
-            tan_h,
-            tan_v,
-            body,
-            fit_pitch,
-            rounds,
-            pitch_lim,
-            buf,
-        )
-        value[i] = v
-        yaw[i] = a
-        pitch[i] = t
     return value, yaw, pitch

@@ -1,0 +1,91 @@
+"""The fast branch-and-bound kernels against the plain sort-and-sweep kernels they replace.
+
+For a fixed pitch (yaw search) or a fixed yaw (pitch search) both are exact on the same arcs, so
+the fast value must equal the sweep's to rounding, and every value the fast kernel claims must be
+what the numpy reference model gives at the orientation it returns.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from vantage.core import kernels, sweep
+from vantage.core.model import scene_pair_terms
+from vantage.core.problem import PITCH_LIMIT_RAD, build_problem
+from vantage.core.scene import CameraRules, Scene, Sensor, Walk
+
+
+def _scene(rng, view_check: str, focal_mm: float, height: float) -> Scene:
+    walks = []
+    for i in range(25):
+        c = rng.uniform(0, 30, 2)
+        a = rng.uniform(0, math.pi)
+        half = rng.uniform(1.0, 4.0)
+        d = np.array([math.cos(a), math.sin(a)]) * half
+        walks.append(Walk(f"w{i}", tuple(c - d), tuple(c + d), float(rng.uniform(0.5, 2.0))))
+    return Scene(
+        sensor=Sensor(focal_length_mm=focal_mm),
+        walks=tuple(walks),
+        view_check=view_check,
+        cameras=CameraRules(mount_height_m=height),
+    )
+
+
+CASES = [("path", 4.0, 1.0), ("path", 2.0, 2.7), ("body", 4.0, 2.7), ("body", 12.0, 4.0)]
+
+
+@pytest.mark.parametrize(("view_check", "focal_mm", "height"), CASES)
+def test_best_yaw_equals_the_sorted_sweep(view_check, focal_mm, height):
+    rng = np.random.default_rng(int(focal_mm * 10 + height * 100))
+    scene = _scene(rng, view_check, focal_mm, height)
+    pb = build_problem(scene)
+    work = kernels.make_work(pb.walks)
+    buf = np.empty((2 * pb.count + 1, 5))
+    args = (pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body)
+    seen = 0
+    for _ in range(300):
+        x, y = rng.uniform(-5, 35, 2)
+        pitch = 0.0 if height == 1.0 else float(rng.uniform(-0.35, 0.1))
+        v, yaw = kernels.best_yaw(pb.walks, pb.weight, pb.visibility, x, y, pb.height, pitch,
+                                  *args, work)  # fmt: skip
+        n = sweep._yaw_terms(pb.walks, pb.weight, pb.visibility, x, y, pb.height, pitch,
+                             *args, buf)  # fmt: skip
+        ref_v, _ = sweep._sweep(buf[:n, 0], buf[:n, 1], buf[:n, 2], buf[:n, 3], buf[:n, 4], n,
+                                True)  # fmt: skip
+        # The fast kernel may also count corners seen only when looking past them (two arcs),
+        # which the sweep drops: never less, and equal whenever the sweep sees anything simpler.
+        assert v >= ref_v * (1 - 1e-12) - 1e-15
+        q = scene_pair_terms(scene, np.array([[x, y, pb.height]]), np.array([yaw]),
+                             np.array([pitch])).q[0]  # fmt: skip
+        assert float(q @ pb.weight) == pytest.approx(v, rel=1e-9, abs=1e-12)
+        seen += v > 0
+    assert seen > 50  # the positions do see walks: the comparison is not vacuous
+
+
+@pytest.mark.parametrize(("view_check", "focal_mm", "height"), CASES[1:])
+def test_best_pitch_equals_the_sorted_sweep(view_check, focal_mm, height):
+    rng = np.random.default_rng(int(focal_mm * 7 + height * 50))
+    scene = _scene(rng, view_check, focal_mm, height)
+    pb = build_problem(scene)
+    work = kernels.make_work(pb.walks)
+    buf = np.empty((2 * pb.count + 1, 5))
+    args = (pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body)
+    seen = 0
+    for _ in range(300):
+        x, y = rng.uniform(-5, 35, 2)
+        yaw = float(rng.uniform(-math.pi, math.pi))
+        v, pitch = kernels.best_pitch(pb.walks, pb.weight, pb.visibility, x, y, pb.height, yaw,
+                                      *args, PITCH_LIMIT_RAD, work)  # fmt: skip
+        n = sweep._pitch_terms(pb.walks, pb.weight, pb.visibility, x, y, pb.height, yaw, *args,
+                               PITCH_LIMIT_RAD, buf)  # fmt: skip
+        ref_v, _ = sweep._sweep(buf[:n, 0], buf[:n, 1], buf[:n, 2], buf[:n, 3], buf[:n, 4], n,
+                                False)  # fmt: skip
+        assert v == pytest.approx(ref_v, rel=1e-9, abs=1e-12)
+        q = scene_pair_terms(scene, np.array([[x, y, pb.height]]), np.array([yaw]),
+                             np.array([pitch])).q[0]  # fmt: skip
+        assert float(q @ pb.weight) == pytest.approx(v, rel=1e-9, abs=1e-12)
+        seen += v > 0
+    assert seen > 30
