@@ -52,6 +52,15 @@ def _run_optimize(args: argparse.Namespace) -> int:
     from vantage.core.optimize import optimize
 
     scene = load_scene(args.scene)
+    total = args.cameras or scene.cameras.count
+    fixed = len(scene.cameras.fixed)
+    if fixed >= total:
+        _log(
+            f"note: {args.scene}: cameras.fixed has {fixed} camera(s) and the count is {total}: "
+            "nothing to place (raise --cameras or cameras.count to add cameras)"
+        )
+    if not scene.walks:
+        _log(f"note: {args.scene}: paths is empty: every placement scores 0 (add walks)")
     started = time.perf_counter()
     result = optimize(scene, cameras=args.cameras, objective=args.objective, seed=args.seed)
     _log(
