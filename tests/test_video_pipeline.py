@@ -15,6 +15,7 @@ from vantage.core.video import (
     Calibration,
     CalibrationError,
     FloorTracker,
+    TrackerSettings,
     VideoError,
     VideoTooLargeError,
     analyze_frames,
@@ -109,6 +110,50 @@ def test_tracker_keeps_identities_through_a_crossing() -> None:
     assert abs(a.points[-1, 2]) < 0.15
     assert abs(b.points[-1, 2] - (3.0 - 5.9 * 0.9)) < 0.15
     assert len(a.points) == 60
+
+
+def _fragments(tr: FloorTracker, parts, fps: float = 10.0) -> list:
+    """Feed walkers given as (first frame, last frame, start xy, velocity); return the tracks."""
+    rng = np.random.default_rng(1)
+    last = max(b for _, b, _, _ in parts)
+    for k in range(last + 1):
+        z = [
+            np.asarray(p0) + np.asarray(v) * (k / fps) + rng.normal(0, 0.03, 2)
+            for a, b, p0, v in parts
+            if a <= k <= b
+        ]
+        z = np.array(z).reshape(-1, 2)
+        tr.step(k, z, np.tile(np.eye(2) * 0.05**2, (len(z), 1, 1)))
+    return tr.finish()
+
+
+def test_tracker_joins_fragments_across_a_short_gap() -> None:
+    # One walker along y = 0 at 1.2 m/s, not detected for 1.5 s (frames 30-44).
+    walk = [(0, 29, (0, 0), (1.2, 0)), (45, 80, (0, 0), (1.2, 0))]
+    joined = _fragments(FloorTracker(10.0), walk)
+    assert len(joined) == 1
+    t = joined[0]
+    assert len(t.points) == 81  # the gap is filled by the smoother
+    assert np.abs(t.points[:, 2]).max() < 0.15
+    assert np.allclose(t.points[:, 1], 1.2 * t.points[:, 0], atol=0.2)
+    # Switched off, the same detections give two tracks.
+    assert len(_fragments(FloorTracker(10.0, TrackerSettings(merge_gap_s=0)), walk)) == 2
+    # A second start 3 m off the first one's prediction is another person.
+    far = [(0, 29, (0, 0), (1.2, 0)), (45, 80, (0, 3), (1.2, 0))]
+    assert len(_fragments(FloorTracker(10.0), far)) == 2
+    # A gap longer than merge_gap_s (2 s) is not bridged.
+    late = [(0, 29, (0, 0), (1.2, 0)), (55, 80, (0, 0), (1.2, 0))]
+    assert len(_fragments(FloorTracker(10.0), late)) == 2
+
+
+def test_tracker_never_joins_tracks_that_overlap_in_time() -> None:
+    # Two people one behind the other on the same line: the second appears (frame 25) where the
+    # first will be (0.6 m ahead, inside the join gate), while the first is still tracked.
+    parts = [(0, 30, (0, 0), (1.2, 0)), (25, 60, (0.6, 0), (1.2, 0))]
+    tracks = _fragments(FloorTracker(10.0), parts)
+    assert len(tracks) == 2
+    spans = sorted((t.frames[0], t.frames[-1]) for t in tracks)
+    assert spans[0] == (0, 30) and spans[1][0] == 25
 
 
 def test_size_limit() -> None:

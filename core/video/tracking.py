@@ -7,6 +7,13 @@ until `confirm_hits` hits and is dropped at its first `tentative_misses` misses;
 ends after `max_misses_s` of misses. Finished tracks are smoothed offline (Rauch-Tung-Striebel),
 which removes most of the per-frame foot jitter and the filter's lag.
 
+Before smoothing, broken tracks are joined offline (`merge_gap_s`): a track that ends and one that
+starts at most `merge_gap_s` later, near the first one's constant-velocity prediction (within
+`merge_gate_m` + `merge_gate_m_per_s` x gap), are one person lost for a moment (occlusion, a
+missed or merged blob). Joins are chosen by the Hungarian method on the prediction error over the
+gate; tracks whose hits overlap in time are never joined. The joined track is filtered on through
+the gap (predictions only) and on over the second track's measurements, then smoothed as one.
+
 Measurement noise is per detection: pixel noise through the homography's Jacobian (a pixel far
 away covers much more floor than one nearby) plus a small floor term.
 """
@@ -38,6 +45,9 @@ class TrackerSettings:
     tentative_misses: int = 2
     max_misses_s: float = 1.2
     min_track_s: float = 0.0
+    merge_gap_s: float = 2.0  # join a track ending and one starting at most this later; 0 = off
+    merge_gate_m: float = 1.0  # ... if the second starts this close to the first's prediction
+    merge_gate_m_per_s: float = 0.5  # ... plus this per second of gap
 
 
 @dataclass
@@ -52,6 +62,12 @@ class _LiveTrack:
     ps: list[np.ndarray] = field(default_factory=list)
     frames: list[int] = field(default_factory=list)
     hit: list[bool] = field(default_factory=list)
+    meas: list[tuple[np.ndarray, np.ndarray] | None] = field(default_factory=list)
+
+    @property
+    def last_hit(self) -> int:
+        """Index (into xs/frames) of the last hit."""
+        return max(k for k, h in enumerate(self.hit) if h)
 
 
 class FloorTracker:
@@ -83,6 +99,7 @@ class FloorTracker:
         t.ps.append(kf.P.copy())
         t.frames.append(frame)
         t.hit.append(True)
+        t.meas.append((np.asarray(z, float).copy(), np.asarray(R, float).copy()))
         self._live.append(t)
 
     def step(self, frame: int, z: np.ndarray, R: np.ndarray) -> None:
@@ -121,9 +138,11 @@ class FloorTracker:
                 if t.hits >= self.settings.confirm_hits:
                     t.confirmed = True
                 t.hit.append(True)
+                t.meas.append((z[j].copy(), R[j].copy()))
             else:
                 t.misses += 1
                 t.hit.append(False)
+                t.meas.append(None)
             t.xs.append(t.kf.x.copy())
             t.ps.append(t.kf.P.copy())
             t.frames.append(frame)
@@ -144,9 +163,10 @@ class FloorTracker:
             if t.confirmed:
                 self._done.append(t)
         self._live = []
+        done = self._merge_gaps(self._done)
         out: list[Track] = []
-        for t in sorted(self._done, key=lambda t: t.first_frame):
-            last = max(k for k, h in enumerate(t.hit) if h)
+        for t in sorted(done, key=lambda t: t.first_frame):
+            last = t.last_hit
             xs = np.array(t.xs[: last + 1])
             ps = np.array(t.ps[: last + 1])
             if len(xs) >= 2:
@@ -160,3 +180,68 @@ class FloorTracker:
             out.append(Track(id=str(t.id), points=np.column_stack([tt, xs[:, :2]]), frames=frames))
         self._done = []
         return out
+
+    def _merge_gaps(self, done: list[_LiveTrack]) -> list[_LiveTrack]:
+        """Join tracks across short gaps (see the module docstring); returns the joined tracks."""
+        st = self.settings
+        max_gap = st.merge_gap_s * self.fps
+        if max_gap < 1 or len(done) < 2:
+            return list(done)
+        ends = [t.frames[t.last_hit] for t in done]
+        starts = [t.frames[0] for t in done]
+        n = len(done)
+        cost = np.full((n, n), 1e9)
+        for i, a in enumerate(done):
+            x = a.xs[a.last_hit]
+            for j, b in enumerate(done):
+                gap = starts[j] - ends[i]
+                if i == j or gap < 1 or gap > max_gap:  # overlapping hits: never joined
+                    continue
+                dt = gap / self.fps
+                gate = st.merge_gate_m + st.merge_gate_m_per_s * dt
+                d = float(np.hypot(*(x[:2] + dt * x[2:] - b.meas[0][0])))
+                if d <= gate:
+                    cost[i, j] = d / gate
+        rows, cols = linear_sum_assignment(cost)
+        nxt = {int(r): int(c) for r, c in zip(rows, cols, strict=True) if cost[r, c] < 1e8}
+        heads = set(range(n)) - set(nxt.values())
+        out = []
+        for h in sorted(heads):
+            t = done[h]
+            while h in nxt:  # a chain of joins; no cycles, every join goes forward in time
+                h = nxt[h]
+                t = self._join(t, done[h])
+            out.append(t)
+        return out
+
+    def _join(self, a: _LiveTrack, b: _LiveTrack) -> _LiveTrack:
+        """`a` filtered on through the gap and over `b`'s measurements (b starts after a ends)."""
+        last = a.last_hit
+        kf = a.kf
+        kf.x, kf.P = a.xs[last].copy(), a.ps[last].copy()
+        t = _LiveTrack(
+            id=a.id,
+            kf=kf,
+            first_frame=a.first_frame,
+            hits=a.hits + b.hits,
+            confirmed=True,
+            xs=a.xs[: last + 1],
+            ps=a.ps[: last + 1],
+            frames=a.frames[: last + 1],
+            hit=a.hit[: last + 1],
+            meas=a.meas[: last + 1],
+        )
+        f = t.frames[-1]
+        bm = dict(zip(b.frames, b.meas, strict=True))
+        while f < b.frames[b.last_hit]:
+            f += 1
+            kf.predict()
+            m = bm.get(f)
+            if m is not None:
+                kf.update(m[0], R=m[1])
+            t.xs.append(kf.x.copy())
+            t.ps.append(kf.P.copy())
+            t.frames.append(f)
+            t.hit.append(m is not None)
+            t.meas.append(m)
+        return t
