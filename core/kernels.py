@@ -778,7 +778,6 @@ def _ascend(
     rounds,
     pitch_lim,
     work,
-    buf,
 ):
     """Coordinate ascent: exact yaw for the pitch, exact pitch for the yaw, alternating.
 
@@ -867,7 +866,6 @@ def best_orientation(
     rounds,
     pitch_lim,
     work,
-    buf,
     explore=2,
 ):
     """Best (value, yaw, pitch) at (x, y, h).
@@ -928,7 +926,6 @@ def best_orientation(
             rounds,
             pitch_lim,
             work,
-            buf,
         )
         if v > best:
             best = v
@@ -954,7 +951,6 @@ def best_orientation(
                 rounds,
                 pitch_lim,
                 work,
-                buf,
             )
             if v > best:
                 best = v
@@ -1003,7 +999,6 @@ def best_orientation(
                 rounds,
                 pitch_lim,
                 work,
-                buf,
             )
             if v > best:
                 best = v
@@ -1042,11 +1037,9 @@ def surface_kernel(
     value = np.zeros((nyc, nxc))
     yaw = np.zeros((nyc, nxc))
     pitch = np.zeros((nyc, nxc))
-    n = walks.shape[0]
     ns = pitch_starts.shape[0]
     for iy in nb.prange(nyc):
         work = make_work(walks)
-        buf = np.empty((2 * n + 1, 5))
         starts = np.empty(ns + 1)
         starts[1:] = pitch_starts
         have_prev = False
@@ -1075,7 +1068,6 @@ def surface_kernel(
                 rounds,
                 pitch_lim,
                 work,
-                buf,
                 explore,
             )
             value[iy, ix] = v
@@ -1109,10 +1101,8 @@ def points_kernel(
     value = np.zeros(m)
     yaw = np.zeros(m)
     pitch = np.zeros(m)
-    n = walks.shape[0]
     for i in nb.prange(m):
         work = make_work(walks)
-        buf = np.empty((2 * n + 1, 5))
         v, a, t = best_orientation(
             walks,
             weight,
@@ -1130,7 +1120,6 @@ def points_kernel(
             rounds,
             pitch_lim,
             work,
-            buf,
             explore,
         )
         value[i] = v
