@@ -482,7 +482,7 @@ def _bin_of(key):
 
 
 @nb.njit(cache=True)
-def _solve_bin(b, arcs, entry_arc, entry_kind, start, stop, fx, fy, fc, edges, ev_key, ev_idx):
+def _solve_bin(b, arcs, entry_arc, entry_kind, entry_bin, m_all, fx, fy, fc, edges, ev_key, ev_idx):
     """Exact maximum over bin b: sweep its few partial-arc end points in order.
 
     Entry kinds: 0 the arc starts in the bin, 1 it ends in the bin (active from the bin's lower
@@ -492,7 +492,11 @@ def _solve_bin(b, arcs, entry_arc, entry_kind, start, stop, fx, fy, fc, edges, e
     sy = fy
     sc = fc
     m = 0
-    for t in range(start, stop):
+    # The bin's entries are found by a scan: a cell explores only a few bins (2.8 on average
+    # for 200 random walks), which is cheaper than sorting every entry by bin.
+    for t in range(m_all):
+        if entry_bin[t] != b:
+            continue
         r = entry_arc[t]
         kind = entry_kind[t]
         if kind == 1:
@@ -615,7 +619,7 @@ def best_pitch(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, bo
 @nb.njit(cache=True)
 def _bnb(n, work):
     """Branch and bound over angle bins for the n arcs in work[0]: (value, direction x, y)."""
-    arcs, entry_arc, entry_kind, entry_bin, ev_key, ev_idx, bins_f, tmp, cols, order, per_bin = work
+    arcs, entry_arc, entry_kind, entry_bin, ev_key, ev_idx, bins_f, tmp, cols, per_bin = work
     # bins_f rows: 0..2 difference arrays of p, q, c; 3 partial bound; 4 entry counts.
     for b in range(BINS + 1):
         for r in range(5):
@@ -666,24 +670,6 @@ def _bnb(n, work):
                 bins_f[0, hi_b] -= arcs[P, r]
                 bins_f[1, hi_b] -= arcs[Q, r]
                 bins_f[2, hi_b] -= arcs[C, r]
-    # Counting sort of the entries by bin (entry_bin reused as the sorted order's offsets).
-    counts = order[0]
-    fill = order[1]
-    order_arc = order[2]
-    order_kind = order[3]
-    for b in range(BINS + 1):
-        counts[b] = 0
-    for t in range(m):
-        counts[entry_bin[t] + 1] += 1
-    for b in range(BINS):
-        counts[b + 1] += counts[b]
-    for b in range(BINS + 1):
-        fill[b] = counts[b]
-    for t in range(m):
-        b = entry_bin[t]
-        order_arc[fill[b]] = entry_arc[t]
-        order_kind[fill[b]] = entry_kind[t]
-        fill[b] += 1
     # Covering sums per bin and their bounds.
     ub = per_bin[0]
     fx = per_bin[1]
@@ -722,10 +708,10 @@ def _bnb(n, work):
         v, dx, dy = _solve_bin(
             b,
             arcs,
-            order_arc,
-            order_kind,
-            counts[b],
-            counts[b + 1],
+            entry_arc,
+            entry_kind,
+            entry_bin,
+            m,
             fx[b],
             fy[b],
             fc[b],
@@ -754,9 +740,8 @@ def make_work(walks):
     ev_key = np.empty(4 * n + 2)
     ev_idx = np.empty(4 * n + 2, dtype=np.int64)
     bins_f = np.empty((5, BINS + 1))
-    order = np.empty((4, max(BINS + 1, 4 * n + 2)), dtype=np.int64)
     per_bin = np.empty((4, BINS))
-    return arcs, entry_arc, entry_kind, entry_bin, ev_key, ev_idx, bins_f, tmp, cols, order, per_bin
+    return arcs, entry_arc, entry_kind, entry_bin, ev_key, ev_idx, bins_f, tmp, cols, per_bin
 
 
 @nb.njit(cache=True)
