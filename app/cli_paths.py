@@ -79,21 +79,7 @@ def _write(doc: dict[str, Any], output: str | None) -> None:
 
 
 def _document(walks, source: dict[str, Any], tracks) -> dict[str, Any]:
-    import cv2  # noqa: F401  (heavy: imported when the command runs, not at CLI start-up)
-
-    from vantage.core.video import (  # noqa: F401
-        AnalysisCancelled,
-        CalibrationError,
-        TrackFileError,
-        VideoError,
-        analyze_video,
-        calibrate_from_chessboard,
-        load_calibration,
-        load_tracks,
-        probe_video,
-        tracks_to_dicts,
-        walks_from_tracks,
-    )
+    from vantage.core.video import tracks_to_dicts
 
     try:
         from vantage.core.io.paths_file import paths_to_dict
@@ -123,21 +109,7 @@ def _document(walks, source: dict[str, Any], tracks) -> dict[str, Any]:
 
 
 def _pair(text: str, name: str) -> tuple[float, float]:
-    import cv2  # noqa: F401  (heavy: imported when the command runs, not at CLI start-up)
-
-    from vantage.core.video import (  # noqa: F401
-        AnalysisCancelled,
-        CalibrationError,
-        TrackFileError,
-        VideoError,
-        analyze_video,
-        calibrate_from_chessboard,
-        load_calibration,
-        load_tracks,
-        probe_video,
-        tracks_to_dicts,
-        walks_from_tracks,
-    )
+    from vantage.core.video import CalibrationError
 
     try:
         a, b = (float(v) for v in text.split(","))
@@ -147,20 +119,14 @@ def _pair(text: str, name: str) -> tuple[float, float]:
 
 
 def _video_calibration(args: argparse.Namespace):
-    import cv2  # noqa: F401  (heavy: imported when the command runs, not at CLI start-up)
+    # OpenCV and the video modules load when the command runs, not at CLI start-up.
+    import cv2
 
-    from vantage.core.video import (  # noqa: F401
-        AnalysisCancelled,
+    from vantage.core.video import (
         CalibrationError,
-        TrackFileError,
         VideoError,
-        analyze_video,
         calibrate_from_chessboard,
         load_calibration,
-        load_tracks,
-        probe_video,
-        tracks_to_dicts,
-        walks_from_tracks,
     )
 
     if args.calibration:
@@ -189,19 +155,17 @@ def _video_calibration(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     """The `paths` command; returns the exit code."""
-    import cv2  # noqa: F401  (heavy: imported when the command runs, not at CLI start-up)
+    # OpenCV and the video modules load when the command runs, not at CLI start-up.
+    import cv2
 
-    from vantage.core.video import (  # noqa: F401
+    from vantage.core.video import (
         AnalysisCancelled,
         CalibrationError,
         TrackFileError,
         VideoError,
         analyze_video,
-        calibrate_from_chessboard,
-        load_calibration,
         load_tracks,
         probe_video,
-        tracks_to_dicts,
         walks_from_tracks,
     )
 
