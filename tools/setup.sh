@@ -4,7 +4,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-python3 -m pip install --quiet --disable-pip-version-check -e ".[test]"
+if [[ "${1:-}" == "--test" ]]; then
+    python3 -m pip install --quiet --disable-pip-version-check -e ".[test]"
+else
+    python3 -m pip install --quiet --disable-pip-version-check -e .
+fi
 
 if [[ "${1:-}" == "--test" ]]; then
     if ! command -v chromium >/dev/null 2>&1; then
