@@ -346,33 +346,43 @@ def _greedy(scene, problem, q_fixed, ids, height, resolution, check):
     return poses, first_seeds
 
 
-def _alternate(scene, problem, q_fixed, poses, height, check):
-    """Re-place each free camera for what the other cameras leave; keep exact improvements."""
+def _replace_each(scene, problem, q_fixed, poses, height, check, place, margin=1e-9):
+    """Offer each free camera in turn a new pose for what the other cameras leave.
+
+    `place(pose, weight)` proposes a Candidate for the residual weights `w (1 - q_others)`; it
+    is kept only when the exact best-camera objective rises by more than `margin` (relative).
+    Returns (poses, whether any camera moved).
+    """
     poses = list(poses)
     nf = q_fixed.shape[0]
     q_all = np.vstack([q_fixed, _q_rows(scene, poses)])
     value = _best_value(q_all, problem.weight)
+    moved = False
+    for i in range(len(poses)):
+        check()
+        w = problem.weight * np.maximum(0.0, 1.0 - _others_best(q_all, nf + i))
+        if w.sum() <= 0:
+            continue
+        pose = _pose(poses[i].id, place(poses[i], w), height)
+        trial = q_all.copy()
+        trial[nf + i] = _q_rows(scene, [pose])[0]
+        v = _best_value(trial, problem.weight)
+        if v > value * (1.0 + margin):
+            poses[i], q_all, value, moved = pose, trial, v, True
+    return poses, moved
+
+
+def _alternate(scene, problem, q_fixed, poses, height, check):
+    """Local re-placement of each camera, round after round, while the objective rises."""
+
+    def place(pose, w):
+        return refine(scene, problem, pose.position[:2], w, step=1.0, tolerance=1e-3)
+
     for _ in range(MAX_ROUNDS):
-        improved = False
-        for i in range(len(poses)):
-            check()
-            others = _others_best(q_all, nf + i)
-            w = problem.weight * np.maximum(0.0, 1.0 - others)
-            if w.sum() <= 0:
-                continue
-            cur = poses[i]
-            start = (cur.position[0], cur.position[1])
-            cand = refine(scene, problem, start, w, step=1.0, tolerance=1e-3)
-            pose = _pose(cur.id, cand, height)
-            row = _q_rows(scene, [pose])[0]
-            trial = q_all.copy()
-            trial[nf + i] = row
-            v = _best_value(trial, problem.weight)
-            if v > value * (1.0 + 1e-9):
-                poses[i], q_all, value, improved = pose, trial, v, True
-        if not improved:
+        poses, moved = _replace_each(scene, problem, q_fixed, poses, height, check, place)
+        if not moved:
             break
-    return poses
+    return list(poses)
 
 
 def _replace_globally(scene, problem, q_fixed, poses, height, resolution, check):
@@ -381,46 +391,21 @@ def _replace_globally(scene, problem, q_fixed, poses, height, resolution, check)
     Local refinement keeps a camera in its basin; this step lets it jump to another part of the
     floor when that pays (accepted only when the exact objective rises).
     """
-    poses = list(poses)
-    nf = q_fixed.shape[0]
-    q_all = np.vstack([q_fixed, _q_rows(scene, poses)])
-    value = _best_value(q_all, problem.weight)
-    for i in range(len(poses)):
-        check()
-        w = problem.weight * np.maximum(0.0, 1.0 - _others_best(q_all, nf + i))
-        if w.sum() <= 0:
-            continue
-        cand, _ = best_single_camera(
-            scene, problem, w, resolution=max(24, resolution * 3 // 4), peaks=2, check=check
-        )
-        pose = _pose(poses[i].id, cand, height)
-        trial = q_all.copy()
-        trial[nf + i] = _q_rows(scene, [pose])[0]
-        v = _best_value(trial, problem.weight)
-        if v > value * (1.0 + 1e-9):
-            poses[i], q_all, value = pose, trial, v
-    return poses
+
+    def place(pose, w):
+        res = max(24, resolution * 3 // 4)
+        return best_single_camera(scene, problem, w, resolution=res, peaks=2, check=check)[0]
+
+    return _replace_each(scene, problem, q_fixed, poses, height, check, place)[0]
 
 
 def _polish(scene, problem, q_fixed, poses, height, check):
     """Refine each camera to the full position tolerance (the search above stops at 1 mm)."""
-    poses = list(poses)
-    nf = q_fixed.shape[0]
-    q_all = np.vstack([q_fixed, _q_rows(scene, poses)])
-    value = _best_value(q_all, problem.weight)
-    for i in range(len(poses)):
-        check()
-        w = problem.weight * np.maximum(0.0, 1.0 - _others_best(q_all, nf + i))
-        if w.sum() <= 0:
-            continue
-        cand = refine(scene, problem, poses[i].position[:2], w, step=0.01)
-        pose = _pose(poses[i].id, cand, height)
-        trial = q_all.copy()
-        trial[nf + i] = _q_rows(scene, [pose])[0]
-        v = _best_value(trial, problem.weight)
-        if v > value:
-            poses[i], q_all, value = pose, trial, v
-    return poses
+
+    def place(pose, w):
+        return refine(scene, problem, pose.position[:2], w, step=0.01)
+
+    return _replace_each(scene, problem, q_fixed, poses, height, check, place, margin=0.0)[0]
 
 
 def _restart(scene, problem, poses, seeds, rng, height):
