@@ -36,8 +36,6 @@ from vantage.core import sweep  # noqa: E402
 from vantage.core.model import pair_terms, walk_arrays  # noqa: E402
 from vantage.core.optimize import optimize  # noqa: E402
 from vantage.core.problem import (  # noqa: E402
-    PITCH_LIMIT_RAD,
-    SURFACE_ROUNDS,
     build_problem,
 )
 from vantage.core.scene import CameraRules, Floor, Scene, Sensor, Walk  # noqa: E402
@@ -85,28 +83,13 @@ def median_time(fn, repeats: int) -> tuple[float, object]:
 
 
 def reference_surface(scene: Scene, resolution: int):
-    """The sort-based sweep kernel on the same grid (the exact per-cell yaw optimum)."""
+    """The sort-based sweep kernel on the same grid (the exact per-cell yaw optimum, planar)."""
     pb = build_problem(scene)
     xs, ys, _ = surface_grid(scene, resolution)
-    mask = np.ones((len(ys), len(xs)), dtype=bool)
-    return sweep.surface_kernel(
-        pb.walks,
-        pb.weight,
-        pb.visibility,
-        xs,
-        ys,
-        mask,
-        pb.height,
-        pb.pitch_starts,
-        pb.aim_height,
-        pb.subject_height,
-        pb.tan_h,
-        pb.tan_v,
-        pb.body,
-        pb.fit_pitch,
-        SURFACE_ROUNDS,
-        PITCH_LIMIT_RAD,
-    )[0]
+    return sweep.yaw_surface_kernel(
+        pb.walks, pb.weight, pb.visibility, xs, ys, pb.height, 0.0, pb.aim_height,
+        pb.subject_height, pb.tan_h, pb.tan_v, pb.body,
+    )  # fmt: skip
 
 
 def paper_baseline(scene: Scene) -> tuple[float, float]:

@@ -6,13 +6,10 @@ tested against (tests/test_kernels_vs_sweep.py) and as the benchmark's baseline 
 For a camera at a fixed position and pitch, a walk's contribution to the single-camera objective is
 `P cos(yaw) + Q sin(yaw) + C` on the arc of yaws that keeps the walk in view, and zero elsewhere
 (DESIGN.md section 3, "useful structure"). The best yaw is found exactly by sweeping the arcs'
-end points in order while keeping running sums; the best pitch at a fixed yaw likewise. Position x
-orientation search alternates the two sweeps.
+end points in order while keeping running sums; the best pitch at a fixed yaw likewise.
 
-Walk data are passed as a (N, WALK_FIELDS) float64 array (see `pack_walks`) so that one compiled
-signature serves every caller. `weight` is a separate (N,) array: the multi-camera optimizer
-re-weights walks per camera without repacking. A per-pair visibility factor (walls, later) enters
-as `visibility[j]` multiplying the contribution — passing ones keeps today's model.
+Walk data are passed as a (N, WALK_FIELDS) float64 array (see `pack_walks`); `weight` and the
+per-walk `visibility` factor are separate (N,) arrays.
 
 The plain numpy model in `vantage.core.model` is the reference these are tested against.
 """
@@ -327,160 +324,19 @@ def _pitch_terms(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, 
     return count
 
 
-@nb.njit(cache=True)
-def _ascend(
-    walks,
-    weight,
-    vis,
-    x,
-    y,
-    h,
-    pitch0,
-    aim_h,
-    subj_h,
-    tan_h,
-    tan_v,
-    body,
-    fit_pitch,
-    rounds,
-    pitch_lim,
-    buf,
-):
-    """Coordinate ascent from one pitch: exact yaw for the pitch, then exact pitch for the yaw."""
-    pitch = pitch0
-    cnt = _yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, buf)
-    best, yaw = _sweep(
-        buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4], cnt, True
-    )
-    if not fit_pitch:
-        return best, yaw, pitch
-    for _ in range(rounds):
-        cnt = _pitch_terms(
-            walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, pitch_lim, buf
-        )
-        v2, p2 = _sweep(
-            buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4], cnt, False
-        )
-        if v2 <= best * (1.0 + 1e-12):
-            break
-        best = v2
-        pitch = p2
-        cnt = _yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, buf)
-        v3, y3 = _sweep(
-            buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3], buf[:cnt, 4], cnt, True
-        )
-        if v3 <= best * (1.0 + 1e-12):
-            break
-        best = v3
-        yaw = y3
-    return best, yaw, pitch
-
-
-@nb.njit(cache=True)
-def best_orientation(
-    walks,
-    weight,
-    vis,
-    x,
-    y,
-    h,
-    pitch_starts,
-    aim_h,
-    subj_h,
-    tan_h,
-    tan_v,
-    body,
-    fit_pitch,
-    rounds,
-    pitch_lim,
-    buf,
-):
-    """Best (value, yaw, pitch) for one camera at (x, y, h).
-
-    Yaw is exact for a given pitch. With `fit_pitch`, coordinate ascent (exact yaw, exact pitch,
-    ...) runs from each of `pitch_starts` and the best end point wins; without it the pitch is
-    `pitch_starts[0]`.
-    """
-    best = -1.0
-    best_yaw = 0.0
-    best_pitch = pitch_starts[0]
-    m = pitch_starts.shape[0] if fit_pitch else 1
-    for k in range(m):
-        v, a, t = _ascend(
-            walks,
-            weight,
-            vis,
-            x,
-            y,
-            h,
-            pitch_starts[k],
-            aim_h,
-            subj_h,
-            tan_h,
-            tan_v,
-            body,
-            fit_pitch,
-            rounds,
-            pitch_lim,
-            buf,
-        )
-        if v > best:
-            best = v
-            best_yaw = a
-            best_pitch = t
-    return best, best_yaw, best_pitch
-
-
 @nb.njit(cache=True, parallel=True)
-def surface_kernel(
-    walks,
-    weight,
-    vis,
-    xs,
-    ys,
-    mask,
-    h,
-    pitch_starts,
-    aim_h,
-    subj_h,
-    tan_h,
-    tan_v,
-    body,
-    fit_pitch,
-    rounds,
-    pitch_lim,
-):
-    """Best single-camera objective and orientation at every unmasked cell (ny, nx)."""
-    nyc = ys.shape[0]
-    nxc = xs.shape[0]
-    value = np.zeros((nyc, nxc))
-    yaw = np.zeros((nyc, nxc))
-    pitch = np.zeros((nyc, nxc))
+def yaw_surface_kernel(walks, weight, vis, xs, ys, h, pitch, aim_h, subj_h, tan_h, tan_v, body):
+    """Best single-camera value at every cell for a fixed pitch: the benchmark's baseline.
+
+    Exact per cell (the planar model keeps pitch 0); one sort of all arc end points per cell.
+    """
+    value = np.zeros((ys.shape[0], xs.shape[0]))
     n = walks.shape[0]
-    for iy in nb.prange(nyc):
+    for iy in nb.prange(ys.shape[0]):
         buf = np.empty((2 * n + 1, 5))
-        for ix in range(nxc):
-            if not mask[iy, ix]:
-                continue
-            v, a, t = best_orientation(
-                walks,
-                weight,
-                vis,
-                xs[ix],
-                ys[iy],
-                h,
-                pitch_starts,
-                aim_h,
-                subj_h,
-                tan_h,
-                tan_v,
-                body,
-                fit_pitch,
-                rounds,
-                pitch_lim,
-                buf,
-            )
-            value[iy, ix] = v
-            yaw[iy, ix] = a
-            pitch[iy, ix] = t
-    return value, yaw, pitch
+        for ix in range(xs.shape[0]):
+            cnt = _yaw_terms(walks, weight, vis, xs[ix], ys[iy], h, pitch, aim_h, subj_h, tan_h,
+                             tan_v, body, buf)  # fmt: skip
+            value[iy, ix] = _sweep(buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3],
+                                   buf[:cnt, 4], cnt, True)[0]  # fmt: skip
+    return value
