@@ -139,26 +139,13 @@ class MountRegion:
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
-        if self.lines is not None:
-            on_line = _project_to_lines(pts, self.lines)[1] <= 1e-6
-            return on_line & _allowed(
-                pts,
-                self.outline,
-                self.obstacles,
-                self.obstacle_starts,
-                self.zones,
-                self.zone_starts,
-                BOUNDARY_TOLERANCE_M,
-            )
-        return _allowed(
-            pts,
-            self.outline,
-            self.obstacles,
-            self.obstacle_starts,
-            self.zones,
-            self.zone_starts,
+        ok = _allowed(
+            pts, self.outline, self.obstacles, self.obstacle_starts, self.zones, self.zone_starts,
             BOUNDARY_TOLERANCE_M,
-        )
+        )  # fmt: skip
+        if self.lines is not None:
+            ok &= _project_to_lines(pts, self.lines)[1] <= 1e-6  # on the outline or a wall
+        return ok
 
 
 def mount_region(scene: Scene) -> MountRegion:

@@ -867,80 +867,28 @@ def best_orientation(
     best = -1.0
     best_yaw_ = 0.0
     best_pitch = pitch_starts[0]
+    ascend_from = pitch_starts
     if explore > 0:
         # Full search: scan the pitch starts (a dense grid) with exact yaw sweeps, then ascend
         # from the best of them. A pose that keeps several walks in view at once may exist only
         # in a pitch window a degree wide; the scan finds the window, the ascent its optimum.
         scan_pitch = pitch_starts[0]
         for k in range(pitch_starts.shape[0]):
-            v, a = best_yaw(
-                walks,
-                weight,
-                vis,
-                x,
-                y,
-                h,
-                pitch_starts[k],
-                aim_h,
-                subj_h,
-                tan_h,
-                tan_v,
-                body,
-                work,
-            )
+            v, a = best_yaw(walks, weight, vis, x, y, h, pitch_starts[k], aim_h, subj_h, tan_h,
+                            tan_v, body, work)  # fmt: skip
             if v > best:
                 best = v
                 best_yaw_ = a
                 best_pitch = pitch_starts[k]
                 scan_pitch = pitch_starts[k]
-        v, a, t = _ascend(
-            walks,
-            weight,
-            vis,
-            x,
-            y,
-            h,
-            scan_pitch,
-            0.0,
-            False,
-            aim_h,
-            subj_h,
-            tan_h,
-            tan_v,
-            body,
-            rounds,
-            pitch_lim,
-            work,
-        )
+        ascend_from = np.array([scan_pitch])
+    for k in range(ascend_from.shape[0]):
+        v, a, t = _ascend(walks, weight, vis, x, y, h, ascend_from[k], 0.0, False, aim_h, subj_h,
+                          tan_h, tan_v, body, rounds, pitch_lim, work)  # fmt: skip
         if v > best:
             best = v
             best_yaw_ = a
             best_pitch = t
-    else:
-        for k in range(pitch_starts.shape[0]):
-            v, a, t = _ascend(
-                walks,
-                weight,
-                vis,
-                x,
-                y,
-                h,
-                pitch_starts[k],
-                0.0,
-                False,
-                aim_h,
-                subj_h,
-                tan_h,
-                tan_v,
-                body,
-                rounds,
-                pitch_lim,
-                work,
-            )
-            if v > best:
-                best = v
-                best_yaw_ = a
-                best_pitch = t
     if explore <= 0:
         return best, best_yaw_, best_pitch
     # A walk that barely fits the image is in view only in a narrow window of (yaw, pitch)
