@@ -36,6 +36,7 @@ from vantage.core.video.calibration import (
 from vantage.core.video.evaluation import match_segments
 from vantage.core.video.pipeline import analyze_frames, analyze_video
 from vantage.core.video.synthetic import make_synthetic_video
+from vantage.core.video.tracking import TrackerSettings
 from vantage.core.video.tracks import load_tracks
 from vantage.core.video.walks import pieces_from_tracks
 
@@ -109,6 +110,17 @@ def bench_pets(data: Path) -> dict[str, float] | None:
     dflt = analyze_video(video, cal, fps=7.0)
     out["default_foot_mota"] = mot_scores(gt, dflt.tracks)["mota"]
     out.update({f"default_foot_{k}": v for k, v in walk_scores(gp, dflt.pieces).items()})
+    # The walk figures are jumpy (small track changes move breakpoints): report them at two more
+    # tracker accelerations (the default is 1.5 m/s^2), same metric.
+    for sa in (1.0, 2.0):
+        r = analyze_video(
+            video, cal, fps=7.0, detector_options=BOX_FOOT, tracker=TrackerSettings(accel_sigma=sa)
+        )
+        w = walk_scores(gp, r.pieces)
+        out[f"sa{sa:g}_mota"] = mot_scores(gt, r.tracks)["mota"]
+        out[f"sa{sa:g}_walk_matched_share"] = w["walk_matched_share"]
+        out[f"sa{sa:g}_walk_centre_err_m"] = w["walk_centre_err_m"]
+        out[f"sa{sa:g}_walk_angle_err_deg"] = w["walk_angle_err_deg"]
     return out
 
 

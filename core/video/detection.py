@@ -20,6 +20,14 @@ from the homography (`camera_from_homography`: square pixels, centred principal 
 shorter than `min_height_ratio` of that are noise or a half-hidden person (their bottom is not the
 feet) and are dropped; blobs much wider than one person are split into side-by-side people. If the
 camera cannot be recovered (e.g. looking straight down), a blob-area rule is used instead.
+
+Image edge: a person whose blob reaches the image's bottom row may have their feet just in view or
+cut off below the frame. They are kept if they are at least `edge_height_ratio` (0.9) of a whole
+person standing on that row: with the camera above head height a person's image height grows
+more slowly than their feet move down the image, so a blob cut by the edge is visibly shorter than
+a whole person standing on the last row, and 0.9 bounds the hidden part to about an eighth of the
+person (camera 7 m up). Dropping every such blob lost people walking along the bottom of the image
+(PETS S2L1: one person for 10 s, four of their straight pieces).
 """
 
 from __future__ import annotations
@@ -68,6 +76,7 @@ class PersonDetector:
         history: int = 300,
         var_threshold: float = 60.0,
         min_height_ratio: float = 0.7,
+        edge_height_ratio: float = 0.9,
         max_width_ratio: float = 2.2,
         person_height_m: float = PERSON_HEIGHT_M,
         foot_rows: float = 0.08,
@@ -82,6 +91,7 @@ class PersonDetector:
         self.scale = min(1.0, working_width / W)
         self.work_size = (max(1, round(W * self.scale)), max(1, round(H * self.scale)))
         self.min_height_ratio = min_height_ratio
+        self.edge_height_ratio = edge_height_ratio
         self.max_width_ratio = max_width_ratio
         self.person_height_m = person_height_m
         self.foot_rows = foot_rows
@@ -148,16 +158,16 @@ class PersonDetector:
             x, y, w, h, area = (int(v) for v in stats[i])
             if area < 12 or h < 4:
                 continue
-            if y + h >= hh - 1:
-                continue  # feet below the image: no foot point
             sub = labels[y : y + h, x : x + w] == i
-            feet = self._feet(sub, x, y)
-            for u, v, left, width in feet:
-                out.extend(self._check(u, v, left, width, y, h, area))
+            for u, v, left, width, bottom in self._feet(sub, x, y):
+                # On the last row the feet may be below the image: only a whole person's height
+                # says they are (about) on that row (module docstring).
+                edge = bottom >= hh - 1
+                out.extend(self._check(u, v, left, width, y, h, area, edge=edge))
         return out
 
-    def _feet(self, sub: np.ndarray, x0: int, y0: int) -> list[tuple[float, float, int, int]]:
-        """(u, v, left, width) in working pixels for the person, or people, in one blob."""
+    def _feet(self, sub: np.ndarray, x0: int, y0: int) -> list[tuple[float, float, int, int, int]]:
+        """(u, v, left, width, lowest row) in working pixels for the person(s) in one blob."""
         h, w = sub.shape
         u0, v0 = x0 + w / 2, y0 + h
         exp_h = None
@@ -192,7 +202,9 @@ class PersonDetector:
             # v at the centre of the lowest row by default (`bottom_frac` 0.5): blur and
             # anti-aliasing make partly covered edge pixels foreground, so the blob reaches about
             # half a pixel beyond the body. 1.0 = the row's lower edge, a box's bottom.
-            res.append((x0 + a + u + 0.5, y0 + bottom + self.bottom_frac, x0 + a, b - a))
+            res.append(
+                (x0 + a + u + 0.5, y0 + bottom + self.bottom_frac, x0 + a, b - a, y0 + bottom)
+            )
         return res
 
     def _lean(self, u: float, v: float) -> float:
@@ -210,7 +222,16 @@ class PersonDetector:
         return self.calibration.image_to_floor(full)
 
     def _check(
-        self, u: float, v: float, left: int, width: int, top: int, height: int, area: int
+        self,
+        u: float,
+        v: float,
+        left: int,
+        width: int,
+        top: int,
+        height: int,
+        area: int,
+        *,
+        edge: bool = False,
     ) -> list[Detection]:
         s = self.scale
         foot_full = np.array([[u / s - 0.5, v / s - 0.5]])
@@ -225,10 +246,11 @@ class PersonDetector:
         exp_h = float(exp[0]) if exp is not None else None
         h_full = height / s
         if exp_h is not None:
-            if h_full < self.min_height_ratio * exp_h:
+            ratio = self.edge_height_ratio if edge else self.min_height_ratio
+            if h_full < ratio * exp_h:
                 return []
-        elif area / (s * s) < 150:
-            return []
+        elif edge or area / (s * s) < 150:
+            return []  # without a camera, a blob on the image edge cannot be checked
         return [
             Detection(
                 foot_px=(float(foot_full[0, 0]), float(foot_full[0, 1])),
