@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vantage.core import kernels
+from vantage.core.level_kernel import level_points_kernel, level_surface_kernel
 from vantage.core.model import walk_arrays
 from vantage.core.scene import Scene
 
@@ -52,6 +53,11 @@ class Problem:
     def total_weight(self) -> float:
         return float(self.weight.sum())
 
+    @property
+    def level(self) -> bool:
+        """The paper's planar model (level camera, path check): `vantage.core.level_kernel`."""
+        return not self.fit_pitch and not self.body and float(self.pitch_starts[0]) == 0.0
+
     def best_at(
         self,
         x: np.ndarray,
@@ -73,6 +79,11 @@ class Problem:
         px = np.ascontiguousarray(x, dtype=np.float64).reshape(-1)
         py = np.ascontiguousarray(y, dtype=np.float64).reshape(-1)
         w = self.weight if weight is None else np.ascontiguousarray(weight, dtype=np.float64)
+        if self.level:
+            value, yaw = level_points_kernel(
+                self.walks, w * self.visibility, px, py, self.aim_height - self.height, self.tan_h
+            )
+            return value, yaw, np.zeros_like(value)
         starts = self.polish_starts if polish else self.pitch_starts
         if pitch_hint is not None and self.fit_pitch:
             starts = np.array([pitch_hint]) if hint_only else np.concatenate([[pitch_hint], starts])
@@ -106,14 +117,23 @@ class Problem:
         seeds, as the optimizer re-solves every pose it keeps with the full search.
         """
         w = self.weight if weight is None else np.ascontiguousarray(weight, dtype=np.float64)
+        xs = np.ascontiguousarray(xs, dtype=np.float64)
+        ys = np.ascontiguousarray(ys, dtype=np.float64)
+        mask = np.ascontiguousarray(mask)
+        if self.level:
+            value, yaw = level_surface_kernel(
+                self.walks, w * self.visibility, xs, ys, mask, self.aim_height - self.height,
+                self.tan_h, 0.0,
+            )  # fmt: skip
+            return value, yaw, np.zeros_like(value)
         full = full and self.fit_pitch
         return kernels.surface_kernel(
             self.walks,
             w,
             self.visibility,
-            np.ascontiguousarray(xs, dtype=np.float64),
-            np.ascontiguousarray(ys, dtype=np.float64),
-            np.ascontiguousarray(mask),
+            xs,
+            ys,
+            mask,
             self.height,
             self.surface_starts if full else self.pitch_starts,
             self.aim_height,
