@@ -6,12 +6,9 @@ on the arc of yaws that keeps it in view. Here:
 
 1. Arcs are built from direction vectors (rotations by the half field of view), not angles, so a
    pair costs a few multiplications and square roots and no atan2/asin.
-2. Yaw is split into `BINS` bins of a pseudo-angle (monotone in the angle, one division). Arcs that
-   cover a whole bin are summed into it through a difference array; the few arcs that end inside
-   a bin are listed there. A bin's upper bound is the exact maximum of its covering sum plus the
-   amplitudes of its partial arcs.
-3. Bins are solved exactly (an ordered sweep of their few end points) best bound first, until no
-   bound can beat the best value found: branch and bound, exact to rounding.
+2. Each arc's ends get pseudo-angle keys (monotone in the angle, one division), and
+   `vantage.core.arc_bnb` finds the best angle on the arcs by branch and bound over angle bins,
+   exact to rounding. Pitch at a fixed yaw is solved the same way.
 
 In-view arcs use the corner tests of DESIGN.md section 3. Two simplifications keep arcs single
 and unwrapped, both conservative (an arc can only shrink, so a claimed value is always real): a
@@ -26,6 +23,8 @@ import math
 import numba as nb
 import numpy as np
 
+from vantage.core.arc_bnb import best_on_arcs, make_bnb_work, tight_bounds
+from vantage.core.corner_arcs import REDO, corner_pass, pitch_pass
 from vantage.core.sweep import (
     CX,
     CY,
@@ -46,7 +45,6 @@ from vantage.core.sweep import (
 __all__ = [
     "make_work",
     "WALK_FIELDS",
-    "BINS",
     "pack_walks",
     "best_yaw",
     "best_orientation",
@@ -54,33 +52,11 @@ __all__ = [
     "points_kernel",
 ]
 
-BINS = 64
 IN_VIEW_TOL = 1e-9  # as vantage.core.model.IN_VIEW_TOLERANCE
 LOOK_PITCH_STEP = math.radians(4.0)  # pitch offsets of the look-at-a-walk starts
 # Arc record columns in the work buffer.
 LOX, LOY, HIX, HIY, P, Q, C, KLO, KHI = range(9)
 ARC_FIELDS = 9
-
-
-def _bin_edges(bins: int) -> np.ndarray:
-    """Unit vectors at the pseudo-angle bin edges 4k/bins (inverse of `_diamond`)."""
-    out = np.empty((bins + 1, 2))
-    for k in range(bins + 1):
-        p = 4.0 * k / bins
-        if p < 1.0:
-            v = (1.0 - p, p)
-        elif p < 2.0:
-            v = (1.0 - p, 2.0 - p)
-        elif p < 3.0:
-            v = (p - 3.0, 2.0 - p)
-        else:
-            v = (p - 3.0, p - 4.0)
-        n = math.hypot(*v)
-        out[k] = (v[0] / n, v[1] / n)
-    return out
-
-
-EDGES = _bin_edges(BINS)
 
 
 @nb.njit(cache=True, inline="always")
@@ -105,14 +81,15 @@ def _relative(c, s):
 
 
 @nb.njit(cache=True)
-def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs, tmp):
-    """Each live walk's yaw arc (unit end directions, pseudo-angle keys) and coefficients.
+def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs,
+          j0, j1, count):  # fmt: skip
+    """The yaw arcs (end directions, pseudo-angle keys) and coefficients of walks j0 .. j1-1.
 
-    `cols` is the packed walk array transposed (fields x walks). Returns the number of arcs
-    written to the columns of `arcs`; dead walks (inside d0, out of view at any yaw) are skipped
-    early, which on a real floor is most of them near any one cell.
+    `cols` is the packed walk array transposed (fields x walks). Arcs are written to the columns
+    of `arcs` from `count` on; returns the new count. Dead walks (inside d0, out of view at any
+    yaw) are skipped early. The scalar reference of `vantage.core.corner_arcs`, which hands it
+    the rare walks that need it.
     """
-    n = cols.shape[1]
     ce = 1.0 / math.sqrt(1.0 + tan_h * tan_h * ct * ct)  # cos(eps), tan(eps) = tan_h ct
     se = tan_h * ct * ce
     eps = math.atan(tan_h * ct)
@@ -126,8 +103,7 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
     nh = 2 if body else 1
     level_path = (not body) and st == 0.0
     cos_h = (1.0 - tan_h * tan_h) / (1.0 + tan_h * tan_h)  # cos(hfov)
-    count = 0
-    for j in range(n):
+    for j in range(j0, j1):
         wj = weight[j] * vis[j]
         if wj <= 0.0:
             continue
@@ -354,394 +330,69 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
     return count
 
 
-@nb.njit(cache=True, inline="always")
-def _arc_keys(lx, ly, hx, hy, cx, cy):
-    """Keys (-2..2] of an arc's ends relative to pitch 0, unwrapped towards its centre (cx, cy).
-
-    A pitch arc is at most half a turn; when it crosses +-pi the part beyond lies outside the
-    pitch range (-90, 90) degrees, so the crossing end is pinned at +-pi.
-    """
-    klo = _relative(lx, ly)
-    khi = _relative(hx, hy)
-    if klo > khi:
-        if _relative(cx, cy) > 0.0:
-            khi = 2.0
-        else:
-            klo = -2.0
-    return klo, khi
-
-
 @nb.njit(cache=True)
-def _pitch_arcs(cols, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, arcs):
-    """Each live walk's pitch arc (within [-lim, lim]) and coefficients, without trigonometry
-    per walk: the trig-free counterpart of `vantage.core.sweep._pitch_terms`."""
+def _pitched_arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
+                  arcs, tmp):  # fmt: skip
+    """All walks' yaw arcs for a pitched camera: `corner_arcs.corner_pass` (vectorised) in
+    columns 0 .. n-1, then `_arcs` for the few walks it hands back, from column n on."""
     n = cols.shape[1]
-    cyaw = math.cos(yaw)
-    syaw = math.sin(yaw)
-    cl = math.cos(lim)
-    sl = math.sin(lim)
-    k_lim = _relative(cl, sl)
-    vz = aim_h - h
-    lim_f = (1.0 - D0_TOLERANCE) ** 2
-    nh = 2 if body else 1
-    count = 0
+    wv = tmp[0]
     for j in range(n):
-        wj = weight[j] * vis[j]
-        if wj <= 0.0:
-            continue
-        vx = cols[CX, j] - x
-        vy = cols[CY, j] - y
-        d2 = vx * vx + vy * vy + vz * vz
-        d0 = cols[D0, j]
-        if d2 <= 0.0 or d2 < d0 * d0 * lim_f:
-            continue
-        lo_k = -k_lim
-        lo_c = cl
-        lo_s = -sl
-        hi_k = k_lim
-        hi_c = cl
-        hi_s = sl
-        alive = True
-        for e in range(2):
-            ux = cols[SX + 2 * e, j] - x
-            uy = cols[SY + 2 * e, j] - y
-            along = cyaw * ux + syaw * uy
-            across = syaw * ux - cyaw * uy
-            for hk in range(nh):
-                if body:
-                    uz = (0.0 if hk == 0 else subj_h) - h
-                else:
-                    uz = aim_h - h
-                # Horizontal: (along, uz) . (cos p, sin p) >= |across| / tan_h.
-                m = math.sqrt(along * along + uz * uz)
-                need = abs(across) / tan_h
-                if m <= 0.0 or m < need:
-                    alive = False
-                    break
-                gc = along / m
-                gs = uz / m
-                ch = need / m
-                sh = math.sqrt(max(0.0, 1.0 - ch * ch))
-                lx = gc * ch + gs * sh
-                ly = gs * ch - gc * sh
-                hx = gc * ch - gs * sh
-                hy = gs * ch + gc * sh
-                klo, khi = _arc_keys(lx, ly, hx, hy, gc, gs)
-                if klo > lo_k:
-                    lo_k, lo_c, lo_s = klo, lx, ly
-                if khi < hi_k:
-                    hi_k, hi_c, hi_s = khi, hx, hy
-                if body:
-                    # tan_v z -/+ y >= 0: each a half-turn arc around (pa, pb).
-                    for cond in range(2):
-                        if cond == 0:
-                            pa = tan_v * along - uz
-                            pb = tan_v * uz + along
-                        else:
-                            pa = tan_v * along + uz
-                            pb = tan_v * uz - along
-                        r = math.sqrt(pa * pa + pb * pb)
-                        if r <= 0.0:
-                            continue
-                        gc = pa / r
-                        gs = pb / r
-                        klo, khi = _arc_keys(gs, -gc, -gs, gc, gc, gs)
-                        if klo > lo_k:
-                            lo_k, lo_c, lo_s = klo, gs, -gc
-                        if khi < hi_k:
-                            hi_k, hi_c, hi_s = khi, -gs, gc
-                if lo_k > hi_k:
-                    alive = False
-                    break
-            if not alive:
-                break
-        if not alive:
-            continue
-        inv_d = 1.0 / math.sqrt(d2)
-        cos_theta = abs(cols[NX, j] * vx + cols[NY, j] * vy) * inv_d
-        ratio = min(1.0, d0 * inv_d)
-        amp = wj * ratio * ratio * cos_theta * inv_d
-        r = count
-        arcs[LOX, r] = lo_c
-        arcs[LOY, r] = lo_s
-        arcs[HIX, r] = hi_c
-        arcs[HIY, r] = hi_s
-        arcs[P, r] = amp * (cyaw * vx + syaw * vy)
-        arcs[Q, r] = amp * vz
-        arcs[C, r] = 0.0
-        arcs[KLO, r] = _diamond(lo_c, lo_s)
-        arcs[KHI, r] = _diamond(hi_c, hi_s)
-        count += 1
+        wv[j] = weight[j] * vis[j]
+    corner_pass(cols, wv, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs)
+    count = n
+    for j in range(n):
+        if arcs[KHI, j] == REDO:
+            count = _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v,
+                          body, arcs, j, j + 1, count)  # fmt: skip
     return count
 
 
 @nb.njit(cache=True, inline="always")
-def _bin_of(key):
-    b = int(key * (BINS / 4.0))
-    return BINS - 1 if b >= BINS else b
-
-
-@nb.njit(cache=True)
-def _solve_bin(b, arcs, entry_arc, entry_kind, entry_bin, m_all, fx, fy, fc, edges, ev_key, ev_idx):
-    """Exact maximum over bin b: sweep its few partial-arc end points in order.
-
-    Entry kinds: 0 the arc starts in the bin, 1 it ends in the bin (active from the bin's lower
-    edge), 2 both. Returns (value, direction x, direction y).
-    """
-    sx = fx
-    sy = fy
-    sc = fc
-    m = 0
-    # The bin's entries are found by a scan: a cell explores only a few bins (2.8 on average
-    # for 200 random walks), which is cheaper than sorting every entry by bin.
-    for t in range(m_all):
-        if entry_bin[t] != b:
-            continue
-        r = entry_arc[t]
-        kind = entry_kind[t]
-        if kind == 1:
-            sx += arcs[P, r]
-            sy += arcs[Q, r]
-            sc += arcs[C, r]
-        if kind == 0 or kind == 2:
-            ev_key[m] = arcs[KLO, r]
-            ev_idx[m] = r  # add
-            m += 1
-        if kind == 1 or kind == 2:
-            ev_key[m] = arcs[KHI, r]
-            ev_idx[m] = -r - 1  # remove
-            m += 1
-    # Insertion sort by key; at equal keys additions first (closed arcs: both count there).
-    for i in range(1, m):
-        kk = ev_key[i]
-        ii = ev_idx[i]
-        j = i - 1
-        while j >= 0 and (ev_key[j] > kk or (ev_key[j] == kk and ev_idx[j] < 0 and ii >= 0)):
-            ev_key[j + 1] = ev_key[j]
-            ev_idx[j + 1] = ev_idx[j]
-            j -= 1
-        ev_key[j + 1] = kk
-        ev_idx[j + 1] = ii
-    ax = edges[b, 0]
-    ay = edges[b, 1]
-    best = sx * ax + sy * ay + sc
-    bx_ = ax
-    by_ = ay
-    i = 0
-    while True:
-        # Segment from (ax, ay) to the next event (or the bin's upper edge).
-        if i < m:
-            r = ev_idx[i]
-            rr = r if r >= 0 else -r - 1
-            if r >= 0:
-                nx_ = arcs[LOX, rr]
-                ny_ = arcs[LOY, rr]
-            else:
-                nx_ = arcs[HIX, rr]
-                ny_ = arcs[HIY, rr]
-            norm = math.hypot(nx_, ny_)
-            nx_ /= norm
-            ny_ /= norm
-        else:
-            nx_ = edges[b + 1, 0]
-            ny_ = edges[b + 1, 1]
-        rad = math.hypot(sx, sy)
-        if rad > 0.0 and ax * sy - ay * sx > 0.0 and sx * ny_ - sy * nx_ > 0.0:
-            v = rad + sc
-            if v > best:
-                best = v
-                bx_ = sx / rad
-                by_ = sy / rad
-        if i >= m:
-            v = sx * nx_ + sy * ny_ + sc
-            if v > best:
-                best = v
-                bx_ = nx_
-                by_ = ny_
-            break
-        # Apply every event at this key: additions, evaluate at the point, then removals.
-        key = ev_key[i]
-        j = i
-        while j < m and ev_key[j] == key and ev_idx[j] >= 0:
-            r = ev_idx[j]
-            sx += arcs[P, r]
-            sy += arcs[Q, r]
-            sc += arcs[C, r]
-            j += 1
-        v = sx * nx_ + sy * ny_ + sc
-        if v > best:
-            best = v
-            bx_ = nx_
-            by_ = ny_
-        while j < m and ev_key[j] == key:
-            r = ev_idx[j]
-            if r >= 0:
-                sx += arcs[P, r]
-                sy += arcs[Q, r]
-                sc += arcs[C, r]
-            else:
-                r = -r - 1
-                sx -= arcs[P, r]
-                sy -= arcs[Q, r]
-                sc -= arcs[C, r]
-            j += 1
-        i = j
-        ax = nx_
-        ay = ny_
-    return best, bx_, by_
+def _tight(tan_h, tan_v):
+    """`arc_bnb.tight_bounds` for a pinhole camera: nothing in view is farther from the optical
+    axis than the image's corner, atan of the half-diagonal."""
+    return tight_bounds(math.atan(math.sqrt(tan_h * tan_h + tan_v * tan_v)))
 
 
 @nb.njit(cache=True)
 def best_yaw(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, work):
     """Exact best (value, yaw) at a position for a fixed pitch. `work` from `make_work`."""
-    arcs = work[0]
-    tmp = work[7]
-    cols = work[8]
+    arcs, tmp, cols, bnb = work
     ct = math.cos(pitch)
     st = math.sin(pitch)
-    n = _arcs(
-        walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs, tmp
-    )
-    value, dx, dy = _bnb(n, work)
+    level = (not body) and st == 0.0  # then every C is 0 (see _arcs)
+    args = (x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body)
+    if level:
+        n = _arcs(walks, cols, weight, vis, *args, arcs, 0, cols.shape[1], 0)
+    else:
+        n = _pitched_arcs(walks, cols, weight, vis, *args, arcs, tmp)
+    value, dx, dy = best_on_arcs(arcs, n, level, _tight(tan_h, tan_v), 0.0, bnb)
     return value, math.atan2(dy, dx)
 
 
 @nb.njit(cache=True)
 def best_pitch(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, work):
     """Exact best (value, pitch) in [-lim, lim] at a position for a fixed yaw."""
-    arcs = work[0]
-    cols = work[8]
-    n = _pitch_arcs(cols, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, arcs)
-    value, dx, dy = _bnb(n, work)
+    arcs, tmp, cols, bnb = work
+    wv = tmp[0]
+    for j in range(cols.shape[1]):
+        wv[j] = weight[j] * vis[j]
+    pitch_pass(cols, wv, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, arcs)
+    value, dx, dy = best_on_arcs(arcs, cols.shape[1], True, _tight(tan_h, tan_v), 0.0, bnb)
     return value, math.atan2(dy, dx)
 
 
 @nb.njit(cache=True)
-def _bnb(n, work):
-    """Branch and bound over angle bins for the n arcs in work[0]: (value, direction x, y)."""
-    arcs, entry_arc, entry_kind, entry_bin, ev_key, ev_idx, bins_f, tmp, cols, per_bin = work
-    # bins_f rows: 0..2 difference arrays of p, q, c; 3 partial bound; 4 entry counts.
-    for b in range(BINS + 1):
-        for r in range(5):
-            bins_f[r, b] = 0.0
-    m = 0
-    first_live = -1
-    for r in range(n):
-        if arcs[KLO, r] < 0.0:
-            continue
-        if first_live < 0:
-            first_live = r
-        blo = _bin_of(arcs[KLO, r])
-        bhi = _bin_of(arcs[KHI, r])
-        bound = max(0.0, math.hypot(arcs[P, r], arcs[Q, r]) + arcs[C, r])
-        wrapped = arcs[KHI, r] < arcs[KLO, r]
-        if blo == bhi and not wrapped:
-            entry_arc[m] = r
-            entry_kind[m] = 2
-            entry_bin[m] = blo
-            m += 1
-            bins_f[3, blo] += bound
-            continue
-        entry_arc[m] = r
-        entry_kind[m] = 0
-        entry_bin[m] = blo
-        m += 1
-        entry_arc[m] = r
-        entry_kind[m] = 1
-        entry_bin[m] = bhi
-        m += 1
-        bins_f[3, blo] += bound
-        bins_f[3, bhi] += bound
-        # Whole bins strictly between blo and bhi (going counter-clockwise, maybe through 0).
-        first = blo + 1
-        for part in range(2):
-            if wrapped:
-                lo_b = first if part == 0 else 0
-                hi_b = BINS if part == 0 else bhi
-            else:
-                if part == 1:
-                    break
-                lo_b = first
-                hi_b = bhi
-            if hi_b > lo_b:
-                bins_f[0, lo_b] += arcs[P, r]
-                bins_f[1, lo_b] += arcs[Q, r]
-                bins_f[2, lo_b] += arcs[C, r]
-                bins_f[0, hi_b] -= arcs[P, r]
-                bins_f[1, hi_b] -= arcs[Q, r]
-                bins_f[2, hi_b] -= arcs[C, r]
-    # Covering sums per bin and their bounds.
-    ub = per_bin[0]
-    fx = per_bin[1]
-    fy = per_bin[2]
-    fc = per_bin[3]
-    sx = 0.0
-    sy = 0.0
-    sc = 0.0
-    for b in range(BINS):
-        sx += bins_f[0, b]
-        sy += bins_f[1, b]
-        sc += bins_f[2, b]
-        fx[b] = sx
-        fy[b] = sy
-        fc[b] = sc
-        e0x = EDGES[b, 0]
-        e0y = EDGES[b, 1]
-        e1x = EDGES[b + 1, 0]
-        e1y = EDGES[b + 1, 1]
-        rad = math.hypot(sx, sy)
-        if rad > 0.0 and e0x * sy - e0y * sx >= 0.0 and sx * e1y - sy * e1x >= 0.0:
-            top = rad
-        else:
-            top = max(sx * e0x + sy * e0y, sx * e1x + sy * e1y)
-        ub[b] = top + sc + bins_f[3, b]
-    if first_live < 0:
-        return 0.0, 1.0, 0.0
-    best = 0.0
-    best_x = arcs[LOX, first_live]
-    best_y = arcs[LOY, first_live]
-    while True:
-        b = int(np.argmax(ub))
-        if ub[b] <= best * (1.0 + 1e-12) + 1e-300:
-            break
-        ub[b] = -1.0
-        v, dx, dy = _solve_bin(
-            b,
-            arcs,
-            entry_arc,
-            entry_kind,
-            entry_bin,
-            m,
-            fx[b],
-            fy[b],
-            fc[b],
-            EDGES,
-            ev_key,
-            ev_idx,
-        )
-        if v > best:
-            best = v
-            best_x = dx
-            best_y = dy
-    return best, best_x, best_y
-
-
-@nb.njit(cache=True)
 def make_work(walks):
-    """Scratch buffers for `best_yaw` (one set per thread), with the walks transposed."""
+    """Scratch buffers for `best_yaw` / `best_pitch` (one set per thread): the arc columns,
+    the walks transposed and the branch and bound's buffers."""
     n = walks.shape[0]
     cols = np.ascontiguousarray(walks.T)
     tmp = np.empty((5, n + 1))
-    # A walk gives at most two arcs, each at most two entries and two events.
-    arcs = np.empty((ARC_FIELDS, 2 * n + 1))
-    entry_arc = np.empty(4 * n + 2, dtype=np.int64)
-    entry_kind = np.empty(4 * n + 2, dtype=np.int64)
-    entry_bin = np.empty(4 * n + 2, dtype=np.int64)
-    ev_key = np.empty(4 * n + 2)
-    ev_idx = np.empty(4 * n + 2, dtype=np.int64)
-    bins_f = np.empty((5, BINS + 1))
-    per_bin = np.empty((4, BINS))
-    return arcs, entry_arc, entry_kind, entry_bin, ev_key, ev_idx, bins_f, tmp, cols, per_bin
+    # One column per walk, and at most two more for each walk `corner_pass` hands back.
+    arcs = np.empty((ARC_FIELDS, 3 * n + 1))
+    return arcs, tmp, cols, make_bnb_work(3 * n + 1)
 
 
 @nb.njit(cache=True)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from vantage.core import kernels, sweep
+from vantage.core import arc_bnb, kernels, sweep
 from vantage.core.model import scene_pair_terms
 from vantage.core.problem import PITCH_LIMIT_RAD, build_problem
 from vantage.core.scene import CameraRules, Scene, Sensor, Walk
@@ -89,3 +89,30 @@ def test_best_pitch_equals_the_sorted_sweep(view_check, focal_mm, height):
         assert float(q @ pb.weight) == pytest.approx(v, rel=1e-9, abs=1e-12)
         seen += v > 0
     assert seen > 30
+
+
+@pytest.mark.parametrize(("view_check", "focal_mm", "height"), CASES[1:] + [("body", 1.2, 6.0)])
+def test_vectorised_corner_pass_equals_the_scalar_arcs(view_check, focal_mm, height):
+    # best_yaw builds a pitched camera's arcs with corner_arcs.corner_pass (branch-free,
+    # vectorised), handing rare walks back to the scalar kernels._arcs. Built by _arcs alone the
+    # arcs must give the same value, at shallow and steep pitches (holes, wide corners).
+    rng = np.random.default_rng(int(focal_mm * 13 + height * 31))
+    scene = _scene(rng, view_check, focal_mm, height)
+    pb = build_problem(scene)
+    work = kernels.make_work(pb.walks)
+    arcs, _, cols, bnb = kernels.make_work(pb.walks)
+    args = (pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body)
+    tight = kernels._tight(pb.tan_h, pb.tan_v)
+    seen = 0
+    for _ in range(300):
+        x, y = rng.uniform(-5, 35, 2)
+        pitch = float(rng.uniform(-1.5, 0.3))
+        v, _ = kernels.best_yaw(pb.walks, pb.weight, pb.visibility, x, y, pb.height, pitch,
+                                *args, work)  # fmt: skip
+        ct, st = math.cos(pitch), math.sin(pitch)
+        n = kernels._arcs(pb.walks, cols, pb.weight, pb.visibility, x, y, pb.height, ct, st,
+                          *args, arcs, 0, pb.count, 0)  # fmt: skip
+        ref, _, _ = arc_bnb.best_on_arcs(arcs, n, False, tight, 0.0, bnb)
+        assert v == pytest.approx(ref, rel=1e-9, abs=1e-12)
+        seen += v > 0
+    assert seen > 50

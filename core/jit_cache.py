@@ -1,0 +1,58 @@
+"""Where numba keeps compiled kernels: a directory named after the source of all of
+`vantage.core`, so no kernel ever runs stale machine code.
+
+Numba's own cache checks only the file that defines a cached function. A kernel that calls (or
+inlines) code from another module - `kernels` uses `arc_bnb` and `corner_arcs` - would keep
+running the old machine code after an edit or upgrade that touches only that other module.
+Keying the cache directory by a hash of every module here makes any change start a fresh cache;
+older directories are removed. `VANTAGE_NUMBA_CACHE` sets the parent directory (default
+`~/.cache/vantage/numba`, or the temporary directory when that is not writable).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numba
+
+__all__ = ["configure", "source_digest"]
+
+_ROOT = Path(__file__).resolve().parent
+
+
+def source_digest() -> str:
+    """A short hash of every Python file of `vantage.core` (path and content)."""
+    h = hashlib.sha256()
+    for path in sorted(_ROOT.rglob("*.py")):
+        h.update(path.relative_to(_ROOT).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _parent() -> Path:
+    env = os.environ.get("VANTAGE_NUMBA_CACHE")
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "vantage" / "numba"
+
+
+def configure() -> Path:
+    """Point numba's cache at this source's directory (before any kernel module is imported)."""
+    digest = source_digest()
+    for parent in (_parent(), Path(tempfile.gettempdir()) / f"vantage-numba-{os.getuid()}"):
+        target = parent / digest
+        try:
+            target.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            continue
+        for old in parent.iterdir():
+            if old.is_dir() and old.name != digest and len(old.name) == len(digest):
+                shutil.rmtree(old, ignore_errors=True)  # another source's kernels: stale
+        numba.config.CACHE_DIR = str(target)
+        return target
+    return Path(numba.config.CACHE_DIR or "")
