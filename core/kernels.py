@@ -25,13 +25,12 @@ import numpy as np
 
 from vantage.core.arc_bnb import best_on_arcs, make_bnb_work, tight_bounds
 from vantage.core.corner_arcs import REDO, corner_pass, pitch_pass
+from vantage.core.level_kernel import level_rows
 from vantage.core.sweep import (
     CX,
     CY,
     D0,
     D0_TOLERANCE,
-    EX,
-    EY,
     NX,
     NY,
     SX,
@@ -101,8 +100,6 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
     vz = aim_h - h
     lim_f = (1.0 - D0_TOLERANCE) ** 2
     nh = 2 if body else 1
-    level_path = (not body) and st == 0.0
-    cos_h = (1.0 - tan_h * tan_h) / (1.0 + tan_h * tan_h)  # cos(hfov)
     for j in range(j0, j1):
         wj = weight[j] * vis[j]
         if wj <= 0.0:
@@ -113,42 +110,6 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
         d2 = rho2 + vz * vz
         d0 = cols[D0, j]
         if d2 < d0 * d0 * lim_f or rho2 <= 0.0:
-            continue
-        if level_path:
-            # The paper's test for a level camera: the walk's angular span fits the horizontal
-            # field of view; the arc runs from the later end turned back by hfov/2 to the
-            # earlier end turned on by hfov/2. Directions stay unnormalised (no square roots).
-            sx_ = cols[SX, j] - x
-            sy_ = cols[SY, j] - y
-            ex_ = cols[EX, j] - x
-            ey_ = cols[EY, j] - y
-            dot = sx_ * ex_ + sy_ * ey_
-            r2s = sx_ * sx_ + sy_ * sy_
-            r2e = ex_ * ex_ + ey_ * ey_
-            if r2s <= 0.0 or r2e <= 0.0:
-                continue
-            if cos_h >= 0.0:
-                if dot < 0.0 or dot * dot < cos_h * cos_h * r2s * r2e:
-                    continue
-            elif dot < 0.0 and dot * dot > cos_h * cos_h * r2s * r2e:
-                continue
-            if sx_ * ey_ - sy_ * ex_ > 0.0:
-                lx_, ly_, hx_, hy_ = ex_, ey_, sx_, sy_
-            else:
-                lx_, ly_, hx_, hy_ = sx_, sy_, ex_, ey_
-            r = count
-            arcs[LOX, r] = lx_ * ce + ly_ * se
-            arcs[LOY, r] = ly_ * ce - lx_ * se
-            arcs[HIX, r] = hx_ * ce - hy_ * se
-            arcs[HIY, r] = hy_ * ce + hx_ * se
-            ratio2 = min(1.0, d0 * d0 / d2)
-            amp = wj * ratio2 * abs(cols[NX, j] * vx + cols[NY, j] * vy) / d2
-            arcs[P, r] = amp * vx
-            arcs[Q, r] = amp * vy
-            arcs[C, r] = 0.0
-            arcs[KLO, r] = _diamond(arcs[LOX, r], arcs[LOY, r])
-            arcs[KHI, r] = _diamond(arcs[HIX, r], arcs[HIY, r])
-            count += 1
             continue
         inv_rc = 1.0 / math.sqrt(rho2)
         bx = vx * inv_rc
@@ -364,7 +325,14 @@ def best_yaw(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, bo
     level = (not body) and st == 0.0  # then every C is 0 (see _arcs)
     args = (x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body)
     if level:
-        n = _arcs(walks, cols, weight, vis, *args, arcs, 0, cols.shape[1], 0)
+        # The paper's level-camera test (`vantage.core.level_kernel`), camera at any height.
+        n = cols.shape[1]
+        wv = tmp[0]
+        for j in range(n):
+            wv[j] = weight[j] * vis[j]
+        ce = 1.0 / math.sqrt(1.0 + tan_h * tan_h)
+        cos_h = (1.0 - tan_h * tan_h) / (1.0 + tan_h * tan_h)
+        level_rows(cols, wv, x, y, aim_h - h, ce, tan_h * ce, cos_h, arcs)
     else:
         n = _pitched_arcs(walks, cols, weight, vis, *args, arcs, tmp)
     value, dx, dy = best_on_arcs(arcs, n, level, _tight(tan_h, tan_v), 0.0, bnb)

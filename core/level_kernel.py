@@ -19,7 +19,13 @@ from vantage.core.arc_bnb import best_on_arcs, make_bnb_work
 from vantage.core.arc_bnb import tight_bounds as _tight_bounds
 from vantage.core.sweep import CX, CY, D0, D0_TOLERANCE, EX, EY, NX, NY, SX, SY
 
-__all__ = ["level_best_yaw", "level_points_kernel", "level_surface_kernel", "make_level_work"]
+__all__ = [
+    "level_best_yaw",
+    "level_points_kernel",
+    "level_rows",
+    "level_surface_kernel",
+    "make_level_work",
+]
 
 # Arc rows, the layout of vantage.core.arc_bnb (C is 0 here; KLO < 0 marks a walk never in view).
 _LOX, _LOY, _HIX, _HIY, _P, _Q, _C, _KLO, _KHI = range(9)
@@ -41,7 +47,7 @@ def make_level_work(n: int):
 
 # error_model="numpy": no zero-division branch, so LLVM vectorises the loop.
 @nb.njit(cache=True, error_model="numpy")
-def _level_rows(cols, weight, x, y, vz, ce, se, cos_h, rows):
+def level_rows(cols, weight, x, y, vz, ce, se, cos_h, rows):
     """Every walk's arc and coefficients (KLO < 0: never in view from here). Branch-free."""
     n = cols.shape[1]
     vz2 = vz * vz
@@ -119,7 +125,7 @@ def level_best_yaw(cols, weight, x, y, vz, ce, se, cos_h, tight, tol, work):
     `tight_bounds`.
     """
     rows, bnb = work
-    _level_rows(cols, weight, x, y, vz, ce, se, cos_h, rows)
+    level_rows(cols, weight, x, y, vz, ce, se, cos_h, rows)
     value, dx, dy = best_on_arcs(rows, cols.shape[1], True, tight, tol, bnb)
     return value, math.atan2(dy, dx)
 

@@ -7,6 +7,7 @@ import re
 import threading
 import time
 
+import numpy as np
 import pytest
 
 from e2e.helpers import (
@@ -60,12 +61,22 @@ def test_cameras_one_to_three_shows_three_frustums(open_page, design):
 def test_add_walk_with_two_floor_clicks(open_page, design):
     page, client = open_page()
     # A known, almost top-down view, so canvas pixels left of the panel land on the floor.
+    # Wait until the browser reports both the position and the look-at point: clicking while
+    # only one of them has arrived casts the ray from a half-updated camera (a flaky miss).
     applied = threading.Event()
-    client.camera.on_update(
-        lambda cam: applied.set() if abs(cam.position[2] - 40.0) < 0.01 else None
-    )
-    client.camera.look_at = (18.0, 11.0, 0.0)
-    client.camera.position = (18.0, 4.0, 40.0)
+    target_pos = np.array([18.0, 4.0, 40.0])
+    target_look = np.array([18.0, 11.0, 0.0])
+
+    def _check(cam) -> None:
+        if np.allclose(cam.position, target_pos, atol=0.01) and np.allclose(
+            cam.look_at, target_look, atol=0.01
+        ):
+            applied.set()
+
+    client.camera.on_update(_check)
+    # Position first: a look-at sent before it was seen to be undone by the position update.
+    client.camera.position = tuple(target_pos)
+    client.camera.look_at = tuple(target_look)
     assert applied.wait(30), "the browser did not report the new camera"
     before = {w.id for w in design.state.scene.walks}
     click_button(page, "Add walk")
