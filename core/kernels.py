@@ -25,7 +25,7 @@ import numpy as np
 
 from vantage.core.arc_bnb import best_on_arcs, make_bnb_work, tight_bounds
 from vantage.core.corner_arcs import REDO, corner_pass, pitch_pass
-from vantage.core.level_kernel import level_rows
+from vantage.core.level_kernel import lens_terms, level_rows
 from vantage.core.sweep import (
     CX,
     CY,
@@ -330,9 +330,8 @@ def best_yaw(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, bo
         wv = tmp[0]
         for j in range(n):
             wv[j] = weight[j] * vis[j]
-        ce = 1.0 / math.sqrt(1.0 + tan_h * tan_h)
-        cos_h = (1.0 - tan_h * tan_h) / (1.0 + tan_h * tan_h)
-        level_rows(cols, wv, x, y, aim_h - h, ce, tan_h * ce, cos_h, arcs)
+        ce, se, cos_h = lens_terms(tan_h)
+        level_rows(cols, wv, x, y, aim_h - h, ce, se, cos_h, arcs)
     else:
         n = _pitched_arcs(walks, cols, weight, vis, *args, arcs, tmp)
     value, dx, dy = best_on_arcs(arcs, n, level, _tight(tan_h, tan_v), 0.0, bnb)

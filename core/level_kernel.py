@@ -24,6 +24,7 @@ __all__ = [
     "level_points_kernel",
     "level_rows",
     "level_surface_kernel",
+    "lens_terms",
     "make_level_work",
 ]
 
@@ -37,6 +38,14 @@ def tight_bounds(tan_h: float) -> bool:
     """`arc_bnb.tight_bounds` for a level camera and the path check: every point in view is
     within half the horizontal field of view of the optical axis."""
     return _tight_bounds(math.atan(tan_h))
+
+
+@nb.njit(cache=True)
+def lens_terms(tan_h):
+    """(cos, sin) of half the horizontal field of view and the cosine of the whole, from
+    tan_h = tan(hfov / 2): the constants `level_rows` takes."""
+    ce = 1.0 / math.sqrt(1.0 + tan_h * tan_h)
+    return ce, tan_h * ce, (1.0 - tan_h * tan_h) / (1.0 + tan_h * tan_h)
 
 
 @nb.njit(cache=True)
@@ -135,9 +144,7 @@ def level_surface_kernel(walks, weight, xs, ys, mask, vz, tan_h, tol):
     """Best level-camera value and yaw at every unmasked cell (ny, nx), within `tol`."""
     cols = np.ascontiguousarray(walks.T)
     tight = tight_bounds(tan_h)
-    ce = 1.0 / math.sqrt(1.0 + tan_h * tan_h)
-    se = tan_h * ce
-    cos_h = (1.0 - tan_h * tan_h) / (1.0 + tan_h * tan_h)
+    ce, se, cos_h = lens_terms(tan_h)
     nyc = ys.shape[0]
     nxc = xs.shape[0]
     value = np.zeros((nyc, nxc))
@@ -159,9 +166,7 @@ def level_points_kernel(walks, weight, px, py, vz, tan_h):
     """Exact best level-camera value and yaw at each position (px[i], py[i])."""
     cols = np.ascontiguousarray(walks.T)
     tight = tight_bounds(tan_h)
-    ce = 1.0 / math.sqrt(1.0 + tan_h * tan_h)
-    se = tan_h * ce
-    cos_h = (1.0 - tan_h * tan_h) / (1.0 + tan_h * tan_h)
+    ce, se, cos_h = lens_terms(tan_h)
     m = px.shape[0]
     value = np.zeros(m)
     yaw = np.zeros(m)

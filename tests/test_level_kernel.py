@@ -43,9 +43,7 @@ def _exact(pb, x, y, buf):
 
 
 def _constants(pb):
-    t = pb.tan_h
-    ce = 1.0 / math.sqrt(1.0 + t * t)
-    return np.ascontiguousarray(pb.walks.T), ce, t * ce, (1.0 - t * t) / (1.0 + t * t)
+    return (np.ascontiguousarray(pb.walks.T), *level_kernel.lens_terms(pb.tan_h))
 
 
 def _rescored(scene, x, y, yaw, weight):
