@@ -10,10 +10,11 @@ on the arc of yaws that keeps it in view. Here:
    `vantage.core.arc_bnb` finds the best angle on the arcs by branch and bound over angle bins,
    exact to rounding. Pitch at a fixed yaw is solved the same way.
 
-In-view arcs use the corner tests of DESIGN.md section 3. Two simplifications keep arcs single
-and unwrapped, both conservative (an arc can only shrink, so a claimed value is always real): a
-corner's yaw half-width is capped at 90 degrees, and a corner visible only when looking past it
-sideways (vertical window excluding straight-on) counts as out of view.
+In-view arcs use the corner tests of DESIGN.md section 3. A corner seen only when looking past
+it sideways (steep pitch: straight on it is above the image) allows two arcs, and a walk's set is
+then the exact intersection of its corners' sets, up to `MAX_ARCS` arcs. One simplification is
+left, conservative (an arc can only shrink, so a claimed value is always real): where such a
+corner meets one whose yaw half-width exceeds 90 degrees, the half-width is capped at 90.
 """
 
 from __future__ import annotations
@@ -38,7 +39,6 @@ from vantage.core.sweep import (
     TWO_PI,
     WALK_FIELDS,
     pack_walks,
-    walk_yaw_interval,
 )
 
 __all__ = [
@@ -46,13 +46,16 @@ __all__ = [
     "WALK_FIELDS",
     "pack_walks",
     "best_yaw",
-    "best_orientation",
-    "surface_kernel",
-    "points_kernel",
+    "best_pitch",
+    "lens_is_tight",
+    "pitched_arcs",
+    "pose_scores",
 ]
 
 IN_VIEW_TOL = 1e-9  # as vantage.core.model.IN_VIEW_TOLERANCE
-LOOK_PITCH_STEP = math.radians(4.0)  # pitch offsets of the look-at-a-walk starts
+# Yaw arcs of one walk: four corners, each adding at most two (two arcs, one cut at +-pi).
+MAX_ARCS = 9
+MAX_PIECES = 2 * MAX_ARCS + 4  # scratch of `_wide_walk_set`
 # Arc record columns in the work buffer.
 LOX, LOY, HIX, HIY, P, Q, C, KLO, KHI = range(9)
 ARC_FIELDS = 9
@@ -79,15 +82,135 @@ def _relative(c, s):
     return t if c >= 0.0 else math.copysign(2.0, s) - t
 
 
+@nb.njit(cache=True, inline="always")
+def _add_piece(out, m, lo, hi):
+    """Append [lo, hi] (radians) cut into pieces inside [-pi, pi]; returns the new count."""
+    if hi - lo >= TWO_PI:
+        out[m, 0] = -math.pi
+        out[m, 1] = math.pi
+        return m + 1
+    shift = TWO_PI * math.floor((lo + math.pi) / TWO_PI)
+    lo -= shift
+    hi -= shift
+    if hi <= math.pi:
+        out[m, 0] = lo
+        out[m, 1] = hi
+        return m + 1
+    out[m, 0] = lo
+    out[m, 1] = math.pi
+    out[m + 1, 0] = -math.pi
+    out[m + 1, 1] = hi - TWO_PI
+    return m + 2
+
+
+@nb.njit(cache=True)
+def _wide_walk_set(walks, j, x, y, h, st, eps, mh, a1, a2, b1f, b2f, tan_h, aim_h, subj_h, body,
+                   run, tmp):  # fmt: skip
+    """Walk j's exact in-view yaw set, relative to its centre bearing, by angles: rows of `run`
+    (lo, hi), counter-clockwise, at most MAX_ARCS; returns their count. For the rare walk with a
+    corner needing over 90 degrees of yaw half-width (the direction-vector path caps it).
+
+    Each corner allows |dl - rel| <= D (horizontal) and cos(dl - rel) in [c_lo, c_hi] (body
+    check, vertical): one arc, or two when the corner is seen only past its side. Sets are kept
+    as disjoint pieces of [-pi, pi] and intersected; pieces meeting at +-pi are joined last so
+    that no direction counts twice.
+    """
+    vx = walks[j, CX] - x
+    vy = walks[j, CY] - y
+    m = 1
+    run[0, 0] = -math.pi
+    run[0, 1] = math.pi
+    corner = np.empty((4, 2))
+    for e in range(2):
+        ux = walks[j, SX + 2 * e] - x
+        uy = walks[j, SY + 2 * e] - y
+        rho = math.hypot(ux, uy)
+        rel = math.atan2(vx * uy - vy * ux, vx * ux + vy * uy) if rho > 0.0 else 0.0
+        for hk in range(2 if body else 1):
+            uz = ((0.0 if hk == 0 else subj_h) if body else aim_h) - h
+            # Horizontal: rho |sin dl| <= tan_h (ct rho cos dl + st uz), |dl| <= half.
+            if rho > 0.0:
+                s = tan_h * st * uz / (rho * mh)
+                if s <= -1.0:
+                    return 0
+                half = math.pi if s >= 1.0 else eps + math.asin(s)
+                if half < 0.0:
+                    return 0
+            else:
+                if st * uz < 0.0:
+                    return 0
+                half = math.pi
+            inner = 0.0  # with a hole: |dl - rel| >= inner
+            if body:
+                c_lo = -1.0
+                c_hi = 1.0
+                for cond in range(2):
+                    a = (a1 if cond == 0 else a2) * rho
+                    b = (b1f if cond == 0 else b2f) * uz
+                    if a > 0.0:
+                        c_lo = max(c_lo, -b / a)
+                    elif a < 0.0:
+                        c_hi = min(c_hi, -b / a)
+                    elif b < 0.0:
+                        return 0
+                if c_lo > c_hi or c_lo > 1.0 or c_hi < -1.0:
+                    return 0
+                if c_lo > -1.0:
+                    half = min(half, math.acos(c_lo))
+                if c_hi < 1.0:
+                    inner = math.acos(c_hi)
+                if inner > half:
+                    return 0
+            k = 0
+            if inner <= 0.0:
+                k = _add_piece(corner, k, rel - half, rel + half)
+            elif half >= math.pi:
+                k = _add_piece(corner, k, rel + inner, rel + TWO_PI - inner)  # one arc round
+            else:
+                k = _add_piece(corner, k, rel - half, rel - inner)
+                k = _add_piece(corner, k, rel + inner, rel + half)
+            n = 0
+            for i in range(m):
+                for c in range(k):
+                    lo = max(run[i, 0], corner[c, 0])
+                    hi = min(run[i, 1], corner[c, 1])
+                    if lo <= hi and n < tmp.shape[0]:
+                        tmp[n, 0] = lo
+                        tmp[n, 1] = hi
+                        n += 1
+            for i in range(n):
+                run[i, 0] = tmp[i, 0]
+                run[i, 1] = tmp[i, 1]
+            m = n
+            if m == 0:
+                return 0
+    # Join a piece ending at pi with one starting at -pi (one arc through the back).
+    end = -1
+    start = -1
+    for i in range(m):
+        if run[i, 1] >= math.pi:
+            end = i
+        if run[i, 0] <= -math.pi:
+            start = i
+    if end >= 0 and start >= 0 and end != start:
+        run[end, 1] = run[start, 1] + TWO_PI
+        m -= 1
+        run[start, 0] = run[m, 0]
+        run[start, 1] = run[m, 1]
+    elif end >= 0 and end == start:
+        run[end, 1] = run[end, 0] + TWO_PI - 1e-9  # the whole turn: a (wrapped) arc
+    return min(m, MAX_ARCS)
+
+
 @nb.njit(cache=True)
 def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs,
           j0, j1, count):  # fmt: skip
     """The yaw arcs (end directions, pseudo-angle keys) and coefficients of walks j0 .. j1-1.
 
     `cols` is the packed walk array transposed (fields x walks). Arcs are written to the columns
-    of `arcs` from `count` on; returns the new count. Dead walks (inside d0, out of view at any
-    yaw) are skipped early. The scalar reference of `vantage.core.corner_arcs`, which hands it
-    the rare walks that need it.
+    of `arcs` from `count` on (up to MAX_ARCS per walk); returns the new count. Dead walks
+    (inside d0, out of view at any yaw) are skipped early. The scalar reference of
+    `vantage.core.corner_arcs`, which hands it the rare walks that need it.
     """
     ce = 1.0 / math.sqrt(1.0 + tan_h * tan_h * ct * ct)  # cos(eps), tan(eps) = tan_h ct
     se = tan_h * ct * ce
@@ -100,6 +223,11 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
     vz = aim_h - h
     lim_f = (1.0 - D0_TOLERANCE) ** 2
     nh = 2 if body else 1
+    run = np.empty((MAX_ARCS, 6))
+    nxt_run = np.empty((MAX_ARCS, 6))
+    corner = np.empty((2, 6))
+    pieces_a = np.empty((MAX_PIECES, 2))
+    pieces_b = np.empty((MAX_PIECES, 2))
     for j in range(j0, j1):
         wj = weight[j] * vis[j]
         if wj <= 0.0:
@@ -114,34 +242,26 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
         inv_rc = 1.0 / math.sqrt(rho2)
         bx = vx * inv_rc
         by = vy * inv_rc
-        # Running intersections, as directions relative to the centre bearing, and their keys.
-        # Side 0 / 1 collect the arcs to the left / right of each corner: a corner that is
-        # visible only when looking past it (steep pitch: straight on it is above the image)
-        # allows two arcs, [rel + Dmin, rel + D] and [rel - D, rel - Dmin]. The walk's set is
-        # taken as (all lefts) | (all rights), a subset of the exact intersection of unions.
-        lo_c0 = 0.0
-        lo_s0 = -1.0
-        lo_k0 = -2.0
-        hi_c0 = 0.0
-        hi_s0 = 1.0
-        hi_k0 = 2.0
-        lo_c1 = 0.0
-        lo_s1 = -1.0
-        lo_k1 = -2.0
-        hi_c1 = 0.0
-        hi_s1 = 1.0
-        hi_k1 = 2.0
-        alive0 = True
-        alive1 = True
-        any_hole = False
+        # The walk's yaw set, relative to its centre bearing: the intersection over its corners
+        # of each corner's set, one arc [rel - D, rel + D], or two, [rel - D, rel - Dmin] and
+        # [rel + Dmin, rel + D], when the corner is seen only past its side (steep pitch:
+        # straight on it is above the image). Kept exactly as a list of disjoint arcs (rows of
+        # `run`: lo key, lo cos, lo sin, hi key, hi cos, hi sin); each corner's gap splits at
+        # most one arc, so there are at most MAX_ARCS.
+        run[0, 0] = -2.0
+        run[0, 1] = 0.0
+        run[0, 2] = -1.0
+        run[0, 3] = 2.0
+        run[0, 4] = 0.0
+        run[0, 5] = 1.0
+        m = 1
         wide = False  # a corner's half-width beyond 90 degrees: solved by angles below
         for e in range(2):
             ux = cols[SX + 2 * e, j] - x
             uy = cols[SY + 2 * e, j] - y
             r2 = ux * ux + uy * uy
             if r2 <= 0.0:
-                alive0 = False
-                alive1 = False
+                m = 0
                 break
             inv_r = 1.0 / math.sqrt(r2)
             cr = (bx * ux + by * uy) * inv_r
@@ -154,8 +274,7 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
                 # Horizontal half-width D = eps + asin(s) as (cos D, sin D), capped at 90 deg.
                 s = tan_h * st * uz * inv_r * ce
                 if s <= -1.0:
-                    alive0 = False
-                    alive1 = False
+                    m = 0
                     break
                 if s >= 1.0:
                     cd = 0.0
@@ -166,8 +285,7 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
                     cd = ce * cs - se * s
                     sd = se * cs + ce * s
                     if sd < 0.0:
-                        alive0 = False
-                        alive1 = False
+                        m = 0
                         break
                     if cd < 0.0:
                         cd = 0.0
@@ -194,85 +312,81 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
                         cd = c_lo
                         sd = math.sqrt(max(0.0, 1.0 - c_lo * c_lo))
                     if c_hi < cd or c_lo > 1.0:
-                        alive0 = False
-                        alive1 = False
+                        m = 0
                         break
                     if c_hi < 1.0:
                         hole = True
-                        any_hole = True
                         cm = c_hi
                         sm = math.sqrt(max(0.0, 1.0 - c_hi * c_hi))
-                # Side 0 (left): [rel + Dmin, rel + D] with a hole, else [rel - D, rel + D].
-                if hole:
-                    l_c = cr * cm - sr * sm
-                    l_s = sr * cm + cr * sm
-                else:
-                    l_c = cr * cd + sr * sd
-                    l_s = sr * cd - cr * sd
-                h_c = cr * cd - sr * sd
-                h_s = sr * cd + cr * sd
-                k = _relative(l_c, l_s)
-                if k > lo_k0:
-                    lo_k0 = k
-                    lo_c0 = l_c
-                    lo_s0 = l_s
-                k = _relative(h_c, h_s)
-                if k < hi_k0:
-                    hi_k0 = k
-                    hi_c0 = h_c
-                    hi_s0 = h_s
-                # Side 1 (right): [rel - D, rel - Dmin] with a hole, else the whole arc.
-                l_c = cr * cd + sr * sd
-                l_s = sr * cd - cr * sd
-                if hole:
-                    h_c = cr * cm + sr * sm
-                    h_s = sr * cm - cr * sm
-                k = _relative(l_c, l_s)
-                if k > lo_k1:
-                    lo_k1 = k
-                    lo_c1 = l_c
-                    lo_s1 = l_s
-                k = _relative(h_c, h_s)
-                if k < hi_k1:
-                    hi_k1 = k
-                    hi_c1 = h_c
-                    hi_s1 = h_s
-                alive0 = alive0 and lo_k0 <= hi_k0
-                alive1 = alive1 and lo_k1 <= hi_k1
-                if not (alive0 or alive1):
+                # This corner's arcs: [rel - D, rel + D], or with a hole [rel - D, rel - Dmin]
+                # and [rel + Dmin, rel + D].
+                pieces = 2 if hole else 1
+                for piece in range(pieces):
+                    if hole and piece == 1:
+                        l_c = cr * cm - sr * sm
+                        l_s = sr * cm + cr * sm
+                    else:
+                        l_c = cr * cd + sr * sd
+                        l_s = sr * cd - cr * sd
+                    if hole and piece == 0:
+                        h_c = cr * cm + sr * sm
+                        h_s = sr * cm - cr * sm
+                    else:
+                        h_c = cr * cd - sr * sd
+                        h_s = sr * cd + cr * sd
+                    corner[piece, 0] = _relative(l_c, l_s)
+                    corner[piece, 1] = l_c
+                    corner[piece, 2] = l_s
+                    corner[piece, 3] = _relative(h_c, h_s)
+                    corner[piece, 4] = h_c
+                    corner[piece, 5] = h_s
+                # Intersect: every running arc with every piece (disjoint stays disjoint).
+                m_new = 0
+                for i in range(m):
+                    for piece in range(pieces):
+                        if m_new >= MAX_ARCS:
+                            break  # cannot happen (see above); never overflow
+                        lo_from_run = run[i, 0] > corner[piece, 0]
+                        hi_from_run = run[i, 3] < corner[piece, 3]
+                        lk = run[i, 0] if lo_from_run else corner[piece, 0]
+                        hk_ = run[i, 3] if hi_from_run else corner[piece, 3]
+                        if lk > hk_:
+                            continue
+                        out = nxt_run[m_new]
+                        for f in range(3):
+                            out[f] = run[i, f] if lo_from_run else corner[piece, f]
+                            out[3 + f] = run[i, 3 + f] if hi_from_run else corner[piece, 3 + f]
+                        m_new += 1
+                for i in range(m_new):
+                    for f in range(6):
+                        run[i, f] = nxt_run[i, f]
+                m = m_new
+                if m == 0:
                     break
-            if not (alive0 or alive1):
+            if m == 0:
                 break
-        if not any_hole:
-            alive1 = False  # both sides hold the same single arc
-        if wide and not any_hole:
+        if wide:
             # Wide lens or steep view: a corner's arc exceeds 90 degrees and the direction-vector
             # intersection above (capped at 90) would lose yaws. Redo this walk with angles.
-            ok, lo, hi = walk_yaw_interval(
-                walks, j, x, y, h, st, eps, mh, a1, a2, b1f, b2f, tan_h, aim_h, subj_h, body
-            )
-            alive0 = ok
-            if ok:
-                hi = min(hi, lo + TWO_PI - 1e-9)  # a full turn stays a (wrapped) arc
-                lo_c0 = math.cos(lo)
-                lo_s0 = math.sin(lo)
-                hi_c0 = math.cos(hi)
-                hi_s0 = math.sin(hi)
-        if not (alive0 or alive1):
+            m = _wide_walk_set(walks, j, x, y, h, st, eps, mh, a1, a2, b1f, b2f, tan_h, aim_h,
+                               subj_h, body, pieces_a, pieces_b)  # fmt: skip
+            for i in range(m):
+                # Relative to the centre bearing, as the arcs above.
+                run[i, 1] = math.cos(pieces_a[i, 0])
+                run[i, 2] = math.sin(pieces_a[i, 0])
+                run[i, 4] = math.cos(pieces_a[i, 1])
+                run[i, 5] = math.sin(pieces_a[i, 1])
+        if m == 0:
             continue
         inv_d = 1.0 / math.sqrt(d2)
         cos_theta = abs(cols[NX, j] * vx + cols[NY, j] * vy) * inv_d
         ratio = min(1.0, d0 * inv_d)
         amp = wj * ratio * ratio * cos_theta * inv_d
-        for side in range(2):
-            if side == 0:
-                if not alive0:
-                    continue
-                lo_c, lo_s, hi_c, hi_s = lo_c0, lo_s0, hi_c0, hi_s0
-            else:
-                if not alive1:
-                    continue
-                lo_c, lo_s, hi_c, hi_s = lo_c1, lo_s1, hi_c1, hi_s1
+        for i in range(m):
+            lo_c = run[i, 1]
+            lo_s = run[i, 2]
+            hi_c = run[i, 4]
+            hi_s = run[i, 5]
             r = count
             lx = bx * lo_c - by * lo_s
             ly = by * lo_c + bx * lo_s
@@ -292,8 +406,8 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
 
 
 @nb.njit(cache=True)
-def _pitched_arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
-                  arcs, tmp):  # fmt: skip
+def pitched_arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
+                 arcs, tmp):  # fmt: skip
     """All walks' yaw arcs for a pitched camera: `corner_arcs.corner_pass` (vectorised) in
     columns 0 .. n-1, then `_arcs` for the few walks it hands back, from column n on."""
     n = cols.shape[1]
@@ -310,7 +424,7 @@ def _pitched_arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_
 
 
 @nb.njit(cache=True, inline="always")
-def _tight(tan_h, tan_v):
+def lens_is_tight(tan_h, tan_v):
     """`arc_bnb.tight_bounds` for a pinhole camera: nothing in view is farther from the optical
     axis than the image's corner, atan of the half-diagonal."""
     return tight_bounds(math.atan(math.sqrt(tan_h * tan_h + tan_v * tan_v)))
@@ -333,8 +447,8 @@ def best_yaw(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, bo
         ce, se, cos_h = lens_terms(tan_h)
         level_rows(cols, wv, x, y, aim_h - h, ce, se, cos_h, arcs)
     else:
-        n = _pitched_arcs(walks, cols, weight, vis, *args, arcs, tmp)
-    value, dx, dy = best_on_arcs(arcs, n, level, _tight(tan_h, tan_v), 0.0, bnb)
+        n = pitched_arcs(walks, cols, weight, vis, *args, arcs, tmp)
+    value, dx, dy = best_on_arcs(arcs, n, level, lens_is_tight(tan_h, tan_v), 0.0, bnb)
     return value, math.atan2(dy, dx)
 
 
@@ -346,7 +460,7 @@ def best_pitch(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, bo
     for j in range(cols.shape[1]):
         wv[j] = weight[j] * vis[j]
     pitch_pass(cols, wv, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, arcs)
-    value, dx, dy = best_on_arcs(arcs, cols.shape[1], True, _tight(tan_h, tan_v), 0.0, bnb)
+    value, dx, dy = best_on_arcs(arcs, cols.shape[1], True, lens_is_tight(tan_h, tan_v), 0.0, bnb)
     return value, math.atan2(dy, dx)
 
 
@@ -357,326 +471,9 @@ def make_work(walks):
     n = walks.shape[0]
     cols = np.ascontiguousarray(walks.T)
     tmp = np.empty((5, n + 1))
-    # One column per walk, and at most two more for each walk `corner_pass` hands back.
-    arcs = np.empty((ARC_FIELDS, 3 * n + 1))
-    return arcs, tmp, cols, make_bnb_work(3 * n + 1)
-
-
-@nb.njit(cache=True)
-def _ascend(
-    walks,
-    weight,
-    vis,
-    x,
-    y,
-    h,
-    pitch0,
-    yaw0,
-    pitch_first,
-    aim_h,
-    subj_h,
-    tan_h,
-    tan_v,
-    body,
-    rounds,
-    pitch_lim,
-    work,
-):
-    """Coordinate ascent: exact yaw for the pitch, exact pitch for the yaw, alternating.
-
-    Starts with the yaw sweep at `pitch0`, or with `pitch_first` with the pitch sweep at `yaw0`.
-    Each step keeps its value or raises it.
-    """
-    pitch = pitch0
-    yaw = yaw0
-    best = -1.0
-    do_pitch = pitch_first
-    for _ in range(2 * rounds + 1):
-        if do_pitch:
-            v, a = best_pitch(
-                walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, pitch_lim, work
-            )
-            if v <= best * (1.0 + 1e-12) and best >= 0.0:
-                break
-            best = v
-            pitch = a
-        else:
-            v, a = best_yaw(
-                walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, work
-            )
-            if v <= best * (1.0 + 1e-12) and best >= 0.0:
-                break
-            best = v
-            yaw = a
-        do_pitch = not do_pitch
-    return best, yaw, pitch
-
-
-@nb.njit(cache=True)
-def _strongest_walks(walks, weight, vis, x, y, h, aim_h, out):
-    """Indices of the (up to len(out)) walks with the largest amplitude w (d0/d)^2 cos(theta).
-
-    Their bearings seed pitch-first ascents: whatever the best pose is, it usually looks at one
-    of the walks that could contribute most.
-    """
-    m = out.shape[0]
-    best = np.full(m, -1.0)
-    count = 0
-    vz = aim_h - h
-    for j in range(walks.shape[0]):
-        vx = walks[j, CX] - x
-        vy = walks[j, CY] - y
-        d2 = vx * vx + vy * vy + vz * vz
-        d0 = walks[j, D0]
-        if d2 < d0 * d0 * (1.0 - D0_TOLERANCE) ** 2 or d2 <= 0.0:
-            continue
-        amp = (
-            weight[j]
-            * vis[j]
-            * d0
-            * d0
-            * abs(walks[j, NX] * vx + walks[j, NY] * vy)
-            / (d2 * math.sqrt(d2))
-        )
-        if amp <= best[m - 1]:
-            continue
-        k = m - 1
-        while k > 0 and best[k - 1] < amp:
-            best[k] = best[k - 1]
-            out[k] = out[k - 1]
-            k -= 1
-        best[k] = amp
-        out[k] = j
-        count = min(m, count + 1)
-    return count
-
-
-@nb.njit(cache=True)
-def best_orientation(
-    walks,
-    weight,
-    vis,
-    x,
-    y,
-    h,
-    pitch_starts,
-    aim_h,
-    subj_h,
-    tan_h,
-    tan_v,
-    body,
-    fit_pitch,
-    rounds,
-    pitch_lim,
-    work,
-    explore=2,
-):
-    """Best (value, yaw, pitch) at (x, y, h).
-
-    Without `fit_pitch` the pitch is `pitch_starts[0]` and the yaw exact. With it, coordinate
-    ascents run from each pitch start (yaw first) and from the bearings of the strongest walks
-    (pitch first); the best end point wins.
-    """
-    if not fit_pitch:
-        v, a = best_yaw(
-            walks, weight, vis, x, y, h, pitch_starts[0], aim_h, subj_h, tan_h, tan_v, body, work
-        )
-        return v, a, pitch_starts[0]
-    best = -1.0
-    best_yaw_ = 0.0
-    best_pitch = pitch_starts[0]
-    ascend_from = pitch_starts
-    if explore > 0:
-        # Full search: scan the pitch starts (a dense grid) with exact yaw sweeps, then ascend
-        # from the best of them. A pose that keeps several walks in view at once may exist only
-        # in a pitch window a degree wide; the scan finds the window, the ascent its optimum.
-        scan_pitch = pitch_starts[0]
-        for k in range(pitch_starts.shape[0]):
-            v, a = best_yaw(walks, weight, vis, x, y, h, pitch_starts[k], aim_h, subj_h, tan_h,
-                            tan_v, body, work)  # fmt: skip
-            if v > best:
-                best = v
-                best_yaw_ = a
-                best_pitch = pitch_starts[k]
-                scan_pitch = pitch_starts[k]
-        ascend_from = np.array([scan_pitch])
-    for k in range(ascend_from.shape[0]):
-        v, a, t = _ascend(walks, weight, vis, x, y, h, ascend_from[k], 0.0, False, aim_h, subj_h,
-                          tan_h, tan_v, body, rounds, pitch_lim, work)  # fmt: skip
-        if v > best:
-            best = v
-            best_yaw_ = a
-            best_pitch = t
-    if explore <= 0:
-        return best, best_yaw_, best_pitch
-    # A walk that barely fits the image is in view only in a narrow window of (yaw, pitch)
-    # that coordinate ascent from elsewhere does not reach: look at the strongest walks
-    # directly, from a few yaws around their bearing (pitch first) and a few pitches around
-    # the one that centres their body (yaw first).
-    strongest = np.empty(explore, dtype=np.int64)
-    m = _strongest_walks(walks, weight, vis, x, y, h, aim_h, strongest)
-    mid = 0.5 * subj_h if body else aim_h
-    quarter = 0.5 * math.atan(tan_h)
-    for k in range(m):
-        j = strongest[k]
-        dx = walks[j, CX] - x
-        dy = walks[j, CY] - y
-        bearing = math.atan2(dy, dx)
-        look = math.atan2(mid - h, math.hypot(dx, dy))
-        for variant in range(6):
-            if variant < 3:
-                yaw0 = bearing + (variant - 1) * quarter
-                pitch0 = look
-                first = True
-            else:
-                yaw0 = bearing
-                pitch0 = look + (variant - 4) * LOOK_PITCH_STEP
-                first = False
-            v, a, t = _ascend(
-                walks,
-                weight,
-                vis,
-                x,
-                y,
-                h,
-                pitch0,
-                yaw0,
-                first,
-                aim_h,
-                subj_h,
-                tan_h,
-                tan_v,
-                body,
-                rounds,
-                pitch_lim,
-                work,
-            )
-            if v > best:
-                best = v
-                best_yaw_ = a
-                best_pitch = t
-    return best, best_yaw_, best_pitch
-
-
-@nb.njit(cache=True, parallel=True)
-def surface_kernel(
-    walks,
-    weight,
-    vis,
-    xs,
-    ys,
-    mask,
-    h,
-    pitch_starts,
-    aim_h,
-    subj_h,
-    tan_h,
-    tan_v,
-    body,
-    fit_pitch,
-    rounds,
-    pitch_lim,
-    explore,
-):
-    """Best single-camera objective and orientation at every unmasked cell (ny, nx).
-
-    With pitch fitted, each cell also starts from its left neighbour's best pitch: the best
-    pitch varies slowly over the floor, so this start usually lands on the optimum at once.
-    """
-    nyc = ys.shape[0]
-    nxc = xs.shape[0]
-    value = np.zeros((nyc, nxc))
-    yaw = np.zeros((nyc, nxc))
-    pitch = np.zeros((nyc, nxc))
-    ns = pitch_starts.shape[0]
-    for iy in nb.prange(nyc):
-        work = make_work(walks)
-        starts = np.empty(ns + 1)
-        starts[1:] = pitch_starts
-        have_prev = False
-        for ix in range(nxc):
-            if not mask[iy, ix]:
-                continue
-            # The left neighbour's best pitch joins the starts: the best pitch varies slowly.
-            warm = have_prev and mask[iy, ix - 1]
-            starts[0] = pitch[iy, ix - 1] if warm else pitch_starts[0]
-            # The fast map (explore == 0) trusts the neighbour's pitch alone once it has one.
-            s = starts[:2] if (warm and explore == 0) else starts
-            v, a, t = best_orientation(
-                walks,
-                weight,
-                vis,
-                xs[ix],
-                ys[iy],
-                h,
-                s,
-                aim_h,
-                subj_h,
-                tan_h,
-                tan_v,
-                body,
-                fit_pitch,
-                rounds,
-                pitch_lim,
-                work,
-                explore,
-            )
-            value[iy, ix] = v
-            yaw[iy, ix] = a
-            pitch[iy, ix] = t
-            have_prev = True
-    return value, yaw, pitch
-
-
-@nb.njit(cache=True, parallel=True)
-def points_kernel(
-    walks,
-    weight,
-    vis,
-    px,
-    py,
-    h,
-    pitch_starts,
-    aim_h,
-    subj_h,
-    tan_h,
-    tan_v,
-    body,
-    fit_pitch,
-    rounds,
-    pitch_lim,
-    explore,
-):
-    """`best_orientation` at a list of positions (the optimizer's pattern-search probes)."""
-    m = px.shape[0]
-    value = np.zeros(m)
-    yaw = np.zeros(m)
-    pitch = np.zeros(m)
-    for i in nb.prange(m):
-        work = make_work(walks)
-        v, a, t = best_orientation(
-            walks,
-            weight,
-            vis,
-            px[i],
-            py[i],
-            h,
-            pitch_starts,
-            aim_h,
-            subj_h,
-            tan_h,
-            tan_v,
-            body,
-            fit_pitch,
-            rounds,
-            pitch_lim,
-            work,
-            explore,
-        )
-        value[i] = v
-        yaw[i] = a
-        pitch[i] = t
-    return value, yaw, pitch
+    # One column per walk, and up to MAX_ARCS more for each walk `corner_pass` hands back.
+    size = (MAX_ARCS + 1) * n + 1
+    return np.empty((ARC_FIELDS, size)), tmp, cols, make_bnb_work(size)
 
 
 @nb.njit(cache=True)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vantage.core import kernels
+from vantage.core import kernels, orientation
 from vantage.core.level_kernel import level_points_kernel, level_surface_kernel
 from vantage.core.model import walk_arrays
 from vantage.core.scene import Scene
@@ -22,7 +22,7 @@ PROBE_ROUNDS = 1  # a local probe next to a solved pose: one yaw-pitch-yaw round
 SURFACE_PITCH_STEP_DEG = 2.0
 SURFACE_EXPLORE = 1  # strongest walks each surface cell also looks straight at
 EXPLORE_STRONGEST = 2  # a final pose also looks straight at its strongest walks
-SURFACE_ROUNDS = 1  # the map's cells: a coarser pitch search (see kernels.surface_kernel)
+SURFACE_ROUNDS = 1  # the map's cells: a coarser pitch search (see orientation.surface_kernel)
 # The pitch grid the full search scans with exact yaw sweeps (one position, so cheap).
 POLISH_PITCH_DEG = np.arange(-89.0, 45.1, 1.0)
 # The coarser grid each surface cell scans (plus its neighbour's best pitch).
@@ -87,7 +87,7 @@ class Problem:
         starts = self.polish_starts if polish else self.pitch_starts
         if pitch_hint is not None and self.fit_pitch:
             starts = np.array([pitch_hint]) if hint_only else np.concatenate([[pitch_hint], starts])
-        return kernels.points_kernel(
+        return orientation.points_kernel(
             self.walks,
             w,
             self.visibility,
@@ -127,7 +127,7 @@ class Problem:
             )  # fmt: skip
             return value, yaw, np.zeros_like(value)
         full = full and self.fit_pitch
-        return kernels.surface_kernel(
+        return orientation.surface_kernel(
             self.walks,
             w,
             self.visibility,

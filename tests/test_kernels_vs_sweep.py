@@ -102,7 +102,7 @@ def test_vectorised_corner_pass_equals_the_scalar_arcs(view_check, focal_mm, hei
     work = kernels.make_work(pb.walks)
     arcs, _, cols, bnb = kernels.make_work(pb.walks)
     args = (pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body)
-    tight = kernels._tight(pb.tan_h, pb.tan_v)
+    tight = kernels.lens_is_tight(pb.tan_h, pb.tan_v)
     seen = 0
     for _ in range(300):
         x, y = rng.uniform(-5, 35, 2)

@@ -16,7 +16,7 @@ import scenes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vantage.core import kernels, level_kernel, sweep
+from vantage.core import level_kernel, orientation, sweep
 from vantage.core.model import scene_pair_terms
 from vantage.core.problem import build_problem
 
@@ -109,7 +109,7 @@ def test_surface_equals_the_general_kernel_with_weights_and_visibility():
     mask = rng.random((ys.size, xs.size)) > 0.2
     weight = rng.uniform(0.0, 2.0, pb.count)
     value, yaw, pitch = pb.surface(xs, ys, mask, weight)
-    ref, _, _ = kernels.surface_kernel(
+    ref, _, _ = orientation.surface_kernel(
         pb.walks, weight, pb.visibility, xs, ys, mask, pb.height, pb.pitch_starts,
         pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body, False, 1, 1.5, 0,
     )  # fmt: skip
