@@ -177,8 +177,9 @@ def de_baseline(scene: Scene, cameras: int, seed: int = 0) -> tuple[float, float
 def _mounted_accuracy(scene: Scene, pb, surf, samples: int = 300) -> str:
     """Cells' values against the per-point full search (1-degree pitch scan + exact yaw)."""
     rng = np.random.default_rng(1)
-    iy = rng.integers(0, len(surf.ys), samples)
-    ix = rng.integers(0, len(surf.xs), samples)
+    iy, ix = np.nonzero(surf.mask)  # cells a camera may stand on (the others hold 0)
+    pick = rng.choice(len(iy), size=min(samples, len(iy)), replace=False)
+    iy, ix = iy[pick], ix[pick]
     full, _, _ = pb.best_at(surf.xs[ix], surf.ys[iy])
     got = surf.value[iy, ix]
     seen = full > 0

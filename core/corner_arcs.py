@@ -74,7 +74,7 @@ def _corner(cr, sr, rho, inv_r, uz, k, state):
     constants; `state` the running arcs and flags, returned updated. Written as a function
     called four times, not a loop, so that the loop over walks is innermost and vectorises.
     """
-    k_s, ce, se, a1, a2, b1f, b2f, body = k
+    k_s, ce, se, a1, a2, b1f, b2f, inv_a1, inv_a2, body = k
     (lo_c0, lo_s0, lo_k0, hi_c0, hi_s0, hi_k0, lo_c1, lo_s1, lo_k1, hi_c1, hi_s1, hi_k1,
      dead, any_hole, wide) = state  # fmt: skip
     # Horizontal half-width D = eps + asin(s) as (cos D, sin D), capped at 90 deg.
@@ -95,8 +95,10 @@ def _corner(cr, sr, rho, inv_r, uz, k, state):
     bb1 = b1f * uz
     aa2 = a2 * rho
     bb2 = b2f * uz
-    q1 = -bb1 / aa1
-    q2 = -bb2 / aa2
+    # -bb / aa without a division: 1 / rho is inv_r and 1 / a the camera's constant (used only
+    # where aa != 0).
+    q1 = -bb1 * inv_r * inv_a1
+    q2 = -bb2 * inv_r * inv_a2
     c_lo = -1.0
     c_hi = 1.0
     c_lo = q1 if (aa1 > 0.0) & (q1 > c_lo) else c_lo
@@ -167,6 +169,8 @@ def corner_pass(cols, weight, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body
     a2 = tan_v * ct - st
     b1f = tan_v * st - ct
     b2f = tan_v * st + ct
+    inv_a1 = 1.0 / a1 if a1 != 0.0 else 0.0
+    inv_a2 = 1.0 / a2 if a2 != 0.0 else 0.0
     vz = aim_h - h
     lim_f = (1.0 - D0_TOLERANCE) ** 2
     z_foot = (0.0 if body else aim_h) - h
@@ -220,7 +224,7 @@ def corner_pass(cols, weight, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body
         dead = dead | (r2 <= 0.0)
         state = (lo_c0, lo_s0, lo_k0, hi_c0, hi_s0, hi_k0, lo_c1, lo_s1, lo_k1, hi_c1, hi_s1,
                  hi_k1, dead, any_hole, wide)  # fmt: skip
-        k = (k_s, ce, se, a1, a2, b1f, b2f, body)
+        k = (k_s, ce, se, a1, a2, b1f, b2f, inv_a1, inv_a2, body)
         state = _corner(cr_s, sr_s, rho_s, inv_s, z_foot, k, state)
         state = _corner(cr_s, sr_s, rho_s, inv_s, z_head, k, state)
         state = _corner(cr_e, sr_e, rho_e, inv_e, z_foot, k, state)
@@ -269,20 +273,19 @@ def _arc_keys(lx, ly, hx, hy, cx, cy):
 def _pitch_corner(along, across, uz, tan_v, body, state):
     """One corner's pitch window intersected into the running arc (branch-free): the
     horizontal condition, and with the body check the two vertical half-turns."""
-    lo_k, lo_c, lo_s, hi_k, hi_c, hi_s, inv_tan_h, dead = state
+    lo_k, lo_c, lo_s, hi_k, hi_c, hi_s, inv_tan_h, inv_kappa, dead = state
     # Horizontal: (along, uz) . (cos p, sin p) >= |across| / tan_h.
     m = math.sqrt(along * along + uz * uz)
     need = abs(across) * inv_tan_h
     dead = dead | (m <= 0.0) | (m < need)
-    # The vertical half-turns' radii; one division for all three (r = 0 only where m = 0).
+    # The vertical half-turns' centres (pa, pb): (along, uz) turned and scaled, so both radii are
+    # kappa m with kappa = sqrt(1 + tan_v^2): one division for everything.
     pa0 = tan_v * along - uz
     pb0 = tan_v * uz + along
     pa1 = tan_v * along + uz
     pb1 = tan_v * uz - along
-    r0 = math.sqrt(pa0 * pa0 + pb0 * pb0)
-    r1 = math.sqrt(pa1 * pa1 + pb1 * pb1)
-    inv_all = 1.0 / (m * r0 * r1)
-    inv_m = inv_all * r0 * r1
+    inv_m = 1.0 / m
+    inv_r = inv_m * inv_kappa
     gc = along * inv_m
     gs = uz * inv_m
     ch = need * inv_m
@@ -305,11 +308,9 @@ def _pitch_corner(along, across, uz, tan_v, body, state):
     for cond in range(2):
         pa = pa0 if cond == 0 else pa1
         pb = pb0 if cond == 0 else pb1
-        r = r0 if cond == 0 else r1
-        use = body & (r > 0.0)
-        inv = inv_all * m * (r1 if cond == 0 else r0)
-        gc = pa * inv
-        gs = pb * inv
+        use = body & (m > 0.0)
+        gc = pa * inv_r
+        gs = pb * inv_r
         klo, khi = _arc_keys(gs, -gc, -gs, gc, gc, gs)
         up = use & (klo > lo_k)
         lo_k = klo if up else lo_k
@@ -320,7 +321,7 @@ def _pitch_corner(along, across, uz, tan_v, body, state):
         hi_c = -gs if dn else hi_c
         hi_s = gc if dn else hi_s
     dead = dead | (lo_k > hi_k)
-    return lo_k, lo_c, lo_s, hi_k, hi_c, hi_s, inv_tan_h, dead
+    return lo_k, lo_c, lo_s, hi_k, hi_c, hi_s, inv_tan_h, inv_kappa, dead
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -334,6 +335,7 @@ def pitch_pass(cols, weight, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, li
     cl = math.cos(lim)
     sl = math.sin(lim)
     k_lim = _unit_key(cl, sl)
+    inv_kappa = 1.0 / math.sqrt(1.0 + tan_v * tan_v)
     vz = aim_h - h
     lim_f = (1.0 - D0_TOLERANCE) ** 2
     z_foot = (0.0 if body else aim_h) - h
@@ -345,7 +347,7 @@ def pitch_pass(cols, weight, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, li
         d2 = vx * vx + vy * vy + vz * vz
         d0 = cols[D0, j]
         dead = (wj <= 0.0) | (d2 <= 0.0) | (d2 < d0 * d0 * lim_f)
-        state = (-k_lim, cl, -sl, k_lim, cl, sl, 1.0 / tan_h, dead)
+        state = (-k_lim, cl, -sl, k_lim, cl, sl, 1.0 / tan_h, inv_kappa, dead)
         ux = cols[SX, j] - x
         uy = cols[SY, j] - y
         along = cyaw * ux + syaw * uy
@@ -358,7 +360,7 @@ def pitch_pass(cols, weight, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, li
         across = syaw * ux - cyaw * uy
         state = _pitch_corner(along, across, z_foot, tan_v, body, state)
         state = _pitch_corner(along, across, z_head, tan_v, body, state)
-        lo_k, lo_c, lo_s, hi_k, hi_c, hi_s, _, dead = state
+        lo_k, lo_c, lo_s, hi_k, hi_c, hi_s, _, _, dead = state
         inv_d = 1.0 / math.sqrt(d2)
         cos_theta = abs(cols[NX, j] * vx + cols[NY, j] * vy) * inv_d
         ratio = d0 * inv_d

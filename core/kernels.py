@@ -12,9 +12,9 @@ on the arc of yaws that keeps it in view. Here:
 
 In-view arcs use the corner tests of DESIGN.md section 3. A corner seen only when looking past
 it sideways (steep pitch: straight on it is above the image) allows two arcs, and a walk's set is
-then the exact intersection of its corners' sets, up to `MAX_ARCS` arcs. One simplification is
-left, conservative (an arc can only shrink, so a claimed value is always real): where such a
-corner meets one whose yaw half-width exceeds 90 degrees, the half-width is capped at 90.
+the exact intersection of its corners' sets, up to `MAX_ARCS` arcs. Direction vectors serve
+corners whose yaw half-width is at most 90 degrees; a walk with a wider one is redone with
+angles (`_wide_walk_set`).
 """
 
 from __future__ import annotations
