@@ -111,10 +111,11 @@ class Problem:
     ):
         """Per-cell best (value, yaw, pitch).
 
-        The mounted model's pitch search is heuristic. `full` scans a 2-degree pitch grid and
-        looks at each cell's strongest walk (tens of times the planar cost); the default
-        warm-starts from the neighbour cell and two typical pitches: a map and a source of
-        seeds, as the optimizer re-solves every pose it keeps with the full search.
+        Mounted model: `full` runs the full search per cell (body check: certified within
+        0.1 %, `vantage.core.pitch_bnb`; path check: a 2-degree pitch scan), tens of times the
+        planar cost; the default (the fast map) warm-starts from the neighbour cell and the
+        typical pitch and looks once at the strongest walk: a map and a source of seeds, as the
+        optimizer re-solves every pose it keeps with the full search.
         """
         w = self.weight if weight is None else np.ascontiguousarray(weight, dtype=np.float64)
         xs = np.ascontiguousarray(xs, dtype=np.float64)
@@ -144,7 +145,7 @@ class Problem:
             self.fit_pitch,
             SURFACE_ROUNDS,
             PITCH_LIMIT_RAD,
-            SURFACE_EXPLORE if full else 0,
+            SURFACE_EXPLORE if full else orientation.MAP_LOOK,
         )
 
 

@@ -11,6 +11,7 @@ import scenes
 
 from vantage.core.floorplan import allowed_positions
 from vantage.core.model import scene_pair_terms, walk_arrays
+from vantage.core.orientation import CERTIFY_TOL
 from vantage.core.problem import build_problem
 from vantage.core.scene import CameraPose
 from vantage.core.surface import objective_surface
@@ -155,3 +156,30 @@ def test_fixed_camera_removes_the_walk_it_sees_perfectly():
     )
     # Without the fixed camera walk 1 still counts.
     assert (objective_surface(both, resolution=48).value - with_fixed.value).max() > 0.8
+
+
+def test_fast_mounted_map_is_close_to_the_certified_search():
+    # The map (default, fast) against the certified full search per cell, on busy floors (80
+    # walks in 40 x 40 m). Measured: 95th-percentile shortfall 4.1 / 3.9 / 1.5 %, 85 % of cells
+    # within 0.1 %; without the map's look at the strongest walk 13.0 / 7.7 / 2.0 % and 80 %.
+    p95 = []
+    within = []
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        walks = scenes.random_walks(rng, 80, room=40.0, lo=1.0, hi=6.0)
+        scene = scenes.mounted_scene(walks, outline=scenes.box(0.0, 0.0, 40.0, 40.0))
+        problem = build_problem(scene)
+        surf = objective_surface(scene, resolution=48, problem=problem)
+        iy, ix = np.nonzero(surf.mask)
+        pick = np.random.default_rng(1).choice(len(iy), 300, replace=False)
+        iy, ix = iy[pick], ix[pick]
+        full, _, _ = problem.best_at(surf.xs[ix], surf.ys[iy])
+        seen = full > 0
+        assert seen.sum() >= 200
+        short = (full[seen] - surf.value[iy, ix][seen]) / full[seen]
+        assert np.all(short >= -CERTIFY_TOL)  # the full search is within 0.1 % of the best
+        p95.append(float(np.percentile(short, 95)))
+        within.append(float(np.mean(short <= 1e-3)))
+    report = f"95th-percentile shortfall {np.round(100 * np.array(p95), 2)} %; within: {within}"
+    assert np.mean(p95) <= 0.05, report
+    assert np.mean(within) >= 0.82, report
