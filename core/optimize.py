@@ -170,7 +170,10 @@ def best_single_camera(
     check: Callable[[], None] = lambda: None,
 ) -> tuple[Candidate, list[tuple[float, float]]]:
     """The exact single-camera optimum for `weight`; also returns the seeds it tried."""
-    surface = objective_surface(scene, resolution=resolution, problem=problem, weight=weight)
+    # Seeds only: the map's extra look (mounted) changes no result here and costs 25-50 %.
+    surface = objective_surface(
+        scene, resolution=resolution, problem=problem, weight=weight, look=False
+    )
     seeds = surface_peaks(surface, peaks)
     coarse: list[Candidate] = []
     for seed in seeds:

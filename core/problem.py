@@ -107,15 +107,22 @@ class Problem:
         )
 
     def surface(
-        self, xs: np.ndarray, ys: np.ndarray, mask: np.ndarray, weight=None, *, full: bool = False
+        self,
+        xs: np.ndarray,
+        ys: np.ndarray,
+        mask: np.ndarray,
+        weight=None,
+        *,
+        full: bool = False,
+        look: bool = True,
     ):
         """Per-cell best (value, yaw, pitch).
 
         Mounted model: `full` runs the full search per cell (body check: certified within
         0.1 %, `vantage.core.pitch_bnb`; path check: a 2-degree pitch scan), tens of times the
         planar cost; the default (the fast map) warm-starts from the neighbour cell and the
-        typical pitch and looks once at the strongest walk: a map and a source of seeds, as the
-        optimizer re-solves every pose it keeps with the full search.
+        typical pitch and (`look`) looks once at the strongest walk: a map and a source of
+        seeds, as the optimizer re-solves every pose it keeps with the full search.
         """
         w = self.weight if weight is None else np.ascontiguousarray(weight, dtype=np.float64)
         xs = np.ascontiguousarray(xs, dtype=np.float64)
@@ -145,7 +152,7 @@ class Problem:
             self.fit_pitch,
             SURFACE_ROUNDS,
             PITCH_LIMIT_RAD,
-            SURFACE_EXPLORE if full else orientation.MAP_LOOK,
+            SURFACE_EXPLORE if full else (orientation.MAP_LOOK if look else 0),
         )
 
 

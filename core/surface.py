@@ -70,11 +70,13 @@ def objective_surface(
     problem: Problem | None = None,
     weight: np.ndarray | None = None,
     full: bool = False,
+    look: bool = True,
 ) -> Surface:
     """Best single-camera objective and orientation on a `resolution`-cell grid (long side).
 
     Planar model: every cell exact. Mounted model: `full=True` for the thorough pitch search
-    (see `Problem.surface`), else the fast map.
+    (see `Problem.surface`), else the fast map; `look=False` drops the fast map's look at each
+    cell's strongest walk (for seeds, where it changes nothing downstream).
     """
     problem = problem or build_problem(scene)
     xs, ys, cell = surface_grid(scene, resolution)
@@ -88,7 +90,7 @@ def objective_surface(
         near = region.near_mount(cells, 0.75 * cell)
         mask = (near & region.contains(region.project(cells))).reshape(gx.shape)
     w = residual_weight(scene, problem, fixed) if weight is None else weight
-    value, yaw, pitch = problem.surface(xs, ys, mask, w, full=full)
+    value, yaw, pitch = problem.surface(xs, ys, mask, w, full=full, look=look)
     total = problem.total_weight
     normalized = value / total if total > 0 else np.zeros_like(value)
     return Surface(
