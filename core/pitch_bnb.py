@@ -37,7 +37,7 @@ from vantage.core.sweep import CX, CY
 
 __all__ = ["certified_orientation", "relaxed_bound", "relaxed_lens"]
 
-INITIAL_WIDTH = math.radians(24.0)  # the first partition of the pitch range
+INITIAL_WIDTH = math.radians(36.0)  # the first partition (24: 355, 36: 240, 60: 245 us)
 MIN_WIDTH = math.radians(0.01)  # intervals are not split below this (gap reported)
 MAX_NODES = 256  # open intervals kept at once (gap reported when full)
 MAX_DILATED = math.radians(80.0)  # beta + D stays below this (far from the 90 degree pole)
