@@ -184,9 +184,11 @@ def _mounted_accuracy(scene: Scene, pb, surf, samples: int = 300) -> str:
     got = surf.value[iy, ix]
     seen = full > 0
     short = (full[seen] - got[seen]) / full[seen]
+    p95, p99 = (100 * np.percentile(short, q) for q in (95, 99))
     return (
         f"{100 * np.mean(short <= 1e-3):.1f}% of {int(seen.sum())} sampled cells within "
-        f"0.1% of the per-point full search (median {100 * np.median(short):.3f}%)"
+        f"0.1% of the per-point full search (median {100 * np.median(short):.3f}%, 95th "
+        f"percentile {p95:.2f}%, 99th {p99:.2f}%)"
     )
 
 
