@@ -38,6 +38,7 @@ from vantage.core.sweep import (
     SY,
     TWO_PI,
     WALK_FIELDS,
+    cos_window,
     pack_walks,
 )
 
@@ -142,17 +143,7 @@ def _wide_walk_set(walks, j, x, y, h, st, eps, mh, a1, a2, b1f, b2f, tan_h, aim_
                 half = math.pi
             inner = 0.0  # with a hole: |dl - rel| >= inner
             if body:
-                c_lo = -1.0
-                c_hi = 1.0
-                for cond in range(2):
-                    a = (a1 if cond == 0 else a2) * rho
-                    b = (b1f if cond == 0 else b2f) * uz
-                    if a > 0.0:
-                        c_lo = max(c_lo, -b / a)
-                    elif a < 0.0:
-                        c_hi = min(c_hi, -b / a)
-                    elif b < 0.0:
-                        return 0
+                c_lo, c_hi = cos_window(a1, a2, b1f, b2f, rho, uz)
                 if c_lo > c_hi or c_lo > 1.0 or c_hi < -1.0:
                     return 0
                 if c_lo > -1.0:
@@ -297,17 +288,7 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
                 if body:
                     # cos(yaw offset) must lie in [c_lo, c_hi].
                     rho = r2 * inv_r
-                    c_lo = -1.0
-                    c_hi = 1.0
-                    for cond in range(2):
-                        a = (a1 if cond == 0 else a2) * rho
-                        b = (b1f if cond == 0 else b2f) * uz
-                        if a > 0.0:
-                            c_lo = max(c_lo, -b / a)
-                        elif a < 0.0:
-                            c_hi = min(c_hi, -b / a)
-                        elif b < 0.0:
-                            c_hi = -2.0
+                    c_lo, c_hi = cos_window(a1, a2, b1f, b2f, rho, uz)
                     if c_lo > cd:
                         cd = c_lo
                         sd = math.sqrt(max(0.0, 1.0 - c_lo * c_lo))

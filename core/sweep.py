@@ -108,6 +108,25 @@ def _sweep(lo, hi, p, q, c, n, wrap):
     return best, best_angle
 
 
+@nb.njit(cache=True, inline="always")
+def cos_window(a1, a2, b1f, b2f, rho, uz):
+    """(c_lo, c_hi): the cosines c of a yaw offset from a corner's bearing for which the body
+    check's two vertical conditions a c + b >= 0 hold (a = a1 rho or a2 rho, b = b1f uz or b2f
+    uz; see walk_yaw_interval). c_hi = -2 when one can never hold."""
+    c_lo = -1.0
+    c_hi = 1.0
+    for cond in range(2):
+        a = (a1 if cond == 0 else a2) * rho
+        b = (b1f if cond == 0 else b2f) * uz
+        if a > 0.0:
+            c_lo = max(c_lo, -b / a)
+        elif a < 0.0:
+            c_hi = min(c_hi, -b / a)
+        elif b < 0.0:
+            c_hi = -2.0
+    return c_lo, c_hi
+
+
 @nb.njit(cache=True)
 def walk_yaw_interval(walks, j, x, y, h, st, eps, mh, a1, a2, b1f, b2f, tan_h, aim_h, subj_h, body):
     """Walk j's in-view yaw interval (alive, lo, hi), in radians relative to its centre bearing.
@@ -156,17 +175,7 @@ def walk_yaw_interval(walks, j, x, y, h, st, eps, mh, a1, a2, b1f, b2f, tan_h, a
             if body:
                 # cos(dl) must lie in [c_lo, c_hi]; a window that excludes cos = 1 (the point
                 # visible only when looking past it) is treated as out of view: conservative.
-                c_lo = -1.0
-                c_hi = 1.0
-                for cond in range(2):
-                    a = (a1 if cond == 0 else a2) * rho
-                    b = (b1f if cond == 0 else b2f) * uz
-                    if a > 0.0:
-                        c_lo = max(c_lo, -b / a)
-                    elif a < 0.0:
-                        c_hi = min(c_hi, -b / a)
-                    elif b < 0.0:
-                        c_hi = -2.0
+                c_lo, c_hi = cos_window(a1, a2, b1f, b2f, rho, uz)
                 if c_hi < 1.0 or c_lo > 1.0:
                     alive = False
                     break
