@@ -32,7 +32,10 @@ import numba as nb
 import numpy as np
 
 from vantage.core.arc_bnb import best_on_arcs
-from vantage.core.kernels import best_yaw, lens_is_tight, pitched_arcs
+from vantage.core.kernels import HIX, HIY, LOX, LOY, best_yaw, lens_is_tight, pitched_arcs
+from vantage.core.kernels import C as _C
+from vantage.core.kernels import P as _P
+from vantage.core.kernels import Q as _Q
 from vantage.core.sweep import CX, CY
 
 __all__ = ["certified_orientation", "relaxed_bound", "relaxed_lens"]
@@ -41,8 +44,6 @@ INITIAL_WIDTH = math.radians(36.0)  # the first partition (24: 355, 36: 240, 60:
 MIN_WIDTH = math.radians(0.01)  # intervals are not split below this (gap reported)
 MAX_NODES = 256  # open intervals kept at once (gap reported when full)
 MAX_DILATED = math.radians(80.0)  # beta + D stays below this (far from the 90 degree pole)
-
-_P, _Q, _C = 4, 5, 6  # coefficient rows of the arc layout (see vantage.core.arc_bnb)
 
 
 @nb.njit(cache=True)
@@ -68,8 +69,8 @@ def _walk_factors(cols, arcs, x, y, vz, ct, st, half, tan_cap, k_cap):
         vy = cols[CY, j] - y
         rho = math.sqrt(vx * vx + vy * vy)
         inv = 1.0 / rho
-        c_lo = (arcs[0, j] * vx + arcs[1, j] * vy) * inv
-        c_hi = (arcs[2, j] * vx + arcs[3, j] * vy) * inv
+        c_lo = (arcs[LOX, j] * vx + arcs[LOY, j] * vy) * inv
+        c_hi = (arcs[HIX, j] * vx + arcs[HIY, j] * vy) * inv
         f0 = rho * (c_lo if c_lo < c_hi else c_hi)  # the centre's least forward distance
         z0 = f0 * ct + vz * st
         z1 = rho * ct + vz * st
