@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 import scenes
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -91,3 +92,30 @@ def test_certified_search_is_within_its_tolerance_of_a_fine_grid():
                 worst = max(worst, (brute - value) / brute)
     assert checked >= 20
     assert worst <= tol, f"a grid pose beats the certified one by {100 * worst:.4f}%"
+
+
+@pytest.mark.parametrize(
+    "seed, pitch_deg, near",
+    [
+        (1, -64.0, (6.4782, 3.4119)),  # looking down between two head corners
+        (982, -69.5, (4.6260, 7.2663)),  # a walk's end almost under the camera (wide corner)
+    ],
+)
+def test_steep_views_keep_corners_seen_only_past_their_side(seed, pitch_deg, near):
+    # Found by the bound's property test: the yaw arcs dropped these walks (0 instead of the
+    # grid's value), because corners seen only when looking past them were intersected per
+    # side, and such a corner with an over-90-degree half-width was treated as unseen.
+    scene, rng = _mounted(seed, 4.0)
+    pb = build_problem(scene)
+    xs, ys = random_positions(rng, scene, 6)
+    k = int(np.argmin(np.hypot(xs - near[0], ys - near[1])))
+    x, y = xs[k], ys[k]
+    value, yaw = kernels.best_yaw(
+        pb.walks, pb.weight, pb.visibility, x, y, pb.height, math.radians(pitch_deg),
+        pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, True, kernels.make_work(pb.walks),
+    )  # fmt: skip
+    brute, _, _ = GridSearch(scene, 0.5, [pitch_deg]).best(x, y)
+    assert brute > 0.0
+    assert value >= brute * (1.0 - 1e-9)
+    claimed = scenes.reference_value(scene, x, y, yaw, math.radians(pitch_deg))[0]
+    assert math.isclose(value, claimed, rel_tol=1e-9)
