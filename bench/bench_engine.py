@@ -42,6 +42,7 @@ from vantage.core.scene import CameraRules, Floor, Scene, Sensor, Walk  # noqa: 
 from vantage.core.surface import objective_surface, surface_grid  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
+DENSE_FLOORS = 8
 
 
 def random_scene(n: int, *, planar: bool, seed: int = 0) -> Scene:
@@ -60,6 +61,26 @@ def random_scene(n: int, *, planar: bool, seed: int = 0) -> Scene:
         floor=Floor(outline=((0, 0), (120, 0), (120, 110), (0, 110))),
         cameras=CameraRules(count=1, mount_height_m=1.0 if planar else 2.7),
         view_check="path" if planar else "body",
+    )
+
+
+def dense_scene(seed: int) -> Scene:
+    """A busy mounted floor: 80 random walks of 1-6 m, weights 0.5-2, in a 40 x 40 m room."""
+    rng = np.random.default_rng(seed)
+    walks = []
+    for i in range(80):
+        length = rng.uniform(1.0, 6.0)
+        a = rng.uniform(-math.pi, math.pi)
+        c = rng.uniform(1.0 + length / 2, 39.0 - length / 2, size=2)
+        d = np.array([math.cos(a), math.sin(a)]) * length / 2
+        walks.append(Walk(f"w{i}", tuple(c - d), tuple(c + d), float(rng.uniform(0.5, 2.0))))
+    return Scene(
+        sensor=Sensor(4.0, 6.0, 16 / 9, (1920, 1080)),
+        walks=tuple(walks),
+        name=f"dense-{seed}",
+        floor=Floor(outline=((0, 0), (40, 0), (40, 40), (0, 40))),
+        cameras=CameraRules(count=1, mount_height_m=2.7),
+        view_check="body",
     )
 
 
@@ -269,6 +290,33 @@ def main() -> None:
             value, base = de_baseline(scene, 4)
             note += f" vs DE {value:.3f} ({100 * (placed.objective_value / value - 1):+.1f}%)"
         rows.append((f"four cameras, 200 walks, {model}, best", ours, base, note))
+
+    # Quality on busy mounted floors: the single-camera optimizer against a 0.25 m grid of
+    # positions, each with the certified orientation (an exhaustive search over position).
+    gaps, times, grid_times = [], [], []
+    for seed in range(DENSE_FLOORS):
+        sc = dense_scene(seed)
+        ours, placed = median_time(lambda sc=sc: optimize(sc, cameras=1), 1)
+        pb = build_problem(sc)
+        g = np.arange(0.125, 40.0, 0.25)
+        gx, gy = np.meshgrid(g, g)
+        t0 = time.perf_counter()
+        grid_best = float(pb.best_at(gx.ravel(), gy.ravel())[0].max())
+        grid_times.append(time.perf_counter() - t0)
+        gaps.append(100 * (placed.objective_value / grid_best - 1))
+        times.append(ours)
+    note = (
+        f"vs a 0.25 m grid of certified positions on {DENSE_FLOORS} floors: min / median / max "
+        f"{min(gaps):+.2f} / {statistics.median(gaps):+.2f} / {max(gaps):+.2f}%"
+    )
+    rows.append(
+        (
+            "one camera, 80 walks on 40 x 40 m, mounted",
+            statistics.median(times),
+            statistics.median(grid_times),
+            note,
+        )
+    )
 
     rows.append(
         (
