@@ -111,6 +111,21 @@ def random_walks(rng: np.random.Generator, n: int, room: float = 12.0, lo=1.0, h
     return walks
 
 
+def random_positions(rng, scene, count):
+    """Positions in a 12 m room, half uniform, half near a walk's d0 circle (where optima are)."""
+    wa = walk_arrays(scene)
+    pts = list(rng.uniform(0.2, 11.8, size=(count // 2, 2)))
+    while len(pts) < count:
+        j = int(rng.integers(wa.count))
+        r = wa.d0[j] * rng.uniform(1.0, 1.6)
+        a = rng.uniform(-math.pi, math.pi)
+        p = wa.centre[j] + r * np.array([math.cos(a), math.sin(a)])
+        if np.all((p > 0.0) & (p < 12.0)):
+            pts.append(p)
+    pts = np.array(pts)
+    return pts[:, 0], pts[:, 1]
+
+
 def in_polygon_strict(x: float, y: float, poly, tol: float = 1e-9) -> bool:
     """Strictly inside a convex counter-clockwise or clockwise polygon (boundary excluded)."""
     pts = list(poly)

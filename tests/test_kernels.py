@@ -14,26 +14,10 @@ import pytest
 import scenes
 from scenes import GridSearch, reference_value
 
-from vantage.core.model import walk_arrays
 from vantage.core.orientation import CERTIFY_TOL
 from vantage.core.problem import build_problem
 
 ROOM = scenes.box(0.0, 0.0, 12.0, 12.0)
-
-
-def random_positions(rng, scene, count):
-    """Positions in the room, half uniform, half near a walk's d0 circle (where optima are)."""
-    wa = walk_arrays(scene)
-    pts = list(rng.uniform(0.2, 11.8, size=(count // 2, 2)))
-    while len(pts) < count:
-        j = int(rng.integers(wa.count))
-        r = wa.d0[j] * rng.uniform(1.0, 1.6)
-        a = rng.uniform(-math.pi, math.pi)
-        p = wa.centre[j] + r * np.array([math.cos(a), math.sin(a)])
-        if np.all((p > 0.0) & (p < 12.0)):
-            pts.append(p)
-    pts = np.array(pts)
-    return pts[:, 0], pts[:, 1]
 
 
 def planar_case(seed):
@@ -55,7 +39,7 @@ def test_planar_best_yaw_is_true_and_optimal(seed):
     scene, rng = planar_case(seed)
     problem = build_problem(scene)
     assert not problem.fit_pitch
-    xs, ys = random_positions(rng, scene, 80)
+    xs, ys = scenes.random_positions(rng, scene, 80)
     value, yaw, pitch = problem.best_at(xs, ys)
     np.testing.assert_array_equal(pitch, 0.0)
     ref = reference_value(scene, xs, ys, yaw, pitch)
@@ -77,7 +61,7 @@ def test_planar_best_yaw_with_weights(seed):
     problem = build_problem(scene)
     weight = rng.uniform(0.0, 2.0, size=len(scene.walks))
     weight[0] = 0.0
-    xs, ys = random_positions(rng, scene, 40)
+    xs, ys = scenes.random_positions(rng, scene, 40)
     value, yaw, pitch = problem.best_at(xs, ys, weight)
     np.testing.assert_allclose(
         value, reference_value(scene, xs, ys, yaw, pitch, weight), rtol=1e-9, atol=1e-12
@@ -110,7 +94,7 @@ def mounted_results():
         scene, rng = mounted_case(seed, view_check, height)
         problem = build_problem(scene)
         assert problem.fit_pitch
-        xs, ys = random_positions(rng, scene, 50)
+        xs, ys = scenes.random_positions(rng, scene, 50)
         value, yaw, pitch = problem.best_at(xs, ys)
         ref = reference_value(scene, xs, ys, yaw, pitch)
         grid = GridSearch(scene, 1.0, np.arange(-89.0, 90.0, 1.0))

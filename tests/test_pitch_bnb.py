@@ -15,11 +15,12 @@ import scenes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scenes import GridSearch
-from test_kernels import ROOM, random_positions
 
 from vantage.core import kernels
 from vantage.core.pitch_bnb import certified_orientation, relaxed_bound, relaxed_lens
 from vantage.core.problem import PITCH_LIMIT_RAD, build_problem
+
+ROOM = scenes.box(0.0, 0.0, 12.0, 12.0)
 
 
 def _mounted(seed: int, height: float):
@@ -42,7 +43,7 @@ def test_relaxed_bound_is_above_every_pose_of_its_interval(seed, height, centre_
     tc, half = math.radians(centre_deg), math.radians(half_deg)
     pitches = np.linspace(centre_deg - half_deg, centre_deg + half_deg, 13)
     grid = GridSearch(scene, 0.5, pitches)
-    xs, ys = random_positions(rng, scene, 6)
+    xs, ys = scenes.random_positions(rng, scene, 6)
     for x, y in zip(xs, ys, strict=True):
         bound, _ = relaxed_bound(
             pb.walks, pb.weight, pb.visibility, x, y, pb.height, tc, half, pb.aim_height,
@@ -77,7 +78,7 @@ def test_certified_search_is_within_its_tolerance_of_a_fine_grid():
         pb = build_problem(scene)
         work = kernels.make_work(pb.walks)
         grid = GridSearch(scene, 0.5, np.arange(-89.0, 89.5, 0.5))
-        xs, ys = random_positions(rng, scene, 12)
+        xs, ys = scenes.random_positions(rng, scene, 12)
         for x, y in zip(xs, ys, strict=True):
             value, yaw, pitch, gap = certified_orientation(
                 pb.walks, pb.weight, pb.visibility, x, y, pb.height, 0.0, 0.0, 0.0,
@@ -107,7 +108,7 @@ def test_steep_views_keep_corners_seen_only_past_their_side(seed, pitch_deg, nea
     # side, and such a corner with an over-90-degree half-width was treated as unseen.
     scene, rng = _mounted(seed, 4.0)
     pb = build_problem(scene)
-    xs, ys = random_positions(rng, scene, 6)
+    xs, ys = scenes.random_positions(rng, scene, 6)
     k = int(np.argmin(np.hypot(xs - near[0], ys - near[1])))
     x, y = xs[k], ys[k]
     value, yaw = kernels.best_yaw(
