@@ -68,6 +68,12 @@ def _run_optimize(args: argparse.Namespace) -> int:
         f"{result.objective_kind} = {result.objective_value:.4f} "
         f"(normalized {result.normalized:.4f}) in {time.perf_counter() - started:.2f} s"
     )
+    proof = result.extra.get("optimality")
+    if proof:
+        _log(
+            f"proven: no single camera pose scores more than {proof['bound']:.4f} "
+            f"(within {100 * proof['single_camera_gap']:.3f} % of this placement)"
+        )
     _emit(placements_to_dict(result), args.output)
     return EXIT_OK
 

@@ -34,7 +34,7 @@ from scipy.optimize import differential_evolution, minimize  # noqa: E402
 
 from vantage.core import sweep  # noqa: E402
 from vantage.core.model import pair_terms, walk_arrays  # noqa: E402
-from vantage.core.optimize import optimize  # noqa: E402
+from vantage.core.optimize import best_single_camera, optimize  # noqa: E402
 from vantage.core.problem import (  # noqa: E402
     build_problem,
 )
@@ -43,6 +43,7 @@ from vantage.core.surface import objective_surface, surface_grid  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 DENSE_FLOORS = 8
+SPARSE_FLOORS = 6
 
 
 def random_scene(n: int, *, planar: bool, seed: int = 0) -> Scene:
@@ -276,7 +277,7 @@ def main() -> None:
         for n in (200, 1000):
             sc = random_scene(n, planar=planar)
             ours, placed = median_time(lambda sc=sc: optimize(sc, cameras=1), reps)
-            note = f"objective {placed.objective_value:.3f}"
+            note = f"objective {placed.objective_value:.3f}, {_proof(placed)}"
             base = math.nan
             if n == 200 and planar and not args.skip_slow:
                 value, base = paper_baseline(sc)
@@ -291,9 +292,39 @@ def main() -> None:
             note += f" vs DE {value:.3f} ({100 * (placed.objective_value / value - 1):+.1f}%)"
         rows.append((f"four cameras, 200 walks, {model}, best", ours, base, note))
 
+    # Sparse planar floors: the certified single-camera search against the map-and-refine
+    # search it replaced (whose 64-cell seed map misses narrow optima far apart).
+    gains, new_t, old_t, proofs = [], [], [], []
+    for seed in range(SPARSE_FLOORS):
+        sc = random_scene(60, planar=True, seed=seed)
+        pb = build_problem(sc)
+        t_new, (cand, _) = median_time(
+            lambda sc=sc, pb=pb: best_single_camera(sc, pb, pb.weight, certify=True), reps
+        )
+        t_old, (old, _) = median_time(
+            lambda sc=sc, pb=pb: best_single_camera(sc, pb, pb.weight), reps
+        )
+        gains.append(100 * (cand.value / old.value - 1))
+        new_t.append(t_new)
+        old_t.append(t_old)
+        proofs.append(cand.gap)
+    note = (
+        f"certified vs map-and-refine on {SPARSE_FLOORS} floors: objective "
+        f"{' / '.join(f'{g:+.1f}' for g in gains)} %; proven within "
+        f"{100 * max(proofs):.3f} % (worst floor)"
+    )
+    rows.append(
+        (
+            "one camera, 60 walks on 120 x 110 m, planar (6 sparse floors)",
+            statistics.median(new_t),
+            statistics.median(old_t),
+            note,
+        )
+    )
+
     # Quality on busy mounted floors: the single-camera optimizer against a 0.25 m grid of
     # positions, each with the certified orientation (an exhaustive search over position).
-    gaps, times, grid_times = [], [], []
+    gaps, times, grid_times, proofs = [], [], [], []
     for seed in range(DENSE_FLOORS):
         sc = dense_scene(seed)
         ours, placed = median_time(lambda sc=sc: optimize(sc, cameras=1), 1)
@@ -305,9 +336,11 @@ def main() -> None:
         grid_times.append(time.perf_counter() - t0)
         gaps.append(100 * (placed.objective_value / grid_best - 1))
         times.append(ours)
+        proofs.append(placed.extra.get("optimality", {}).get("single_camera_gap", math.inf))
     note = (
         f"vs a 0.25 m grid of certified positions on {DENSE_FLOORS} floors: min / median / max "
-        f"{min(gaps):+.2f} / {statistics.median(gaps):+.2f} / {max(gaps):+.2f}%"
+        f"{min(gaps):+.2f} / {statistics.median(gaps):+.2f} / {max(gaps):+.2f}%; proven within "
+        f"{100 * max(proofs):.3f} % (worst floor)"
     )
     rows.append(
         (
@@ -332,6 +365,11 @@ def main() -> None:
     print("|---|---|---|---|---|")
     for name, ours, base, note in rows:
         print(_row(name, ours, base, note))
+
+
+def _proof(placed) -> str:
+    gap = placed.extra.get("optimality", {}).get("single_camera_gap")
+    return "no proof" if gap is None else f"proven within {100 * gap:.3f} %"
 
 
 def _row(name: str, ours: float, base: float, note: str) -> str:

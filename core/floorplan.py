@@ -42,30 +42,42 @@ def _inside(px, py, poly, tol):
 
 
 @nb.njit(cache=True)
+def _allowed_one(px, py, outline, obstacles, obstacle_starts, zones, zone_starts, tol):
+    """Inside the outline, out of every obstacle's interior, in a zone when zones exist; all
+    within `tol` (a point that close to a boundary counts as on it)."""
+    if _inside(px, py, outline, tol) == 0:
+        return False
+    for o in range(obstacle_starts.shape[0] - 1):
+        # An obstacle's edge is a legal mount (a camera on a pillar), its interior is not.
+        poly = obstacles[obstacle_starts[o] : obstacle_starts[o + 1]]
+        if _inside(px, py, poly, tol) == 1:
+            return False
+    if zone_starts.shape[0] > 1:
+        for z in range(zone_starts.shape[0] - 1):
+            poly = zones[zone_starts[z] : zone_starts[z + 1]]
+            if _inside(px, py, poly, tol) != 0:
+                return True
+        return False
+    return True
+
+
+@nb.njit(cache=True)
 def _allowed(points, outline, obstacles, obstacle_starts, zones, zone_starts, tol):
     m = points.shape[0]
     ok = np.zeros(m, dtype=np.bool_)
     for k in range(m):
-        px = points[k, 0]
-        py = points[k, 1]
-        if _inside(px, py, outline, tol) == 0:
-            continue
-        good = True
-        for o in range(obstacle_starts.shape[0] - 1):
-            # An obstacle's edge is a legal mount (a camera on a pillar), its interior is not.
-            poly = obstacles[obstacle_starts[o] : obstacle_starts[o + 1]]
-            if _inside(px, py, poly, tol) == 1:
-                good = False
-                break
-        if good and zone_starts.shape[0] > 1:
-            in_zone = False
-            for z in range(zone_starts.shape[0] - 1):
-                poly = zones[zone_starts[z] : zone_starts[z + 1]]
-                if _inside(px, py, poly, tol) != 0:
-                    in_zone = True
-                    break
-            good = in_zone
-        ok[k] = good
+        ok[k] = _allowed_one(points[k, 0], points[k, 1], outline, obstacles, obstacle_starts,
+                             zones, zone_starts, tol)  # fmt: skip
+    return ok
+
+
+@nb.njit(cache=True)
+def _discs_may_be_allowed(points, radii, outline, obstacles, obstacle_starts, zones, zone_starts):
+    m = points.shape[0]
+    ok = np.zeros(m, dtype=np.bool_)
+    for k in range(m):
+        ok[k] = _allowed_one(points[k, 0], points[k, 1], outline, obstacles, obstacle_starts,
+                             zones, zone_starts, radii[k])  # fmt: skip
     return ok
 
 
@@ -160,6 +172,24 @@ def mount_region(scene: Scene) -> MountRegion:
         edges += [(*w.a, *w.b) for w in scene.floor.walls]
         lines = np.ascontiguousarray(np.array(edges, dtype=np.float64).reshape(-1, 4))
     return MountRegion(outline, obstacles, obstacle_starts, zones, zone_starts, lines)
+
+
+def boxes_may_be_allowed(
+    region: MountRegion, xs: np.ndarray, ys: np.ndarray, radii: np.ndarray
+) -> np.ndarray:
+    """False only where the whole disc (centre, radius) is certainly not a legal position: its
+    centre is farther than the radius from every legal point (outside the outline, deep in an
+    obstacle or, mounting on walls, away from every mount line). Conservative by design: the
+    branch and bound over positions only drops what it may."""
+    pts = np.ascontiguousarray(np.stack([xs, ys], axis=1), dtype=np.float64)
+    r = np.ascontiguousarray(radii, dtype=np.float64)
+    ok = _discs_may_be_allowed(
+        pts, r, region.outline, region.obstacles, region.obstacle_starts, region.zones,
+        region.zone_starts,
+    )  # fmt: skip
+    if region.lines is not None:
+        ok &= _project_to_lines(pts, region.lines)[1] <= r
+    return ok
 
 
 def allowed_positions(scene: Scene, points: np.ndarray) -> np.ndarray:

@@ -27,8 +27,10 @@ from vantage.core import kernels
 from vantage.core.evaluate import evaluate
 from vantage.core.floorplan import MountRegion, mount_region
 from vantage.core.model import scene_pair_terms
+from vantage.core.orientation import CERTIFY_TOL
 from vantage.core.placements import Placements
-from vantage.core.problem import Problem, build_problem
+from vantage.core.position_bnb import certify_single_camera
+from vantage.core.problem import PITCH_LIMIT_RAD, Problem, build_problem
 from vantage.core.scene import CameraPose, Scene
 from vantage.core.surface import Surface, objective_surface
 
@@ -57,6 +59,7 @@ class Candidate:
     yaw: float  # radians
     pitch: float  # radians
     value: float  # single-camera objective under the weights it was found for
+    gap: float | None = None  # proven: no pose scores more than value * (1 + gap)
 
 
 def refine(
@@ -168,8 +171,34 @@ def best_single_camera(
     resolution: int = SURFACE_RESOLUTION,
     peaks: int = PEAKS_TO_REFINE,
     check: Callable[[], None] = lambda: None,
+    certify: bool = False,
 ) -> tuple[Candidate, list[tuple[float, float]]]:
-    """The exact single-camera optimum for `weight`; also returns the seeds it tried."""
+    """The single-camera optimum for `weight`; also returns the seeds it tried.
+
+    With `certify` (planar model or body check) a branch and bound over positions finds the
+    optimum and proves it within `CERTIFY_TOL` (`vantage.core.position_bnb`), then a compass
+    search polishes it onto its cliff; the result's `gap` is the proof. Otherwise (or if the
+    proof runs out of nodes) the map-and-refine search below, which proves nothing.
+    """
+    if certify and certifiable(problem):
+        region = mount_region(scene)
+        cert = certify_single_camera(
+            problem, region, weight, (0.0, 0.0, 0.0, 0.0, 0.0), tol=CERTIFY_TOL,
+            pitch_lim=PITCH_LIMIT_RAD, peaks=peaks, check=check,
+        )  # fmt: skip
+        best = refine(scene, problem, (cert.x, cert.y), weight, step=0.05, region=region)
+        if cert.value > best.value:  # the polish re-solves the orientation: never worse
+            best = Candidate(cert.x, cert.y, cert.yaw, cert.pitch, cert.value)
+        top = cert.value * (1.0 + cert.gap)
+        if cert.gap <= CERTIFY_TOL:
+            gap = max(0.0, top / best.value - 1.0) if best.value > 0 else 0.0
+            return dataclasses.replace(best, gap=gap), list(cert.peaks)
+        fallback, seeds = best_single_camera(
+            scene, problem, weight, resolution=resolution, peaks=peaks, check=check
+        )
+        best = fallback if fallback.value > best.value else best
+        gap = max(0.0, top / best.value - 1.0) if best.value > 0 else math.inf
+        return dataclasses.replace(best, gap=gap), seeds
     # Seeds only: the map's extra look (mounted) changes no result here and costs 25-50 %.
     surface = objective_surface(
         scene, resolution=resolution, problem=problem, weight=weight, look=False
@@ -188,6 +217,11 @@ def best_single_camera(
             best = fine
     assert best is not None
     return best, seeds
+
+
+def certifiable(problem: Problem) -> bool:
+    """The position branch and bound applies: the planar model or the body check."""
+    return bool(problem.level or problem.body)
 
 
 def _pose(cam_id: str, cand: Candidate, height: float) -> CameraPose:
@@ -268,13 +302,15 @@ def optimize(
         return evaluate(scene, list(fixed) + poses, objective=kind)
 
     if kind == "sum":
-        best, _ = best_single_camera(scene, problem, weight, resolution=resolution, check=check)
+        best, _ = best_single_camera(
+            scene, problem, weight, resolution=resolution, check=check, certify=True
+        )
         poses = [_pose(i, best, height) for i in ids]
-        return evaluate(scene, list(fixed) + poses, objective=kind)
+        return _with_proof(evaluate(scene, list(fixed) + poses, objective=kind), best, fixed)
 
     rng = np.random.default_rng(seed)
     q_fixed = _q_rows(scene, fixed)
-    greedy, seeds = _greedy(scene, problem, q_fixed, ids, height, resolution, check)
+    greedy, seeds, first = _greedy(scene, problem, q_fixed, ids, height, resolution, check)
     best_poses = _alternate(scene, problem, q_fixed, greedy, height, check)
     best_value = _best_value(np.vstack([q_fixed, _q_rows(scene, best_poses)]), weight)
     if free > 1 and scene.cameras.mount == "anywhere" and not scene.cameras.zones:
@@ -283,7 +319,7 @@ def optimize(
         walls = dataclasses.replace(
             scene, cameras=dataclasses.replace(scene.cameras, mount="walls")
         )
-        perimeter, _ = _greedy(walls, problem, q_fixed, ids, height, resolution, check)
+        perimeter, _, _ = _greedy(walls, problem, q_fixed, ids, height, resolution, check)
         perimeter = _alternate(scene, problem, q_fixed, perimeter, height, check)
         v = _best_value(np.vstack([q_fixed, _q_rows(scene, perimeter)]), weight)
         if v > best_value:
@@ -311,7 +347,23 @@ def optimize(
             if v > best_value * (1.0 + 1e-12):
                 best_poses, best_value = trial, v
     best_poses = _polish(scene, problem, q_fixed, best_poses, height, check)
-    return evaluate(scene, list(fixed) + list(best_poses), objective=kind)
+    result = evaluate(scene, list(fixed) + list(best_poses), objective=kind)
+    return _with_proof(result, first, fixed) if free == 1 else result
+
+
+def _with_proof(result: Placements, proven: Candidate, fixed) -> Placements:
+    """Record the single-camera proof in the result (`optimality` in the placements file):
+    no single pose scores more than `proven.value * (1 + gap)`, so the result's cameras, each
+    scoring at least `proven.value`, are within `single_camera_gap` of the optimum. Only
+    without fixed cameras (with them the first camera is optimal for weights that merely
+    approximate what they leave)."""
+    if fixed or proven.gap is None or not math.isfinite(proven.gap) or proven.value <= 0:
+        return result
+    single = result.objective_value / max(1, len(result.cameras))  # sum: every camera alike
+    gap = max(0.0, proven.value * (1.0 + proven.gap) / single - 1.0) if single > 0 else 0.0
+    extra = dict(result.extra)
+    extra["optimality"] = {"single_camera_gap": gap, "bound": single * (1.0 + gap)}
+    return dataclasses.replace(result, extra=extra)
 
 
 def _idle_poses(scene: Scene, ids: list[str], initial) -> list[CameraPose]:
@@ -335,18 +387,25 @@ def _greedy(scene, problem, q_fixed, ids, height, resolution, check):
     poses: list[CameraPose] = []
     q_rows = q_fixed
     first_seeds: list[tuple[float, float]] = []
+    proven: Candidate | None = None
     for cam_id in ids:
         check()
         seen = q_rows.max(axis=0) if q_rows.shape[0] else np.zeros(problem.count)
         w = problem.weight * np.maximum(0.0, 1.0 - seen)
         if w.sum() <= 0:
             w = problem.weight
-        cand, seeds = best_single_camera(scene, problem, w, resolution=resolution, check=check)
+        # The first camera is proven optimal: the cameras together then never score less
+        # than the best single camera alone (each later step only keeps improvements).
+        first = not poses
+        cand, seeds = best_single_camera(
+            scene, problem, w, resolution=resolution, check=check, certify=first
+        )
         first_seeds = first_seeds or seeds
+        proven = proven or cand
         pose = _pose(cam_id, cand, height)
         poses.append(pose)
         q_rows = np.vstack([q_rows, _q_rows(scene, [pose])])
-    return poses, first_seeds
+    return poses, first_seeds, proven
 
 
 def _replace_each(scene, problem, q_fixed, poses, height, check, place, margin=1e-9):

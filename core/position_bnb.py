@@ -1,0 +1,509 @@
+"""The single-camera optimum, certified: branch and bound over position boxes (and pitch).
+
+The compass search of `vantage.core.optimize` finds a very good pose but proves nothing: on a
+busy floor the optimum can be a narrow spike (several walks on their d0 cliffs at once) between
+the seed map's cells. Here every node, a square of camera positions (centre c, circumradius r)
+times, for a pitched camera, a pitch interval tc +- D, gets an upper bound from one relaxed yaw
+sweep at (c, tc):
+
+1. View. Moving the camera by up to r turns the direction to a point at distance R from c by at
+   most delta = asin(r / R). With delta taken for the nearest point any counted walk must show
+   (its corners and its centre), whatever is in view from p is in view from c with a lens
+   widened by delta: exactly (H + delta) for the planar path check; for the body check the image
+   angles, as longitude and latitude about the image axes, move by at most delta / cos of the
+   other angle, so (H + delta / cos(V + delta), V + delta / cos(H + delta)). The pitch interval
+   is relaxed on top of that as in `vantage.core.pitch_bnb`.
+2. Score. A walk scores A(p) (a . v_p) with A = w (d0 / d)^2 cos(theta) / d^2 for d >= d0 and
+   v_p the vector to its centre. Over the box A <= w d0^2 (|n . v_c| + r) / max(d0, d_min)^4,
+   it counts at all only if d_max >= d0, and a . v_p <= a . v_c + r <= (a . v_c)(1 + r /
+   (d_c cos T)), T the widened lens's half-diagonal (the centre is in view, so it is within T
+   of the axis). These per-walk factors are handed to the unchanged kernels through a modified
+   copy of the walk columns (d0 := d_c, normal := the bearing, weight := the bound), so the
+   bound is the kernels' own exact sweep of a relaxed problem.
+3. A walk too near the box for a useful delta (nearer than r / sin(`MAX_DELTA`)) is counted as a
+   constant A (d_c + r), whatever the orientation.
+
+Every factor tends to 1 as r and D shrink, so the bounds converge. Nodes are split best bound
+first, in batches over both cores: a box into four (or, pitched, the pitch interval in two when
+it is the looser of the two relaxations), each child's centre scored exactly (level: the best
+yaw; pitched: a yaw-pitch ascent from tc) as a lower bound, until no bound is more than `tol`
+above the best pose found. That pose is within `tol` of the optimum over every allowed position
+(and yaw, pitch): the certificate is relative to the kernels' in-view arcs, like the pitch
+search's. Planar model and the body check only (the mounted path check has no vertical limit,
+so 1. and 2. do not bound it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+from vantage.core.arc_bnb import BINS, best_on_arcs, tight_bounds
+from vantage.core.floorplan import MountRegion, boxes_may_be_allowed
+from vantage.core.kernels import best_yaw, make_work
+from vantage.core.orientation import _ascend
+from vantage.core.pitch_bnb import MAX_DILATED, relaxed_bound
+from vantage.core.sweep import CX, CY, D0, D0_TOLERANCE, EX, EY, NX, NY, SX, SY
+
+__all__ = [
+    "PositionCertificate",
+    "certify_single_camera",
+    "max_nodes_for",
+    "node_bounds",
+    "node_values",
+]
+
+MAX_DELTA = math.radians(30.0)  # walks nearer than r / sin(MAX_DELTA): a constant bound
+MAX_DELTA_LEVEL = math.radians(45.0)  # the same, planar (each walk widened by its own delta)
+INITIAL_BOXES = 16  # boxes along the floor's longer side at the start
+INITIAL_PITCH_WIDTH = math.radians(36.0)
+BATCH = 256  # nodes split per round (both cores share a round's children)
+# Nodes bounded before giving up (the gap is then reported): a node costs about 2 us plus
+# 0.02 us per walk here, so this caps one search at roughly a quarter of a second.
+NODE_BUDGET_US = 250_000.0
+MIN_HALF_M = 1e-6  # boxes are not split below this half-side (the gap is then reported)
+MIN_PITCH_HALF = math.radians(0.005)
+
+
+@nb.njit(cache=True)
+def _box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v, cols2, w2, reach):
+    """Body check: fill `cols2` (d0, normal) and `w2` so that the kernels' sweep at c scores
+    each walk's bound (module doc, 2.); returns (ok, tan_h', tan_v', constant): the lens
+    widened by the nearest counted point's delta (1.) and the walks counted as constants (3.).
+    `ok` is False when the lens cannot be widened that far."""
+    n = cols.shape[1]
+    vz = aim_h - h
+    lim = 1.0 - D0_TOLERANCE
+    sin_cap = math.sin(MAX_DELTA)
+    z0 = -h
+    z1 = subj_h - h
+    zz = min(z0 * z0, z1 * z1) if z0 * z1 > 0.0 else 0.0  # nearest corner height offset^2
+    near = np.inf  # the nearest point a counted (not constant) walk must show
+    for j in range(n):
+        vx = cols[CX, j] - x
+        vy = cols[CY, j] - y
+        rho = math.sqrt(vx * vx + vy * vy)
+        d0 = cols[D0, j]
+        d_max = math.sqrt((rho + r) ** 2 + vz * vz)
+        if weight[j] <= 0.0 or d_max < d0 * lim:
+            reach[j] = -1.0
+            w2[j] = 0.0
+            continue
+        rho_min = max(0.0, rho - r)
+        de = max(d0, math.sqrt(rho_min * rho_min + vz * vz))
+        d_c = math.sqrt(rho * rho + vz * vz)
+        # Resolution over the box; foreshortening |n . v / d| turned by the centre's delta.
+        fore = min(1.0, abs(cols[NX, j] * vx + cols[NY, j] * vy) / d_c + min(1.0, r / d_c))
+        w2[j] = weight[j] * d0 * d0 / (de * de) * fore
+        # The nearest point that must be in view: the corners, and the centre (for T below).
+        near_j = d_c
+        for e in range(2):
+            ux = cols[SX + 2 * e, j] - x
+            uy = cols[SY + 2 * e, j] - y
+            near_j = min(near_j, math.sqrt(ux * ux + uy * uy + zz))
+        reach[j] = near_j
+        if near_j * sin_cap > r and rho > 0.0:
+            near = min(near, near_j)
+    delta = math.asin(r / near) if near < np.inf else 0.0
+    hh = math.atan(tan_h)
+    vv = math.atan(tan_v)
+    if hh + delta >= MAX_DILATED or vv + delta >= MAX_DILATED:
+        return False, 0.0, 0.0, 0.0
+    h2 = hh + delta / math.cos(vv + delta)
+    v2 = vv + delta / math.cos(hh + delta)
+    if h2 >= MAX_DILATED or v2 >= MAX_DILATED:
+        return False, 0.0, 0.0, 0.0
+    th = math.tan(h2)
+    tv = math.tan(v2)
+    tan_t = math.sqrt(th * th + tv * tv)  # the widened lens's half-diagonal T
+    constant = 0.0
+    for j in range(n):
+        if reach[j] < 0.0:
+            cols2[D0, j] = np.inf
+            continue
+        vx = cols[CX, j] - x
+        vy = cols[CY, j] - y
+        rho = math.sqrt(vx * vx + vy * vy)
+        d_c = math.sqrt(rho * rho + vz * vz)
+        if reach[j] * sin_cap <= r or rho <= 0.0:
+            constant += w2[j]  # its score is at most this, whatever the orientation
+            w2[j] = 0.0
+            cols2[D0, j] = np.inf
+            continue
+        # The kernels score w2 (min(1, d0 / d))^2 (|n . v| / d) (a . v) / d at c, which with
+        # d0 := d_c and n := the bearing is w2 rho / d_c^2 (a . v). Wanted: the bound above
+        # times cos(phi_c) (1 + tan(T) sin(dc)) >= cos(phi_p), phi the angle off the axis,
+        # sin(dc) = r / d_c the centre's turn, cos(phi_c) = (a . v) / d_c.
+        w2[j] *= (1.0 + tan_t * min(1.0, r / d_c)) * d_c / rho
+        cols2[D0, j] = d_c
+        cols2[NX, j] = vx / rho
+        cols2[NY, j] = vy / rho
+    return True, th, tv, constant
+
+
+# error_model="numpy": no zero-division branch, so LLVM vectorises the loop.
+@nb.njit(cache=True, error_model="numpy")
+def _level_box_rows(cols, weight, x, y, r, vz, hh, d_cap, rows):
+    """`level_kernel.level_rows` for a box (planar model): each walk's arc for the lens widened
+    by its own delta = asin(r / R), R its nearest point, and its score bound (module doc, 2.).
+    Returns the constant of the walks too near for a widening up to `d_cap` (3.)."""
+    n = cols.shape[1]
+    vz2 = vz * vz
+    lim_f = (1.0 - D0_TOLERANCE) ** 2
+    s_cap = math.sin(d_cap)
+    ch = math.cos(hh)
+    sh = math.sin(hh)
+    for j in range(n):
+        vx = cols[CX, j] - x
+        vy = cols[CY, j] - y
+        rho2 = vx * vx + vy * vy
+        rho = math.sqrt(rho2)
+        d2 = rho2 + vz2
+        d_c = math.sqrt(d2)
+        d0 = cols[D0, j]
+        sx = cols[SX, j] - x
+        sy = cols[SY, j] - y
+        ex = cols[EX, j] - x
+        ey = cols[EY, j] - y
+        r2s = sx * sx + sy * sy
+        r2e = ex * ex + ey * ey
+        near2 = r2s if r2s < r2e else r2e
+        near2 = near2 if near2 < rho2 else rho2
+        near = math.sqrt(near2)
+        rho_min = rho - r
+        rho_min = rho_min if rho_min > 0.0 else 0.0
+        d_min2 = rho_min * rho_min + vz2
+        d_max2 = (rho + r) * (rho + r) + vz2
+        de2 = d_min2 if d_min2 > d0 * d0 else d0 * d0
+        live = (weight[j] > 0.0) & (d_max2 >= d0 * d0 * lim_f)
+        # Resolution over the box, and the foreshortening |n . v / d| turned by the centre's
+        # delta (sin = r / rho) at most.
+        s_c = r / rho
+        s_c = s_c if s_c < 1.0 else 1.0
+        fore = abs(cols[NX, j] * vx + cols[NY, j] * vy) / rho + s_c
+        fore = fore if fore < 1.0 else 1.0
+        amp = weight[j] * d0 * d0 / de2 * fore
+        amp = amp if live else 0.0
+        # This walk's widening: sin(delta) = r / near, counted as a constant beyond d_cap.
+        sd = r / near
+        crude = (sd > s_cap) | (near2 <= 0.0)
+        sd = 0.0 if crude else sd
+        cd = math.sqrt(1.0 - sd * sd)
+        ce = ch * cd - sh * sd  # cos, sin of H + delta
+        se = sh * cd + ch * sd
+        rows[6, j] = amp if crude else 0.0  # summed below: a reduction here stops LLVM
+        # cos(phi_p) <= cos(phi_c) (cos(dc) + tan(H + delta) sin(dc)), phi the angle off the
+        # axis, dc <= delta the centre's turn; a . v_c / d_c is cos(phi_c).
+        c_c = math.sqrt(1.0 - s_c * s_c)
+        k = c_c + se / ce * s_c
+        amp = amp * k / d_c if not crude else 0.0
+        cos_h = ce * ce - se * se
+        c2 = cos_h * cos_h
+        dot = sx * ex + sy * ey
+        rr = c2 * r2s * r2e
+        narrow_ok = (dot >= 0.0) & (dot * dot >= rr)
+        wide_ok = (dot >= 0.0) | (dot * dot <= rr)
+        fits = wide_ok if cos_h < 0.0 else narrow_ok
+        live = fits & (amp > 0.0) & (rho2 > 0.0) & (r2s > 0.0) & (r2e > 0.0)
+        later = sx * ey - sy * ex > 0.0
+        lx = ex if later else sx
+        ly = ey if later else sy
+        hx = sx if later else ex
+        hy = sy if later else ey
+        lox = lx * ce + ly * se
+        loy = ly * ce - lx * se
+        hix = hx * ce - hy * se
+        hiy = hy * ce + hx * se
+        al = abs(lox) + abs(loy)
+        al = al if al > 0.0 else 1.0
+        ah = abs(hix) + abs(hiy)
+        ah = ah if ah > 0.0 else 1.0
+        amp = amp if live else 0.0
+        l_up = loy >= 0.0
+        l_right = lox >= 0.0
+        l_base = (0.0 if l_right else 1.0) if l_up else (3.0 if l_right else 2.0)
+        l_num = (loy if l_right else -lox) if l_up else (lox if l_right else -loy)
+        h_up = hiy >= 0.0
+        h_right = hix >= 0.0
+        h_base = (0.0 if h_right else 1.0) if h_up else (3.0 if h_right else 2.0)
+        h_num = (hiy if h_right else -hix) if h_up else (hix if h_right else -hiy)
+        rows[0, j] = lox
+        rows[1, j] = loy
+        rows[2, j] = hix
+        rows[3, j] = hiy
+        rows[4, j] = amp * vx
+        rows[5, j] = amp * vy
+        klo = l_base + l_num / al
+        rows[7, j] = klo if amp > 0.0 else -1.0
+        rows[8, j] = h_base + h_num / ah
+    constant = 0.0
+    for j in range(n):
+        constant += rows[6, j]
+        rows[6, j] = 0.0
+    return constant
+
+
+@nb.njit(cache=True)
+def _node_bound(walks, cols, weight, vis, x, y, r, tc, half, h, aim_h, subj_h, tan_h, tan_v,
+                body, level, work, cols2, w2, reach, ones):  # fmt: skip
+    """(bound, delta): no pose in the node scores more; delta, the position relaxation's
+    angle, tells the caller which way to split."""
+    arcs, tmp, _, bnb = work
+    if level:
+        # Each walk widened by its own delta, up to where the bins' bound stays tight.
+        hh = math.atan(tan_h)
+        d_cap = max(0.05, min(MAX_DELTA_LEVEL, 0.5 * math.pi - 8.0 / BINS - hh - 0.01))
+        constant = _level_box_rows(cols, weight, x, y, r, aim_h - h, hh, d_cap, arcs)
+        v, _, _ = best_on_arcs(arcs, cols.shape[1], True, tight_bounds(hh + d_cap), 0.0, bnb)
+        return v + constant, r
+    ok, th, tv, constant = _box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v,
+                                      cols2, w2, reach)  # fmt: skip
+    if not ok:
+        return np.inf, np.inf
+    delta = math.atan(th) - math.atan(tan_h)
+    if math.atan(tv) + half >= MAX_DILATED:
+        return np.inf, delta
+    v, _ = relaxed_bound(walks, w2, ones, x, y, h, tc, half, aim_h, subj_h, th, tv,
+                         (arcs, tmp, cols2, bnb))  # fmt: skip
+    return v + constant, delta
+
+
+@nb.njit(cache=True, parallel=True)
+def node_bounds(walks, weight, vis, xs, ys, rs, tcs, halves, h, aim_h, subj_h, tan_h, tan_v,
+                body, level):  # fmt: skip
+    """Upper bounds (and split hints) of nodes: boxes (xs, ys, circumradius rs) times pitch
+    intervals tcs +- halves (ignored when `level`)."""
+    m = xs.shape[0]
+    ub = np.empty(m)
+    delta = np.empty(m)
+    chunks = min(m, 8)
+    n = walks.shape[0]
+    wv = weight * vis
+    for c in nb.prange(chunks):
+        work = make_work(walks)
+        cols2 = work[2].copy()
+        w2 = np.empty(n)
+        reach = np.empty(n)
+        ones = np.ones(n)
+        for i in range(c * m // chunks, (c + 1) * m // chunks):
+            ub[i], delta[i] = _node_bound(walks, work[2], wv, ones, xs[i], ys[i], rs[i],
+                                          tcs[i], halves[i], h, aim_h, subj_h, tan_h, tan_v,
+                                          body, level, work, cols2, w2, reach, ones)  # fmt: skip
+    return ub, delta
+
+
+@nb.njit(cache=True, parallel=True)
+def node_values(walks, weight, vis, xs, ys, tcs, ok, h, aim_h, subj_h, tan_h, tan_v, body, level,
+                pitch_lim):  # fmt: skip
+    """A pose's exact score at each node centre (lower bounds): level, the best yaw; pitched,
+    one yaw-pitch-yaw ascent from the interval's centre. 0 where not `ok` (not allowed)."""
+    m = xs.shape[0]
+    value = np.zeros(m)
+    yaw = np.zeros(m)
+    pitch = np.zeros(m)
+    chunks = min(m, 8)
+    for c in nb.prange(chunks):
+        work = make_work(walks)
+        for i in range(c * m // chunks, (c + 1) * m // chunks):
+            if not ok[i]:
+                continue
+            if level:
+                value[i], yaw[i] = best_yaw(walks, weight, vis, xs[i], ys[i], h, 0.0, aim_h,
+                                            subj_h, tan_h, tan_v, body, work)  # fmt: skip
+                pitch[i] = 0.0
+            else:
+                value[i], yaw[i], pitch[i] = _ascend(walks, weight, vis, xs[i], ys[i], h, tcs[i],
+                                                     0.0, False, aim_h, subj_h, tan_h, tan_v,
+                                                     body, 1, pitch_lim, work)  # fmt: skip
+    return value, yaw, pitch
+
+
+@dataclass(frozen=True)
+class PositionCertificate:
+    """The best pose the search found and what it proved: no allowed pose scores more than
+    value * (1 + gap). `nodes` counts bounded nodes (the work done); `peaks` are the best
+    scored node centres, at least a box apart (seeds for restarts)."""
+
+    x: float
+    y: float
+    yaw: float
+    pitch: float
+    value: float
+    gap: float
+    nodes: int
+    improved: bool  # the search found a pose better than the one it started from
+    peaks: tuple[tuple[float, float], ...] = ()
+
+
+# Columns of the node table: box centre and half-side, pitch interval centre and half-width,
+# upper bound, the position relaxation's angle (the split hint).
+_X, _Y, _HALF, _TC, _DT, _UB, _DELTA = range(7)
+
+
+def max_nodes_for(walks: int) -> int:
+    """The default node budget for a floor with this many walks (deterministic, unlike a time
+    limit, so that a result does not depend on the machine)."""
+    return int(NODE_BUDGET_US / (2.0 + 0.02 * walks))
+
+
+def _initial_nodes(region: MountRegion, pitched: bool, lim: float) -> np.ndarray:
+    """Squares over the outline's bounding box (times pitch intervals over [-lim, lim])."""
+    lo = region.outline.min(axis=0)
+    hi = region.outline.max(axis=0)
+    side = float(max(hi - lo)) / INITIAL_BOXES
+    side = side if side > 0 else 1.0
+    nx = max(1, math.ceil((hi[0] - lo[0]) / side))
+    ny = max(1, math.ceil((hi[1] - lo[1]) / side))
+    gx, gy = np.meshgrid(lo[0] + side * (np.arange(nx) + 0.5), lo[1] + side * (np.arange(ny) + 0.5))
+    boxes = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, side / 2.0)], axis=1)
+    if pitched:
+        count = max(1, math.ceil(2.0 * lim / INITIAL_PITCH_WIDTH))
+        width = 2.0 * lim / count
+        centres = -lim + width * (np.arange(count) + 0.5)
+        intervals = np.stack([centres, np.full(count, width / 2.0)], axis=1)
+    else:
+        intervals = np.zeros((1, 2))
+    nodes = np.zeros((len(boxes) * len(intervals), 7))
+    nodes[:, _X : _HALF + 1] = np.tile(boxes, (len(intervals), 1))
+    nodes[:, _TC : _DT + 1] = np.repeat(intervals, len(boxes), axis=0)
+    return nodes
+
+
+def _split(parents: np.ndarray, pitched: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Children of the parents (bounds inherited) and the parents too small to split: a box
+    into four, or, pitched, the pitch interval in two when it is the looser relaxation."""
+    by_pitch = (parents[:, _DT] > parents[:, _DELTA]) & (parents[:, _DT] > MIN_PITCH_HALF)
+    by_pitch &= pitched
+    by_box = ~by_pitch & (parents[:, _HALF] > MIN_HALF_M)
+    boxes = parents[by_box]
+    quarter = boxes[:, _HALF] / 2.0
+    children = []
+    for sx in (-1.0, 1.0):
+        for sy in (-1.0, 1.0):
+            c = boxes.copy()
+            c[:, _X] += sx * quarter
+            c[:, _Y] += sy * quarter
+            c[:, _HALF] = quarter
+            children.append(c)
+    pitches = parents[by_pitch]
+    for side in (-1.0, 1.0):
+        c = pitches.copy()
+        c[:, _DT] /= 2.0
+        c[:, _TC] += side * c[:, _DT]
+        children.append(c)
+    return np.concatenate(children), parents[~by_pitch & ~by_box]
+
+
+def _distinct_peaks(points: np.ndarray, values: np.ndarray, count: int, apart: float):
+    """Up to `count` of the best-valued points, each at least `apart` from those before."""
+    out: list[tuple[float, float]] = []
+    for k in np.argsort(-values, kind="stable"):
+        if values[k] <= 0.0 or len(out) >= count:
+            break
+        p = points[k]
+        if all(math.hypot(p[0] - q[0], p[1] - q[1]) >= apart for q in out):
+            out.append((float(p[0]), float(p[1])))
+    return tuple(out)
+
+
+def certify_single_camera(
+    problem,
+    region: MountRegion,
+    weight: np.ndarray,
+    start: tuple[float, float, float, float, float],
+    *,
+    tol: float,
+    pitch_lim: float,
+    max_nodes: int | None = None,
+    peaks: int = 0,
+    check=lambda: None,
+) -> PositionCertificate:
+    """Prove `start` = (x, y, yaw, pitch, value) within `tol` of the single-camera optimum for
+    `weight`, or find a better pose and prove that. Planar model or body check (module doc).
+    With `max_nodes` reached the search stops and `gap` says how far it got."""
+    level = bool(problem.level)
+    if max_nodes is None:
+        max_nodes = max_nodes_for(problem.count)
+    if not level and not problem.body:
+        raise ValueError("the position certificate needs the planar model or the body check")
+    best = [float(v) for v in start]
+    v_start = best[4]
+    w = np.ascontiguousarray(weight, dtype=np.float64)
+    vis = np.ascontiguousarray(problem.visibility, dtype=np.float64)
+    consts = (problem.height, problem.aim_height, problem.subject_height, problem.tan_h,
+              problem.tan_v, problem.body, level)  # fmt: skip
+    seen_pts: list[np.ndarray] = []
+    seen_val: list[np.ndarray] = []
+
+    def bound(nodes: np.ndarray) -> None:
+        c = np.ascontiguousarray(nodes.T)
+        ub, delta = node_bounds(problem.walks, w, vis, c[_X], c[_Y], c[_HALF] * math.sqrt(2.0),
+                                c[_TC], c[_DT], *consts)  # fmt: skip
+        nodes[:, _UB] = np.minimum(nodes[:, _UB], ub)  # a child is inside its parent
+        nodes[:, _DELTA] = delta
+
+    def score(nodes: np.ndarray) -> None:
+        pts = np.ascontiguousarray(region.project(nodes[:, _X : _Y + 1]))
+        ok = region.contains(pts)
+        px, py, tcs = (np.ascontiguousarray(a) for a in (pts[:, 0], pts[:, 1], nodes[:, _TC]))
+        v, a, t = node_values(problem.walks, w, vis, px, py, tcs, ok, *consts, pitch_lim)
+        k = int(np.argmax(v))
+        if v[k] > best[4]:
+            best[:] = [float(pts[k, 0]), float(pts[k, 1]), float(a[k]), float(t[k]), float(v[k])]
+        if peaks:
+            seen_pts.append(pts)
+            seen_val.append(v)
+
+    def allowed(nodes: np.ndarray) -> np.ndarray:
+        return nodes[boxes_may_be_allowed(region, nodes[:, _X], nodes[:, _Y],
+                                          nodes[:, _HALF] * math.sqrt(2.0))]  # fmt: skip
+
+    open_ = allowed(_initial_nodes(region, not level, pitch_lim))
+    open_[:, _UB] = np.inf
+    bound(open_)
+    score(open_)
+    count = len(open_)
+    dropped = 0.0  # the highest bound of a node given up on (too small to split)
+    pruned = 0.0  # the highest bound of a node pruned (within tol of the best when pruned)
+    while True:
+        check()
+        limit = best[4] * (1.0 + tol)
+        live = open_[:, _UB] > limit
+        if not live.all():
+            pruned = max(pruned, float(open_[~live, _UB].max()))
+            open_ = open_[live]
+        if len(open_) == 0 or count >= max_nodes:
+            break
+        order = np.argsort(-open_[:, _UB], kind="stable")
+        parents, open_ = open_[order[:BATCH]], open_[order[BATCH:]]
+        children, stuck = _split(parents, not level)
+        if len(stuck):
+            dropped = max(dropped, float(stuck[:, _UB].max()))
+        children = allowed(children)
+        if len(children) == 0:
+            continue
+        bound(children)
+        count += len(children)
+        # Only a child that survives can raise the best pose by more than `tol`: score those.
+        alive = children[:, _UB] > limit
+        if not alive.all():
+            pruned = max(pruned, float(children[~alive, _UB].max()))
+            children = children[alive]
+        if len(children):
+            score(children)
+            open_ = np.concatenate([open_, children])
+    top = max(dropped, pruned, float(open_[:, _UB].max()) if len(open_) else 0.0)
+    value = best[4]
+    if value > 0.0:
+        gap = max(0.0, top / value - 1.0)
+    else:
+        gap = 0.0 if top <= 0.0 else math.inf
+    found = ()
+    if peaks and seen_pts:
+        apart = 2.0 * float(np.min(open_[:, _HALF])) if len(open_) else 0.0
+        found = _distinct_peaks(np.concatenate(seen_pts), np.concatenate(seen_val), peaks,
+                                max(apart, 1.0))  # fmt: skip
+    return PositionCertificate(*best, gap=gap, nodes=count, improved=value > v_start, peaks=found)

@@ -1,0 +1,179 @@
+"""The certified single-camera search (`vantage.core.position_bnb`) against brute force.
+
+Its claims: a node's bound is above every pose in the node (positions in the box, pitches in the
+interval; a bound too low would let the search discard the optimum), the search's result is
+within its tolerance of an exhaustive search, and it finds optima that the map-and-refine search
+misses on a busy floor. Plus the conservative region test the search prunes boxes with.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scenes
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scenes import GridSearch
+
+from vantage.core.floorplan import boxes_may_be_allowed, mount_region
+from vantage.core.model import scene_pair_terms
+from vantage.core.optimize import best_single_camera, optimize
+from vantage.core.orientation import CERTIFY_TOL
+from vantage.core.position_bnb import certify_single_camera, node_bounds
+from vantage.core.problem import PITCH_LIMIT_RAD, build_problem
+
+ROOM = scenes.box(0.0, 0.0, 12.0, 12.0)
+
+
+def _scene(seed: int, planar: bool, height: float = 2.7):
+    rng = np.random.default_rng(seed)
+    walks = scenes.random_walks(rng, int(rng.integers(3, 8)))
+    if planar:
+        return scenes.planar_scene(walks, outline=ROOM), rng
+    return scenes.mounted_scene(walks, outline=ROOM, height=height), rng
+
+
+def _bound(pb, x, y, half, tc=0.0, dt=0.0):
+    consts = (pb.height, pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body, pb.level)
+    ub, _ = node_bounds(
+        pb.walks, pb.weight, pb.visibility, np.array([x]), np.array([y]),
+        np.array([half * math.sqrt(2.0)]), np.array([tc]), np.array([dt]), *consts,
+    )  # fmt: skip
+    return float(ub[0])
+
+
+def _poses_in_box(rng, x, y, half, count):
+    # Corners and edge midpoints (the bound's worst cases are at the box's rim) plus random.
+    rim = [(x + sx * half, y + sy * half) for sx in (-1, 0, 1) for sy in (-1, 0, 1)]
+    inner = [tuple(p) for p in rng.uniform([x - half, y - half], [x + half, y + half], (count, 2))]
+    return rim + inner
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    half=st.sampled_from([0.01, 0.1, 0.5, 2.0]),
+    near_d0=st.booleans(),
+)
+def test_planar_box_bound_is_above_every_position_in_the_box(seed, half, near_d0):
+    scene, rng = _scene(seed, planar=True)
+    pb = build_problem(scene)
+    xs, ys = scenes.random_positions(rng, scene, 4)  # the first half uniform, then near d0
+    k = -1 if near_d0 else 0
+    x, y = float(xs[k]), float(ys[k])
+    bound = _bound(pb, x, y, half)
+    pts = _poses_in_box(rng, x, y, half, 16)
+    values, yaws, _ = pb.best_at(np.array([p[0] for p in pts]), np.array([p[1] for p in pts]))
+    worst = int(np.argmax(values))
+    assert bound >= values[worst] * (1.0 - 1e-9) - 1e-12, (
+        f"seed {seed}, box ({x:.4f}, {y:.4f}) +- {half}: bound {bound!r} below the pose at "
+        f"{pts[worst]} (yaw {math.degrees(yaws[worst]):.3f}) scoring {values[worst]!r}"
+    )
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    height=st.sampled_from([2.2, 2.7, 4.0]),
+    half=st.sampled_from([0.01, 0.1, 0.5, 1.5]),
+    centre_deg=st.floats(-70.0, 30.0),
+    dt_deg=st.sampled_from([0.5, 3.0, 9.0]),
+)
+def test_mounted_node_bound_is_above_every_pose_in_the_node(seed, height, half, centre_deg, dt_deg):
+    scene, rng = _mounted_with_rng(seed, height)
+    pb = build_problem(scene)
+    xs, ys = scenes.random_positions(rng, scene, 2)
+    x, y = float(xs[-1]), float(ys[-1])  # near a walk's d0 circle
+    bound = _bound(pb, x, y, half, math.radians(centre_deg), math.radians(dt_deg))
+    grid = GridSearch(scene, 1.0, np.linspace(centre_deg - dt_deg, centre_deg + dt_deg, 7))
+    for px, py in _poses_in_box(rng, x, y, half, 3):
+        brute, yaw, pitch = grid.best(px, py)
+        assert bound >= brute * (1.0 - 1e-9) - 1e-12, (
+            f"seed {seed}, box ({x:.4f}, {y:.4f}) +- {half}, pitch {centre_deg:.2f} +- "
+            f"{dt_deg}: bound {bound!r} below the pose at ({px:.4f}, {py:.4f}), yaw "
+            f"{math.degrees(yaw):.1f}, pitch {math.degrees(pitch):.2f} scoring {brute!r}"
+        )
+
+
+def _mounted_with_rng(seed, height):
+    return _scene(seed, planar=False, height=height)
+
+
+def _certify(scene):
+    pb = build_problem(scene)
+    return certify_single_camera(
+        pb, mount_region(scene), pb.weight, (0.0, 0.0, 0.0, 0.0, 0.0), tol=CERTIFY_TOL,
+        pitch_lim=PITCH_LIMIT_RAD,
+    )  # fmt: skip
+
+
+def _reference(scene, c):
+    terms = scene_pair_terms(
+        scene, np.array([[c.x, c.y, scene.cameras.mount_height_m]]), np.array([c.yaw]),
+        np.array([c.pitch]),
+    )  # fmt: skip
+    return float(terms.q[0] @ np.array([w.weight for w in scene.walks]))
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("planar", [True, False])
+def test_certified_search_is_within_its_gap_of_exhaustive_search(seed, planar):
+    scene, _ = _scene(100 + seed, planar)
+    cert = _certify(scene)
+    assert cert.gap <= CERTIFY_TOL
+    # Its pose really scores what it says (the reference model, not the kernels).
+    assert _reference(scene, cert) == pytest.approx(cert.value, rel=1e-9)
+    grid_value, gx, gy, gyaw, gpitch = scenes.exhaustive_single(scene, step=0.25)
+    assert grid_value <= cert.value * (1.0 + cert.gap) + 1e-12, (
+        f"grid pose ({gx}, {gy}, yaw {math.degrees(gyaw):.1f}, pitch "
+        f"{math.degrees(gpitch):.1f}) scores {grid_value!r} above the proven "
+        f"{cert.value * (1 + cert.gap)!r}"
+    )
+
+
+def _sparse_floor(seed: int = 2, n: int = 60):
+    """n walks of 1-6 m over a 120 x 110 m floor, as the benchmark's scenes."""
+    rng = np.random.default_rng(seed)
+    walks = []
+    for i in range(n):
+        c = rng.uniform([5, 5], [115, 105])
+        a = rng.uniform(0, math.pi)
+        half = rng.uniform(1.0, 6.0) / 2
+        d = np.array([math.cos(a), math.sin(a)]) * half
+        walks.append(scenes.walk(i, tuple(c - d), tuple(c + d)))
+    return scenes.planar_scene(walks, outline=scenes.box(0.0, 0.0, 120.0, 110.0))
+
+
+def test_single_camera_on_a_sparse_floor_beats_a_dense_grid():
+    # A 0.25 m grid of exact per-position optima. The old map-and-refine search ends 11 % below
+    # it here (its 64-cell seed map misses the narrow optimum); the certified search may not.
+    scene = _sparse_floor()
+    pb = build_problem(scene)
+    gx, gy = np.meshgrid(np.arange(0.125, 120.0, 0.25), np.arange(0.125, 110.0, 0.25))
+    grid, _, _ = pb.best_at(gx.ravel(), gy.ravel())
+    best, _ = best_single_camera(scene, pb, pb.weight, certify=True)
+    assert best.gap is not None and best.gap <= CERTIFY_TOL
+    assert grid.max() <= best.value * (1.0 + best.gap)
+    one = optimize(scene, cameras=1)
+    assert one.objective_value >= grid.max() * (1.0 - 1e-9)
+    assert one.objective_value >= best.value * (1.0 - 1e-9)
+
+
+def test_region_test_only_drops_discs_with_no_legal_point():
+    outline = scenes.box(0.0, 0.0, 10.0, 10.0)
+    pillar = scenes.obstacle(scenes.box(4.0, 4.0, 6.0, 6.0))
+    walks = [scenes.walk(1, (1.0, 1.0), (2.0, 1.0))]
+    scene = scenes.planar_scene(walks, outline=outline, obstacles=[pillar])
+    region = mount_region(scene)
+    cases = [
+        ((-1.0, 5.0), 0.9, False),  # outside, 1 m from the outline
+        ((-1.0, 5.0), 1.1, True),  # ... reaching inside
+        ((5.0, 5.0), 0.9, False),  # inside the pillar, 1 m from its edges
+        ((5.0, 5.0), 1.1, True),  # ... reaching its edge (a legal mount)
+        ((2.0, 2.0), 0.01, True),
+    ]
+    for (x, y), r, expected in cases:
+        got = boxes_may_be_allowed(region, np.array([x]), np.array([y]), np.array([r]))[0]
+        assert got == expected, f"disc ({x}, {y}) r {r}: {got}"
