@@ -61,9 +61,16 @@ MAX_DELTA_LEVEL = math.radians(45.0)  # the same, planar (each walk widened by i
 INITIAL_BOXES = 16  # boxes along the floor's longer side at the start
 INITIAL_PITCH_WIDTH = math.radians(36.0)
 BATCH = 256  # nodes split per round (both cores share a round's children)
-# Nodes bounded before giving up (the gap is then reported): a node costs about 2 us plus
-# 0.02 us per walk here, so this caps one search at roughly a quarter of a second.
-NODE_BUDGET_US = 250_000.0
+# Nodes bounded before giving up (the gap is then reported), from the measured cost of a node
+# on the 2-core machine: planar ~0.25 us + 0.014 us per walk, pitched ~2 us + 0.02 us per walk.
+# The planar search is cheap and almost always finishes; the pitched one on a big floor
+# (200 walks over 120 x 110 m) needs far more than its budget, which bounds the time it wastes.
+PLANAR_BUDGET_US = 500_000.0
+PITCHED_BUDGET_US = 250_000.0
+# Halfway through its budget a search whose gap is still above this gives up: the gap shrinks
+# about geometrically with the nodes spent (busy mounted floors: 2.7 -> 0.28 -> 0.025 at 10k,
+# 17k, 30k nodes), so it would not reach the tolerance; stopping saves the other half.
+HOPELESS_GAP = 0.25
 MIN_HALF_M = 1e-6  # boxes are not split below this half-side (the gap is then reported)
 MIN_PITCH_HALF = math.radians(0.005)
 
@@ -343,10 +350,12 @@ class PositionCertificate:
 _X, _Y, _HALF, _TC, _DT, _UB, _DELTA = range(7)
 
 
-def max_nodes_for(walks: int) -> int:
-    """The default node budget for a floor with this many walks (deterministic, unlike a time
-    limit, so that a result does not depend on the machine)."""
-    return int(NODE_BUDGET_US / (2.0 + 0.02 * walks))
+def max_nodes_for(walks: int, level: bool) -> int:
+    """The default node budget (deterministic, unlike a time limit, so that a result does not
+    depend on the machine's speed)."""
+    if level:
+        return int(PLANAR_BUDGET_US / (0.25 + 0.014 * walks))
+    return int(PITCHED_BUDGET_US / (2.0 + 0.02 * walks))
 
 
 def _initial_nodes(region: MountRegion, pitched: bool, lim: float) -> np.ndarray:
@@ -426,7 +435,7 @@ def certify_single_camera(
     With `max_nodes` reached the search stops and `gap` says how far it got."""
     level = bool(problem.level)
     if max_nodes is None:
-        max_nodes = max_nodes_for(problem.count)
+        max_nodes = max_nodes_for(problem.count, level)
     if not level and not problem.body:
         raise ValueError("the position certificate needs the planar model or the body check")
     best = [float(v) for v in start]
@@ -468,6 +477,7 @@ def certify_single_camera(
     count = len(open_)
     dropped = 0.0  # the highest bound of a node given up on (too small to split)
     pruned = 0.0  # the highest bound of a node pruned (within tol of the best when pruned)
+    halfway = False
     while True:
         check()
         limit = best[4] * (1.0 + tol)
@@ -477,6 +487,11 @@ def certify_single_camera(
             open_ = open_[live]
         if len(open_) == 0 or count >= max_nodes:
             break
+        if not halfway and count >= max_nodes // 2:
+            halfway = True
+            top = max(dropped, pruned, float(open_[:, _UB].max()))
+            if best[4] <= 0.0 or top > best[4] * (1.0 + HOPELESS_GAP):
+                break
         order = np.argsort(-open_[:, _UB], kind="stable")
         parents, open_ = open_[order[:BATCH]], open_[order[BATCH:]]
         children, stuck = _split(parents, not level)
