@@ -67,10 +67,10 @@ BATCH = 256  # nodes split per round (both cores share a round's children)
 # (200 walks over 120 x 110 m) needs far more than its budget, which bounds the time it wastes.
 PLANAR_BUDGET_US = 500_000.0
 PITCHED_BUDGET_US = 250_000.0
-# Halfway through its budget a search whose gap is still above this gives up: the gap shrinks
-# about geometrically with the nodes spent (busy mounted floors: 2.7 -> 0.28 -> 0.025 at 10k,
-# 17k, 30k nodes), so it would not reach the tolerance; stopping saves the other half.
-HOPELESS_GAP = 0.25
+# A search whose gap is still above these at a quarter and at half of its budget gives up: the
+# gap shrinks about geometrically with the nodes spent (busy mounted floors: 2.7 -> 0.28 ->
+# 0.025 at 10k, 17k, 30k nodes), so it would not reach the tolerance; stopping saves the rest.
+HOPELESS_GAPS = ((0.25, 1.0), (0.5, 0.25))  # (share of the budget spent, gap)
 MIN_HALF_M = 1e-6  # boxes are not split below this half-side (the gap is then reported)
 MIN_PITCH_HALF = math.radians(0.005)
 
@@ -477,7 +477,7 @@ def certify_single_camera(
     count = len(open_)
     dropped = 0.0  # the highest bound of a node given up on (too small to split)
     pruned = 0.0  # the highest bound of a node pruned (within tol of the best when pruned)
-    halfway = False
+    checkpoint = 0  # the next of HOPELESS_GAPS
     while True:
         check()
         limit = best[4] * (1.0 + tol)
@@ -487,11 +487,11 @@ def certify_single_camera(
             open_ = open_[live]
         if len(open_) == 0 or count >= max_nodes:
             break
-        if not halfway and count >= max_nodes // 2:
-            halfway = True
+        if checkpoint < len(HOPELESS_GAPS) and count >= HOPELESS_GAPS[checkpoint][0] * max_nodes:
             top = max(dropped, pruned, float(open_[:, _UB].max()))
-            if best[4] <= 0.0 or top > best[4] * (1.0 + HOPELESS_GAP):
+            if best[4] <= 0.0 or top > best[4] * (1.0 + HOPELESS_GAPS[checkpoint][1]):
                 break
+            checkpoint += 1
         order = np.argsort(-open_[:, _UB], kind="stable")
         parents, open_ = open_[order[:BATCH]], open_[order[BATCH:]]
         children, stuck = _split(parents, not level)
