@@ -180,33 +180,29 @@ def _level_box_rows(cols, weight, x, y, r, vz, hh, d_cap, rows):
         near2 = r2s if r2s < r2e else r2e
         near2 = near2 if near2 < rho2 else rho2
         near = math.sqrt(near2)
+        # One division for 1 / rho and 1 / near (the divider limits this loop).
+        inv = 1.0 / (rho * near)
+        inv_rho = near * inv
         rho_min = rho - r
         rho_min = rho_min if rho_min > 0.0 else 0.0
         d_min2 = rho_min * rho_min + vz2
         d_max2 = (rho + r) * (rho + r) + vz2
         de2 = d_min2 if d_min2 > d0 * d0 else d0 * d0
-        live = (weight[j] > 0.0) & (d_max2 >= d0 * d0 * lim_f)
-        # Resolution over the box, and the foreshortening |n . v / d| turned by the centre's
-        # delta (sin = r / rho) at most.
-        s_c = r / rho
+        in_range = (weight[j] > 0.0) & (d_max2 >= d0 * d0 * lim_f)
+        # Resolution over the box; the foreshortening |n . v / d| turned by the centre's delta
+        # (sin = r / rho) at most. (rho = 0 or near = 0 make NaNs here that the selects turn
+        # into the caps, and the walk a constant.)
+        s_c = r * inv_rho
         s_c = s_c if s_c < 1.0 else 1.0
-        fore = abs(cols[NX, j] * vx + cols[NY, j] * vy) / rho + s_c
+        fore = abs(cols[NX, j] * vx + cols[NY, j] * vy) * inv_rho + s_c
         fore = fore if fore < 1.0 else 1.0
-        amp = weight[j] * d0 * d0 / de2 * fore
-        amp = amp if live else 0.0
         # This walk's widening: sin(delta) = r / near, counted as a constant beyond d_cap.
-        sd = r / near
+        sd = r * rho * inv
         crude = (sd > s_cap) | (near2 <= 0.0)
         sd = 0.0 if crude else sd
         cd = math.sqrt(1.0 - sd * sd)
         ce = ch * cd - sh * sd  # cos, sin of H + delta
         se = sh * cd + ch * sd
-        rows[6, j] = amp if crude else 0.0  # summed below: a reduction here stops LLVM
-        # cos(phi_p) <= cos(phi_c) (cos(dc) + tan(H + delta) sin(dc)), phi the angle off the
-        # axis, dc <= delta the centre's turn; a . v_c / d_c is cos(phi_c).
-        c_c = math.sqrt(1.0 - s_c * s_c)
-        k = c_c + se / ce * s_c
-        amp = amp * k / d_c if not crude else 0.0
         cos_h = ce * ce - se * se
         c2 = cos_h * cos_h
         dot = sx * ex + sy * ey
@@ -214,7 +210,7 @@ def _level_box_rows(cols, weight, x, y, r, vz, hh, d_cap, rows):
         narrow_ok = (dot >= 0.0) & (dot * dot >= rr)
         wide_ok = (dot >= 0.0) | (dot * dot <= rr)
         fits = wide_ok if cos_h < 0.0 else narrow_ok
-        live = fits & (amp > 0.0) & (rho2 > 0.0) & (r2s > 0.0) & (r2e > 0.0)
+        fits_live = fits & (rho2 > 0.0) & (r2s > 0.0) & (r2e > 0.0)
         later = sx * ey - sy * ex > 0.0
         lx = ex if later else sx
         ly = ey if later else sy
@@ -228,7 +224,20 @@ def _level_box_rows(cols, weight, x, y, r, vz, hh, d_cap, rows):
         al = al if al > 0.0 else 1.0
         ah = abs(hix) + abs(hiy)
         ah = ah if ah > 0.0 else 1.0
-        amp = amp if live else 0.0
+        # amp = w d0^2 fore k / (de2 d_c) with cos(phi_p) <= cos(phi_c) k, k = cos(dc) +
+        # tan(H + delta) sin(dc), phi the angle off the axis, dc the centre's turn, a . v_c / d_c
+        # being cos(phi_c); and the keys' 1 / (al ah): all from one division.
+        d_cs = d_c if d_c > 0.0 else 1.0
+        den = ce * de2 * d_cs
+        inv2 = 1.0 / (den * al * ah)
+        c_c = math.sqrt(1.0 - s_c * s_c)
+        amp = weight[j] * d0 * d0 * fore * (ce * c_c + se * s_c) * al * ah * inv2
+        amp = amp if in_range else 0.0
+        # A constant walk: amp d_c, at least its score whatever the orientation (summed below:
+        # a reduction here would stop LLVM vectorising).
+        rows[6, j] = amp * d_cs if crude else 0.0
+        amp = 0.0 if crude else amp
+        inv_a = den * inv2
         l_up = loy >= 0.0
         l_right = lox >= 0.0
         l_base = (0.0 if l_right else 1.0) if l_up else (3.0 if l_right else 2.0)
@@ -243,9 +252,9 @@ def _level_box_rows(cols, weight, x, y, r, vz, hh, d_cap, rows):
         rows[3, j] = hiy
         rows[4, j] = amp * vx
         rows[5, j] = amp * vy
-        klo = l_base + l_num / al
-        rows[7, j] = klo if amp > 0.0 else -1.0
-        rows[8, j] = h_base + h_num / ah
+        klo = l_base + l_num * ah * inv_a
+        rows[7, j] = klo if (amp > 0.0) & fits_live else -1.0
+        rows[8, j] = h_base + h_num * al * inv_a
     constant = 0.0
     for j in range(n):
         constant += rows[6, j]
