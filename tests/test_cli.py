@@ -99,6 +99,16 @@ def test_optimize_options_cameras_and_sum(tmp_path, capsys):
     assert doc["cameras"][0]["position"] == doc["cameras"][1]["position"]  # the sum piles up
 
 
+def test_optimize_prints_and_records_the_single_camera_proof(tmp_path, capsys):
+    scene = write(tmp_path / "scene.json", SCENE)
+    assert main(["optimize", scene, "--cameras", "1"]) == 0
+    captured = capsys.readouterr()
+    doc = json.loads(captured.out)
+    gap = doc["optimality"]["single_camera_gap"]
+    assert 0.0 <= gap <= 1e-3
+    assert "proven: no single camera pose scores more than" in captured.err
+
+
 def _mutated(fn):
     doc = copy.deepcopy(SCENE)
     fn(doc)

@@ -18,6 +18,8 @@ from hypothesis import strategies as st
 from scenes import GridSearch
 
 from vantage.core.floorplan import boxes_may_be_allowed, mount_region
+from vantage.core.io import placements_to_dict
+from vantage.core.io.schema import validate_against_schema
 from vantage.core.model import scene_pair_terms
 from vantage.core.optimize import best_single_camera, optimize
 from vantage.core.orientation import CERTIFY_TOL
@@ -177,3 +179,21 @@ def test_region_test_only_drops_discs_with_no_legal_point():
     for (x, y), r, expected in cases:
         got = boxes_may_be_allowed(region, np.array([x]), np.array([y]), np.array([r]))[0]
         assert got == expected, f"disc ({x}, {y}) r {r}: {got}"
+
+
+def test_optimize_records_the_proof_in_the_placements_file():
+    scene, _ = _scene(7, planar=False)
+    result = optimize(scene, cameras=1)
+    data = placements_to_dict(result)
+    validate_against_schema(data, "vantage-placements")
+    proof = data["optimality"]
+    assert 0.0 <= proof["single_camera_gap"] <= CERTIFY_TOL
+    assert proof["bound"] == pytest.approx(
+        result.objective_value * (1.0 + proof["single_camera_gap"]), rel=1e-12
+    )
+    grid_value, *_ = scenes.exhaustive_single(scene, step=0.25)
+    assert grid_value <= proof["bound"] * (1.0 + 1e-12)
+    # With a fixed camera the first free camera's weights only approximate what is left: no
+    # proof is claimed.
+    fixed = scenes.mounted_scene(scene.walks, outline=ROOM, fixed=[result.cameras[0].pose], count=2)
+    assert "optimality" not in placements_to_dict(optimize(fixed, cameras=2))
