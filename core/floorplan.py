@@ -62,23 +62,21 @@ def _allowed_one(px, py, outline, obstacles, obstacle_starts, zones, zone_starts
 
 
 @nb.njit(cache=True)
-def _allowed(points, outline, obstacles, obstacle_starts, zones, zone_starts, tol):
-    m = points.shape[0]
-    ok = np.zeros(m, dtype=np.bool_)
-    for k in range(m):
-        ok[k] = _allowed_one(points[k, 0], points[k, 1], outline, obstacles, obstacle_starts,
-                             zones, zone_starts, tol)  # fmt: skip
-    return ok
-
-
-@nb.njit(cache=True)
 def _discs_may_be_allowed(points, radii, outline, obstacles, obstacle_starts, zones, zone_starts):
+    """`_allowed_one` per point with its own tolerance (a disc's radius)."""
     m = points.shape[0]
     ok = np.zeros(m, dtype=np.bool_)
     for k in range(m):
         ok[k] = _allowed_one(points[k, 0], points[k, 1], outline, obstacles, obstacle_starts,
                              zones, zone_starts, radii[k])  # fmt: skip
     return ok
+
+
+@nb.njit(cache=True)
+def _allowed(points, outline, obstacles, obstacle_starts, zones, zone_starts, tol):
+    radii = np.full(points.shape[0], tol)
+    return _discs_may_be_allowed(points, radii, outline, obstacles, obstacle_starts, zones,
+                                 zone_starts)  # fmt: skip
 
 
 def _stack(polygons) -> tuple[np.ndarray, np.ndarray]:

@@ -20,6 +20,7 @@ from vantage.core.arc_bnb import tight_bounds as _tight_bounds
 from vantage.core.sweep import CX, CY, D0, D0_TOLERANCE, EX, EY, NX, NY, SX, SY
 
 __all__ = [
+    "fits_and_ends",
     "level_best_yaw",
     "level_points_kernel",
     "level_rows",
@@ -54,14 +55,48 @@ def make_level_work(n: int):
     return np.empty((_ROWS, n)), make_bnb_work(n)
 
 
+@nb.njit(cache=True, inline="always")
+def fits_and_ends(sx, sy, ex, ey, ce, se, cos_h):
+    """A level walk's test and arc, from its end vectors (sx, sy), (ex, ey) seen from the camera
+    and the lens's half angle (ce, se = its cos, sin; cos_h the whole angle's cosine): whether
+    its span fits the field of view (the paper's test), and the arc's end directions (lo, hi,
+    not normalised) with their pseudo-angle key parts (base, numerator, denominator: the key is
+    base + numerator / denominator, see kernels._diamond). Branch-free, for vectorised loops."""
+    dot = sx * ex + sy * ey
+    rr = cos_h * cos_h * (sx * sx + sy * sy) * (ex * ex + ey * ey)
+    narrow_ok = (dot >= 0.0) & (dot * dot >= rr)
+    wide_ok = (dot >= 0.0) | (dot * dot <= rr)
+    fits = wide_ok if cos_h < 0.0 else narrow_ok
+    later = sx * ey - sy * ex > 0.0
+    lx = ex if later else sx
+    ly = ey if later else sy
+    hx = sx if later else ex
+    hy = sy if later else ey
+    lox = lx * ce + ly * se
+    loy = ly * ce - lx * se
+    hix = hx * ce - hy * se
+    hiy = hy * ce + hx * se
+    al = abs(lox) + abs(loy)
+    al = al if al > 0.0 else 1.0
+    ah = abs(hix) + abs(hiy)
+    ah = ah if ah > 0.0 else 1.0
+    l_up = loy >= 0.0
+    l_right = lox >= 0.0
+    l_base = (0.0 if l_right else 1.0) if l_up else (3.0 if l_right else 2.0)
+    l_num = (loy if l_right else -lox) if l_up else (lox if l_right else -loy)
+    h_up = hiy >= 0.0
+    h_right = hix >= 0.0
+    h_base = (0.0 if h_right else 1.0) if h_up else (3.0 if h_right else 2.0)
+    h_num = (hiy if h_right else -hix) if h_up else (hix if h_right else -hiy)
+    return fits, lox, loy, hix, hiy, l_base, l_num, al, h_base, h_num, ah
+
+
 # error_model="numpy": no zero-division branch, so LLVM vectorises the loop.
 @nb.njit(cache=True, error_model="numpy")
 def level_rows(cols, weight, x, y, vz, ce, se, cos_h, rows):
     """Every walk's arc and coefficients (KLO < 0: never in view from here). Branch-free."""
     n = cols.shape[1]
     vz2 = vz * vz
-    c2 = cos_h * cos_h
-    wide = cos_h < 0.0
     lim_f = (1.0 - D0_TOLERANCE) ** 2
     for j in range(n):
         vx = cols[CX, j] - x
@@ -73,31 +108,14 @@ def level_rows(cols, weight, x, y, vz, ce, se, cos_h, rows):
         sy = cols[SY, j] - y
         ex = cols[EX, j] - x
         ey = cols[EY, j] - y
-        dot = sx * ex + sy * ey
         r2s = sx * sx + sy * sy
         r2e = ex * ex + ey * ey
-        rr = c2 * r2s * r2e
-        # The walk's angular span fits the horizontal field of view (the paper's level test).
-        narrow_ok = (dot >= 0.0) & (dot * dot >= rr)
-        wide_ok = (dot >= 0.0) | (dot * dot <= rr)
-        fits = wide_ok if wide else narrow_ok
-        live = fits & (d2 >= d0 * d0 * lim_f) & (rho2 > 0.0) & (r2s > 0.0) & (r2e > 0.0)
-        later = sx * ey - sy * ex > 0.0
-        lx = ex if later else sx
-        ly = ey if later else sy
-        hx = sx if later else ex
-        hy = sy if later else ey
         # End directions, not normalised: divisions and square roots dominate this loop.
-        lox = lx * ce + ly * se
-        loy = ly * ce - lx * se
-        hix = hx * ce - hy * se
-        hiy = hy * ce + hx * se
-        # Pseudo-angle keys of both ends (see kernels._diamond) and 1 / d2 from one division:
-        # the divider, not the arithmetic, limits this loop.
-        al = abs(lox) + abs(loy)
-        al = al if al > 0.0 else 1.0
-        ah = abs(hix) + abs(hiy)
-        ah = ah if ah > 0.0 else 1.0
+        fits, lox, loy, hix, hiy, l_base, l_num, al, h_base, h_num, ah = fits_and_ends(
+            sx, sy, ex, ey, ce, se, cos_h
+        )
+        live = fits & (d2 >= d0 * d0 * lim_f) & (rho2 > 0.0) & (r2s > 0.0) & (r2e > 0.0)
+        # 1 / d2 and the keys' 1 / (al ah) from one division: the divider limits this loop.
         inv = 1.0 / (d2 * al * ah)
         inv_d2 = inv * al * ah
         inv_a = inv * d2
@@ -105,14 +123,6 @@ def level_rows(cols, weight, x, y, vz, ce, se, cos_h, rows):
         ratio2 = ratio2 if ratio2 < 1.0 else 1.0  # min() would stop LLVM vectorising
         amp = weight[j] * ratio2 * abs(cols[NX, j] * vx + cols[NY, j] * vy) * inv_d2
         amp = amp if live else 0.0  # after the division: a dead walk's 0/0 must not leak
-        l_up = loy >= 0.0
-        l_right = lox >= 0.0
-        l_base = (0.0 if l_right else 1.0) if l_up else (3.0 if l_right else 2.0)
-        l_num = (loy if l_right else -lox) if l_up else (lox if l_right else -loy)
-        h_up = hiy >= 0.0
-        h_right = hix >= 0.0
-        h_base = (0.0 if h_right else 1.0) if h_up else (3.0 if h_right else 2.0)
-        h_num = (hiy if h_right else -hix) if h_up else (hix if h_right else -hiy)
         rows[_LOX, j] = lox
         rows[_LOY, j] = loy
         rows[_HIX, j] = hix

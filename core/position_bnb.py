@@ -44,6 +44,7 @@ import numpy as np
 from vantage.core.arc_bnb import BINS, best_on_arcs, tight_bounds
 from vantage.core.floorplan import MountRegion, boxes_may_be_allowed
 from vantage.core.kernels import best_yaw, make_work
+from vantage.core.level_kernel import fits_and_ends
 from vantage.core.orientation import _ascend
 from vantage.core.pitch_bnb import MAX_DILATED, relaxed_bound
 from vantage.core.sweep import CX, CY, D0, D0_TOLERANCE, EX, EY, NX, NY, SX, SY
@@ -203,27 +204,10 @@ def _level_box_rows(cols, weight, x, y, r, vz, hh, d_cap, rows):
         cd = math.sqrt(1.0 - sd * sd)
         ce = ch * cd - sh * sd  # cos, sin of H + delta
         se = sh * cd + ch * sd
-        cos_h = ce * ce - se * se
-        c2 = cos_h * cos_h
-        dot = sx * ex + sy * ey
-        rr = c2 * r2s * r2e
-        narrow_ok = (dot >= 0.0) & (dot * dot >= rr)
-        wide_ok = (dot >= 0.0) | (dot * dot <= rr)
-        fits = wide_ok if cos_h < 0.0 else narrow_ok
+        fits, lox, loy, hix, hiy, l_base, l_num, al, h_base, h_num, ah = fits_and_ends(
+            sx, sy, ex, ey, ce, se, ce * ce - se * se
+        )
         fits_live = fits & (rho2 > 0.0) & (r2s > 0.0) & (r2e > 0.0)
-        later = sx * ey - sy * ex > 0.0
-        lx = ex if later else sx
-        ly = ey if later else sy
-        hx = sx if later else ex
-        hy = sy if later else ey
-        lox = lx * ce + ly * se
-        loy = ly * ce - lx * se
-        hix = hx * ce - hy * se
-        hiy = hy * ce + hx * se
-        al = abs(lox) + abs(loy)
-        al = al if al > 0.0 else 1.0
-        ah = abs(hix) + abs(hiy)
-        ah = ah if ah > 0.0 else 1.0
         # amp = w d0^2 fore k / (de2 d_c) with cos(phi_p) <= cos(phi_c) k, k = cos(dc) +
         # tan(H + delta) sin(dc), phi the angle off the axis, dc the centre's turn, a . v_c / d_c
         # being cos(phi_c); and the keys' 1 / (al ah): all from one division.
@@ -238,14 +222,6 @@ def _level_box_rows(cols, weight, x, y, r, vz, hh, d_cap, rows):
         rows[6, j] = amp * d_cs if crude else 0.0
         amp = 0.0 if crude else amp
         inv_a = den * inv2
-        l_up = loy >= 0.0
-        l_right = lox >= 0.0
-        l_base = (0.0 if l_right else 1.0) if l_up else (3.0 if l_right else 2.0)
-        l_num = (loy if l_right else -lox) if l_up else (lox if l_right else -loy)
-        h_up = hiy >= 0.0
-        h_right = hix >= 0.0
-        h_base = (0.0 if h_right else 1.0) if h_up else (3.0 if h_right else 2.0)
-        h_num = (hiy if h_right else -hix) if h_up else (hix if h_right else -hiy)
         rows[0, j] = lox
         rows[1, j] = loy
         rows[2, j] = hix
