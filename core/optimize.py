@@ -310,7 +310,9 @@ def optimize(
 
     rng = np.random.default_rng(seed)
     q_fixed = _q_rows(scene, fixed)
-    greedy, seeds, first = _greedy(scene, problem, q_fixed, ids, height, resolution, check)
+    greedy, seeds, first = _greedy(
+        scene, problem, q_fixed, ids, height, resolution, check, certify_first=free == 1
+    )
     best_poses = _alternate(scene, problem, q_fixed, greedy, height, check)
     best_value = _best_value(np.vstack([q_fixed, _q_rows(scene, best_poses)]), weight)
     if free > 1 and scene.cameras.mount == "anywhere" and not scene.cameras.zones:
@@ -319,7 +321,9 @@ def optimize(
         walls = dataclasses.replace(
             scene, cameras=dataclasses.replace(scene.cameras, mount="walls")
         )
-        perimeter, _, _ = _greedy(walls, problem, q_fixed, ids, height, resolution, check)
+        perimeter, _, _ = _greedy(
+            walls, problem, q_fixed, ids, height, resolution, check, certify_first=False
+        )
         perimeter = _alternate(scene, problem, q_fixed, perimeter, height, check)
         v = _best_value(np.vstack([q_fixed, _q_rows(scene, perimeter)]), weight)
         if v > best_value:
@@ -347,8 +351,38 @@ def optimize(
             if v > best_value * (1.0 + 1e-12):
                 best_poses, best_value = trial, v
     best_poses = _polish(scene, problem, q_fixed, best_poses, height, check)
+    if free > 1:
+        best_poses = _at_least_one_camera(
+            scene, problem, q_fixed, best_poses, height, resolution, check
+        )
     result = evaluate(scene, list(fixed) + list(best_poses), objective=kind)
     return _with_proof(result, first, fixed) if free == 1 else result
+
+
+def _at_least_one_camera(scene, problem, q_fixed, poses, height, resolution, check):
+    """Make sure the cameras together score at least the best single camera alone.
+
+    A cheap question for the position branch and bound: does any single pose score more than
+    the team? Usually no, proven in a few thousand nodes. If one does (the team's greedy
+    seeding missed a narrow optimum), the team restarts from it and keeps only improvements.
+    """
+    value = _best_value(np.vstack([q_fixed, _q_rows(scene, poses)]), problem.weight)
+    if not certifiable(problem):
+        return poses
+    cert = certify_single_camera(
+        problem, mount_region(scene), problem.weight, (0.0, 0.0, 0.0, 0.0, 0.0),
+        tol=CERTIFY_TOL, pitch_lim=PITCH_LIMIT_RAD, target=value, check=check,
+    )  # fmt: skip
+    if cert.value <= value:
+        return poses
+    single, _ = best_single_camera(
+        scene, problem, problem.weight, resolution=resolution, check=check, certify=True
+    )
+    trial = [_pose(poses[0].id, single, height), *poses[1:]]
+    trial = _alternate(scene, problem, q_fixed, trial, height, check)
+    trial = _polish(scene, problem, q_fixed, trial, height, check)
+    v = _best_value(np.vstack([q_fixed, _q_rows(scene, trial)]), problem.weight)
+    return trial if v > value else poses
 
 
 def _with_proof(result: Placements, proven: Candidate, fixed) -> Placements:
@@ -382,8 +416,12 @@ def _others_best(q_all: np.ndarray, skip: int) -> np.ndarray:
     return rows.max(axis=0) if rows.shape[0] else np.zeros(q_all.shape[1])
 
 
-def _greedy(scene, problem, q_fixed, ids, height, resolution, check):
-    """Place cameras one at a time, each for the share of the walks the others leave."""
+def _greedy(scene, problem, q_fixed, ids, height, resolution, check, *, certify_first=True):
+    """Place cameras one at a time, each for the share of the walks the others leave.
+
+    The first camera is proven optimal (`certify_first`): the cameras together then never score
+    less than the best single camera (each later step only keeps improvements). A second
+    greedy start (the perimeter) needs no second proof."""
     poses: list[CameraPose] = []
     q_rows = q_fixed
     first_seeds: list[tuple[float, float]] = []
@@ -394,12 +432,10 @@ def _greedy(scene, problem, q_fixed, ids, height, resolution, check):
         w = problem.weight * np.maximum(0.0, 1.0 - seen)
         if w.sum() <= 0:
             w = problem.weight
-        # The first camera is proven optimal: the cameras together then never score less
-        # than the best single camera alone (each later step only keeps improvements).
-        first = not poses
         cand, seeds = best_single_camera(
-            scene, problem, w, resolution=resolution, check=check, certify=first
-        )
+            scene, problem, w, resolution=resolution, check=check,
+            certify=certify_first and not poses,
+        )  # fmt: skip
         first_seeds = first_seeds or seeds
         proven = proven or cand
         pose = _pose(cam_id, cand, height)

@@ -413,11 +413,17 @@ def certify_single_camera(
     pitch_lim: float,
     max_nodes: int | None = None,
     peaks: int = 0,
+    target: float | None = None,
     check=lambda: None,
 ) -> PositionCertificate:
     """Prove `start` = (x, y, yaw, pitch, value) within `tol` of the single-camera optimum for
     `weight`, or find a better pose and prove that. Planar model or body check (module doc).
-    With `max_nodes` reached the search stops and `gap` says how far it got."""
+    With `max_nodes` reached the search stops and `gap` says how far it got.
+
+    With `target` it answers a cheaper question: does any single pose score more than
+    `target`? Nodes whose bound is at most `target` are dropped too, and the search stops at
+    the first pose above it (`value > target`: yes; else no pose scores more than
+    max(target, value * (1 + tol)), as `gap` says)."""
     level = bool(problem.level)
     if max_nodes is None:
         max_nodes = max_nodes_for(problem.count, level)
@@ -465,14 +471,17 @@ def certify_single_camera(
     checkpoint = 0  # the next of HOPELESS_GAPS
     while True:
         check()
-        limit = best[4] * (1.0 + tol)
+        limit = max(best[4] * (1.0 + tol), target if target is not None else 0.0)
+        if target is not None and best[4] > target:
+            break
         live = open_[:, _UB] > limit
         if not live.all():
             pruned = max(pruned, float(open_[~live, _UB].max()))
             open_ = open_[live]
         if len(open_) == 0 or count >= max_nodes:
             break
-        if checkpoint < len(HOPELESS_GAPS) and count >= HOPELESS_GAPS[checkpoint][0] * max_nodes:
+        hopeless_check = target is None and checkpoint < len(HOPELESS_GAPS)
+        if hopeless_check and count >= HOPELESS_GAPS[checkpoint][0] * max_nodes:
             top = max(dropped, pruned, float(open_[:, _UB].max()))
             if best[4] <= 0.0 or top > best[4] * (1.0 + HOPELESS_GAPS[checkpoint][1]):
                 break

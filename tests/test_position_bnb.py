@@ -197,3 +197,24 @@ def test_optimize_records_the_proof_in_the_placements_file():
     # proof is claimed.
     fixed = scenes.mounted_scene(scene.walks, outline=ROOM, fixed=[result.cameras[0].pose], count=2)
     assert "optimality" not in placements_to_dict(optimize(fixed, cameras=2))
+
+
+def test_a_team_below_the_best_single_camera_is_restarted_from_it():
+    from vantage.core.optimize import _at_least_one_camera, _best_value, _q_rows
+    from vantage.core.scene import CameraPose
+
+    scene = _sparse_floor()
+    pb = build_problem(scene)
+    single, _ = best_single_camera(scene, pb, pb.weight, certify=True)
+    # A team of two looking at nothing: far below the single camera.
+    h = scene.cameras.mount_height_m
+    idle = [CameraPose(f"cam{i}", (1.0, 1.0 + i, h), 225.0) for i in (1, 2)]
+    q0 = np.zeros((0, len(scene.walks)))
+    assert _best_value(_q_rows(scene, idle), pb.weight) < 0.5 * single.value
+    team = _at_least_one_camera(scene, pb, q0, idle, h, 64, lambda: None)
+    assert _best_value(_q_rows(scene, team), pb.weight) >= single.value * (1.0 - 1e-9)
+    # A team already above every single camera is left as it is (the cheap question: no).
+    good = optimize(scene, cameras=2)
+    assert good.objective_value >= single.value * (1.0 - 1e-9)
+    kept = _at_least_one_camera(scene, pb, q0, list(good.poses), h, 64, lambda: None)
+    assert kept == list(good.poses)
