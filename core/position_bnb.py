@@ -7,21 +7,23 @@ times, for a pitched camera, a pitch interval tc +- D, gets an upper bound from 
 sweep at (c, tc):
 
 1. View. Moving the camera by up to r turns the direction to a point at distance R from c by at
-   most delta = asin(r / R). With delta taken for the nearest point any counted walk must show
-   (its corners and its centre), whatever is in view from p is in view from c with a lens
-   widened by delta: exactly (H + delta) for the planar path check; for the body check the image
-   angles, as longitude and latitude about the image axes, move by at most delta / cos of the
-   other angle, so (H + delta / cos(V + delta), V + delta / cos(H + delta)). The pitch interval
-   is relaxed on top of that as in `vantage.core.pitch_bnb`.
-2. Score. A walk scores A(p) (a . v_p) with A = w (d0 / d)^2 cos(theta) / d^2 for d >= d0 and
-   v_p the vector to its centre. Over the box A <= w d0^2 (|n . v_c| + r) / max(d0, d_min)^4,
-   it counts at all only if d_max >= d0, and a . v_p <= a . v_c + r <= (a . v_c)(1 + r /
-   (d_c cos T)), T the widened lens's half-diagonal (the centre is in view, so it is within T
-   of the axis). These per-walk factors are handed to the unchanged kernels through a modified
-   copy of the walk columns (d0 := d_c, normal := the bearing, weight := the bound), so the
-   bound is the kernels' own exact sweep of a relaxed problem.
-3. A walk too near the box for a useful delta (nearer than r / sin(`MAX_DELTA`)) is counted as a
-   constant A (d_c + r), whatever the orientation.
+   most delta = asin(r / R), so whatever is in view from p is in view from c with a lens
+   widened by delta: exactly H + delta for the planar path check, where each walk gets its own
+   delta (its nearest end or centre); for the body check one delta for all walks (the nearest
+   corner or centre of any counted walk), and as the image angles, longitude and latitude about
+   the image axes, move by at most delta / cos of the other angle, the lens (H + delta / cos(V +
+   delta), V + delta / cos(H + delta)). The pitch interval is relaxed on top of that as in
+   `vantage.core.pitch_bnb`.
+2. Score. A walk scores w (d0 / d)^2 cos(theta) cos(phi) for d >= d0 (theta off its normal,
+   phi off the optical axis). Over the box it counts only if d_max >= d0, (d0 / d)^2 <= (d0 /
+   max(d0, d_min))^2, cos(theta) <= cos(theta_c) + sin(dc) and cos(phi) <= cos(phi_c) (cos(dc)
+   + tan(T) sin(dc)), dc = asin(r / d_c) the centre's turn, T the widened lens's largest angle
+   off the axis (the centre is in view, so within T). These per-walk factors reach the
+   unchanged kernels through a modified copy of the walk columns (d0 := d_c, normal := the
+   bearing, weight := the bound), so the bound is the kernels' own exact sweep of a relaxed
+   problem (planar: the same arithmetic in `_level_box_rows`).
+3. A walk too near the box for a useful delta (nearer than r / sin(`MAX_DELTA`)) counts as a
+   constant, its score bound with cos(phi) <= 1, whatever the orientation.
 
 Every factor tends to 1 as r and D shrink, so the bounds converge. Nodes are split best bound
 first, in batches over both cores: a box into four (or, pitched, the pitch interval in two when
