@@ -310,9 +310,13 @@ def optimize(
 
     rng = np.random.default_rng(seed)
     q_fixed = _q_rows(scene, fixed)
+    # The first camera is certified for a single free camera (the answer), and in the planar
+    # model for any number (there the proof is cheap, ~30 ms at 200 walks, and a better first
+    # camera makes a better team: +5 % on the four-camera benchmark).
     greedy, seeds, first = _greedy(
-        scene, problem, q_fixed, ids, height, resolution, check, certify_first=free == 1
-    )
+        scene, problem, q_fixed, ids, height, resolution, check,
+        certify_first=free == 1 or problem.level,
+    )  # fmt: skip
     best_poses = _alternate(scene, problem, q_fixed, greedy, height, check)
     best_value = _best_value(np.vstack([q_fixed, _q_rows(scene, best_poses)]), weight)
     if free > 1 and scene.cameras.mount == "anywhere" and not scene.cameras.zones:
