@@ -16,6 +16,9 @@ from __future__ import annotations
 import math
 
 import numba as nb
+import numpy as np
+from numba.core import types
+from numba.extending import overload
 
 from vantage.core.sweep import (
     CX,
@@ -30,10 +33,34 @@ from vantage.core.sweep import (
     SY,
 )
 
-__all__ = ["REDO", "corner_pass"]
+__all__ = ["REDO", "corner_pass", "lens_at", "lens_max"]
 
 _LOX, _LOY, _HIX, _HIY, _P, _Q, _C, _KLO, _KHI = range(9)
 REDO = -2.0  # KHI of a walk's column: hand this walk back to the scalar path
+
+
+def lens_at(a, j):
+    """Walk j's value of a lens constant given as a number (every walk) or per walk."""
+    return a[j] if isinstance(a, np.ndarray) else a
+
+
+def lens_max(a):
+    """The largest value of a lens constant given as a number or per walk."""
+    return float(np.max(a)) if isinstance(a, np.ndarray) else a
+
+
+@overload(lens_at, inline="always")
+def _lens_at_impl(a, j):
+    if isinstance(a, types.Array):
+        return lambda a, j: a[j]
+    return lambda a, j: a
+
+
+@overload(lens_max, inline="always")
+def _lens_max_impl(a):
+    if isinstance(a, types.Array):
+        return lambda a: np.max(a)
+    return lambda a: a
 
 
 _R2 = math.sqrt(2.0)
@@ -159,24 +186,29 @@ def _corner(cr, sr, rho, inv_r, uz, k, state):
 def corner_pass(cols, weight, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs):
     """Walk j's arc in column j (KLO < 0: none), or KHI = `REDO`: hand walk j back.
 
+    `tan_h`, `tan_v`: the lens, as numbers or per walk (arrays: the position search widens
+    each walk's lens by its own angle).
     `weight` includes any visibility factor. No min/max builtins: numba's versions, like more
     than about ten arrays streamed per iteration, stop LLVM vectorising this loop.
     """
     n = cols.shape[1]
-    ce = 1.0 / math.sqrt(1.0 + tan_h * tan_h * ct * ct)  # cos(eps), tan(eps) = tan_h ct
-    se = tan_h * ct * ce
-    a1 = tan_v * ct + st
-    a2 = tan_v * ct - st
-    b1f = tan_v * st - ct
-    b2f = tan_v * st + ct
-    inv_a1 = 1.0 / a1 if a1 != 0.0 else 0.0
-    inv_a2 = 1.0 / a2 if a2 != 0.0 else 0.0
     vz = aim_h - h
     lim_f = (1.0 - D0_TOLERANCE) ** 2
     z_foot = (0.0 if body else aim_h) - h
     z_head = (subj_h if body else aim_h) - h
-    k_s = tan_h * st * ce
     for j in range(n):
+        # The lens: one for all walks (LLVM hoists these out of the loop) or one per walk.
+        th = lens_at(tan_h, j)
+        tv = lens_at(tan_v, j)
+        ce = 1.0 / math.sqrt(1.0 + th * th * ct * ct)  # cos(eps), tan(eps) = tan_h ct
+        se = th * ct * ce
+        a1 = tv * ct + st
+        a2 = tv * ct - st
+        b1f = tv * st - ct
+        b2f = tv * st + ct
+        inv_a1 = 1.0 / a1 if a1 != 0.0 else 0.0
+        inv_a2 = 1.0 / a2 if a2 != 0.0 else 0.0
+        k_s = th * st * ce
         wj = weight[j]
         vx = cols[CX, j] - x
         vy = cols[CY, j] - y

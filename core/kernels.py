@@ -25,7 +25,7 @@ import numba as nb
 import numpy as np
 
 from vantage.core.arc_bnb import best_on_arcs, make_bnb_work, tight_bounds
-from vantage.core.corner_arcs import REDO, corner_pass, pitch_pass
+from vantage.core.corner_arcs import REDO, corner_pass, lens_at, pitch_pass
 from vantage.core.level_kernel import lens_terms, level_rows
 from vantage.core.sweep import (
     CX,
@@ -390,7 +390,8 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
 def pitched_arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
                  arcs, tmp):  # fmt: skip
     """All walks' yaw arcs for a pitched camera: `corner_arcs.corner_pass` (vectorised) in
-    columns 0 .. n-1, then `_arcs` for the few walks it hands back, from column n on."""
+    columns 0 .. n-1, then `_arcs` for the few walks it hands back, from column n on. The lens
+    (`tan_h`, `tan_v`) is one for all walks or one per walk (see `corner_pass`)."""
     n = cols.shape[1]
     wv = tmp[0]
     for j in range(n):
@@ -399,8 +400,9 @@ def pitched_arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h
     count = n
     for j in range(n):
         if arcs[KHI, j] == REDO:
-            count = _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v,
-                          body, arcs, j, j + 1, count)  # fmt: skip
+            count = _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h,
+                          lens_at(tan_h, j), lens_at(tan_v, j), body, arcs, j, j + 1,
+                          count)  # fmt: skip
     return count
 
 

@@ -32,13 +32,14 @@ import numba as nb
 import numpy as np
 
 from vantage.core.arc_bnb import best_on_arcs
+from vantage.core.corner_arcs import lens_at, lens_max
 from vantage.core.kernels import HIX, HIY, LOX, LOY, best_yaw, lens_is_tight, pitched_arcs
 from vantage.core.kernels import C as _C
 from vantage.core.kernels import P as _P
 from vantage.core.kernels import Q as _Q
 from vantage.core.sweep import CX, CY
 
-__all__ = ["certified_orientation", "relaxed_bound", "relaxed_lens"]
+__all__ = ["certified_orientation", "relaxed_bound", "relaxed_lens", "relaxed_sweep"]
 
 INITIAL_WIDTH = math.radians(36.0)  # the first partition (24: 355, 36: 240, 60: 245 us)
 MIN_WIDTH = math.radians(0.01)  # intervals are not split below this (gap reported)
@@ -77,10 +78,12 @@ def _walk_factors(cols, arcs, x, y, vz, ct, st, half, tan_cap, k_cap):
         t0 = abs(vz * ct - f0 * st) / z0
         t1 = abs(vz * ct - rho * st) / z1
         t = t0 if t0 > t1 else t1  # tan |psi| is monotone in the forward distance
-        ok = (f0 > 0.0) & (z0 > 0.0) & (z1 > 0.0) & (t < tan_cap)
-        t = t if ok else tan_cap
+        cap = lens_at(tan_cap, j)
+        ok = (f0 > 0.0) & (z0 > 0.0) & (z1 > 0.0) & (t < cap)
+        t = t if ok else cap
         k = math.sqrt(1.0 + t * t) if t <= th else ch + t * sh
-        k = k if k < k_cap else k_cap
+        kc = lens_at(k_cap, j)
+        k = k if k < kc else kc
         arcs[_P, j] *= k
         arcs[_Q, j] *= k
         arcs[_C, j] *= k
@@ -90,17 +93,27 @@ def _walk_factors(cols, arcs, x, y, vz, ct, st, half, tan_cap, k_cap):
 def relaxed_bound(walks, weight, vis, x, y, h, tc, half, aim_h, subj_h, tan_h, tan_v, work):
     """(bound, yaw): no pose with pitch in tc +- half scores more than `bound` (body check)."""
     th, tv, k_cap = relaxed_lens(tan_h, tan_v, half)
+    return relaxed_sweep(walks, weight, vis, x, y, h, tc, half, aim_h, subj_h, th, tv, k_cap,
+                         work)  # fmt: skip
+
+
+@nb.njit(cache=True)
+def relaxed_sweep(walks, weight, vis, x, y, h, tc, half, aim_h, subj_h, th, tv, k_cap, work):
+    """`relaxed_bound` for a relaxed lens given as (th, tv, k_cap): numbers, or one per walk
+    (the position search widens each walk's lens by its own angle)."""
     arcs, tmp, cols, bnb = work
     ct = math.cos(tc)
     st = math.sin(tc)
     n = pitched_arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, th, tv, True,
                       arcs, tmp)  # fmt: skip
     _walk_factors(cols, arcs, x, y, aim_h - h, ct, st, half, tv, k_cap)
+    top = lens_max(k_cap)
     for j in range(cols.shape[1], n):  # walks the vectorised pass handed back: the cap
-        arcs[_P, j] *= k_cap
-        arcs[_Q, j] *= k_cap
-        arcs[_C, j] *= k_cap
-    value, dx, dy = best_on_arcs(arcs, n, False, lens_is_tight(th, tv), 0.0, bnb)
+        arcs[_P, j] *= top
+        arcs[_Q, j] *= top
+        arcs[_C, j] *= top
+    tight = lens_is_tight(lens_max(th), lens_max(tv))
+    value, dx, dy = best_on_arcs(arcs, n, False, tight, 0.0, bnb)
     return value, math.atan2(dy, dx)
 
 

@@ -48,7 +48,7 @@ from vantage.core.floorplan import MountRegion, boxes_may_be_allowed
 from vantage.core.kernels import best_yaw, make_work
 from vantage.core.level_kernel import fits_and_ends
 from vantage.core.orientation import _ascend
-from vantage.core.pitch_bnb import MAX_DILATED, relaxed_bound
+from vantage.core.pitch_bnb import MAX_DILATED, relaxed_sweep
 from vantage.core.sweep import CX, CY, D0, D0_TOLERANCE, EX, EY, NX, NY, SX, SY
 
 __all__ = [
@@ -78,80 +78,112 @@ MIN_HALF_M = 1e-6  # boxes are not split below this half-side (the gap is then r
 MIN_PITCH_HALF = math.radians(0.005)
 
 
-@nb.njit(cache=True)
-def _box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v, cols2, w2, reach):
+# error_model="numpy" and selects, no min/max builtins, no transcendental calls: LLVM vectorises
+# this loop.
+@nb.njit(cache=True, error_model="numpy")
+def _box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v, half, cols2, w2, th, tv,
+               kc, spare):  # fmt: skip
     """Body check: fill `cols2` (d0, normal) and `w2` so that the kernels' sweep at c scores
-    each walk's bound (module doc, 2.); returns (ok, tan_h', tan_v', constant): the lens
-    widened by the nearest counted point's delta (1.) and the walks counted as constants (3.).
-    `ok` is False when the lens cannot be widened that far."""
+    each walk's bound (module doc, 2.), and each walk's lens (th, tv, kc): widened by its own
+    delta (1.), then relaxed for the pitch interval (`pitch_bnb.relaxed_lens`). Returns (the
+    constant of the walks counted as constants (3.), the largest delta: the split hint).
+
+    The widening is bounded algebraically, in tangents (each step an upper bound): delta <=
+    s (1 + s^2 / 5) for s = sin(delta) <= 1/2, cos(delta) >= 1 - s^2, tan(x) <= x / (1 - x^2 / 2)
+    for x < sqrt(2), and tan(A + x) = (tan A + tan x) / (1 - tan A tan x)."""
     n = cols.shape[1]
     vz = aim_h - h
-    lim = 1.0 - D0_TOLERANCE
+    lim_f = (1.0 - D0_TOLERANCE) ** 2
     sin_cap = math.sin(MAX_DELTA)
     z0 = -h
     z1 = subj_h - h
     zz = min(z0 * z0, z1 * z1) if z0 * z1 > 0.0 else 0.0  # nearest corner height offset^2
-    near = np.inf  # the nearest point a counted (not constant) walk must show
-    for j in range(n):
-        vx = cols[CX, j] - x
-        vy = cols[CY, j] - y
-        rho = math.sqrt(vx * vx + vy * vy)
-        d0 = cols[D0, j]
-        d_max = math.sqrt((rho + r) ** 2 + vz * vz)
-        if weight[j] <= 0.0 or d_max < d0 * lim:
-            reach[j] = -1.0
-            w2[j] = 0.0
-            continue
-        rho_min = max(0.0, rho - r)
-        de = max(d0, math.sqrt(rho_min * rho_min + vz * vz))
-        d_c = math.sqrt(rho * rho + vz * vz)
-        # Resolution over the box; foreshortening |n . v / d| turned by the centre's delta.
-        fore = min(1.0, abs(cols[NX, j] * vx + cols[NY, j] * vy) / d_c + min(1.0, r / d_c))
-        w2[j] = weight[j] * d0 * d0 / (de * de) * fore
-        # The nearest point that must be in view: the corners, and the centre (for T below).
-        near_j = d_c
-        for e in range(2):
-            ux = cols[SX + 2 * e, j] - x
-            uy = cols[SY + 2 * e, j] - y
-            near_j = min(near_j, math.sqrt(ux * ux + uy * uy + zz))
-        reach[j] = near_j
-        if near_j * sin_cap > r and rho > 0.0:
-            near = min(near, near_j)
-    delta = math.asin(r / near) if near < np.inf else 0.0
     hh = math.atan(tan_h)
     vv = math.atan(tan_v)
-    if hh + delta >= MAX_DILATED or vv + delta >= MAX_DILATED:
-        return False, 0.0, 0.0, 0.0
-    h2 = hh + delta / math.cos(vv + delta)
-    v2 = vv + delta / math.cos(hh + delta)
-    if h2 >= MAX_DILATED or v2 >= MAX_DILATED:
-        return False, 0.0, 0.0, 0.0
-    th = math.tan(h2)
-    tv = math.tan(v2)
-    tan_t = math.sqrt(th * th + tv * tv)  # the widened lens's half-diagonal T
-    constant = 0.0
+    c_h = math.cos(hh)
+    s_h = math.sin(hh)
+    c_v = math.cos(vv)
+    s_v = math.sin(vv)
+    t_d = math.tan(half)
+    ch = math.cos(half)
+    sh = math.sin(half)
+    t_max = math.tan(MAX_DILATED)
     for j in range(n):
-        if reach[j] < 0.0:
-            cols2[D0, j] = np.inf
-            continue
         vx = cols[CX, j] - x
         vy = cols[CY, j] - y
-        rho = math.sqrt(vx * vx + vy * vy)
-        d_c = math.sqrt(rho * rho + vz * vz)
-        if reach[j] * sin_cap <= r or rho <= 0.0:
-            constant += w2[j]  # its score is at most this, whatever the orientation
-            w2[j] = 0.0
-            cols2[D0, j] = np.inf
-            continue
+        rho2 = vx * vx + vy * vy
+        rho = math.sqrt(rho2)
+        d0 = cols[D0, j]
+        d_max2 = (rho + r) * (rho + r) + vz * vz
+        in_range = (weight[j] > 0.0) & (d_max2 >= d0 * d0 * lim_f)
+        rho_min = rho - r
+        rho_min = rho_min if rho_min > 0.0 else 0.0
+        de2 = rho_min * rho_min + vz * vz
+        de2 = de2 if de2 > d0 * d0 else d0 * d0
+        d_c2 = rho2 + vz * vz
+        d_c = math.sqrt(d_c2)
+        inv_dc = 1.0 / d_c
+        # Resolution over the box; foreshortening |n . v / d| turned by the centre's delta.
+        s_c = r * inv_dc
+        s_c = s_c if s_c < 1.0 else 1.0
+        fore = abs(cols[NX, j] * vx + cols[NY, j] * vy) * inv_dc + s_c
+        fore = fore if fore < 1.0 else 1.0
+        amp = weight[j] * d0 * d0 / de2 * fore
+        amp = amp if in_range else 0.0
+        # The nearest point that must be in view: the corners, and the centre (for T below).
+        ux = cols[SX, j] - x
+        uy = cols[SY, j] - y
+        near2 = ux * ux + uy * uy + zz
+        ux = cols[EX, j] - x
+        uy = cols[EY, j] - y
+        e2 = ux * ux + uy * uy + zz
+        near2 = near2 if near2 < e2 else e2
+        near2 = near2 if near2 < d_c2 else d_c2
+        s = r / math.sqrt(near2)
+        ok = (s < sin_cap) & (rho > 0.0)
+        s = s if ok else 0.0
+        delta = s * (1.0 + 0.2 * s * s)
+        cd = 1.0 - s * s
+        cos_v = c_v * cd - s_v * s  # <= cos(V + delta) ... from below
+        cos_h = c_h * cd - s_h * s
+        ok = ok & (cos_v > 0.0) & (cos_h > 0.0)
+        a = delta / cos_v  # horizontal widening (longitude: delta / cos(latitude))
+        b = delta / cos_h  # vertical widening
+        ok = ok & (a < 1.4) & (b < 1.4)
+        ta = a / (1.0 - 0.5 * a * a)
+        tb = b / (1.0 - 0.5 * b * b)
+        den_h = 1.0 - tan_h * ta
+        den_v = 1.0 - tan_v * tb
+        ok = ok & (den_h > 0.0) & (den_v > 0.0)
+        t_h = (tan_h + ta) / den_h
+        t_v = (tan_v + tb) / den_v
+        den_d = 1.0 - t_v * t_d
+        ok = ok & (den_d > 0.0)
+        t_vd = (t_v + t_d) / den_d  # tan(V' + D), the pitch relaxation on top
+        ok = ok & (t_h < t_max) & (t_vd < t_max)
+        k = ch + t_vd * sh
+        tan_t = math.sqrt(t_h * t_h + t_v * t_v)  # the widened lens's half-diagonal T
+        counted = ok & in_range
         # The kernels score w2 (min(1, d0 / d))^2 (|n . v| / d) (a . v) / d at c, which with
         # d0 := d_c and n := the bearing is w2 rho / d_c^2 (a . v). Wanted: the bound above
         # times cos(phi_c) (1 + tan(T) sin(dc)) >= cos(phi_p), phi the angle off the axis,
         # sin(dc) = r / d_c the centre's turn, cos(phi_c) = (a . v) / d_c.
-        w2[j] *= (1.0 + tan_t * min(1.0, r / d_c)) * d_c / rho
-        cols2[D0, j] = d_c
-        cols2[NX, j] = vx / rho
-        cols2[NY, j] = vy / rho
-    return True, th, tv, constant
+        inv_rho = 1.0 / rho
+        w2[j] = amp * (1.0 + tan_t * s_c) * d_c * inv_rho if counted else 0.0
+        cols2[D0, j] = d_c if counted else np.inf
+        cols2[NX, j] = vx * inv_rho if counted else 0.0
+        cols2[NY, j] = vy * inv_rho if counted else 0.0
+        th[j] = t_h * k if counted else tan_h  # not counted: the plain lens (sets tightness)
+        tv[j] = t_vd if counted else tan_v
+        kc[j] = k if counted else 1.0
+        spare[0, j] = amp if (in_range & (not ok)) else 0.0  # a constant (3.)
+        spare[1, j] = a if counted else 0.0  # the horizontal widening, as the split hint
+    constant = 0.0
+    widest = 0.0
+    for j in range(n):
+        constant += spare[0, j]
+        widest = widest if widest > spare[1, j] else spare[1, j]
+    return constant, widest
 
 
 # error_model="numpy": no zero-division branch, so LLVM vectorises the loop.
@@ -242,7 +274,7 @@ def _level_box_rows(cols, weight, x, y, r, vz, hh, d_cap, rows):
 
 @nb.njit(cache=True)
 def _node_bound(walks, cols, weight, vis, x, y, r, tc, half, h, aim_h, subj_h, tan_h, tan_v,
-                body, level, work, cols2, w2, reach, ones):  # fmt: skip
+                body, level, work, cols2, w2, lens, ones):  # fmt: skip
     """(bound, delta): no pose in the node scores more; delta, the position relaxation's
     angle, tells the caller which way to split."""
     arcs, tmp, _, bnb = work
@@ -253,14 +285,10 @@ def _node_bound(walks, cols, weight, vis, x, y, r, tc, half, h, aim_h, subj_h, t
         constant = _level_box_rows(cols, weight, x, y, r, aim_h - h, hh, d_cap, arcs)
         v, _, _ = best_on_arcs(arcs, cols.shape[1], True, tight_bounds(hh + d_cap), 0.0, bnb)
         return v + constant, r
-    ok, th, tv, constant = _box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v,
-                                      cols2, w2, reach)  # fmt: skip
-    if not ok:
-        return np.inf, np.inf
-    delta = math.atan(th) - math.atan(tan_h)
-    if math.atan(tv) + half >= MAX_DILATED:
-        return np.inf, delta
-    v, _ = relaxed_bound(walks, w2, ones, x, y, h, tc, half, aim_h, subj_h, th, tv,
+    th, tv, kc = lens
+    constant, delta = _box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v, half,
+                                 cols2, w2, th, tv, kc, tmp)  # fmt: skip
+    v, _ = relaxed_sweep(walks, w2, ones, x, y, h, tc, half, aim_h, subj_h, th, tv, kc,
                          (arcs, tmp, cols2, bnb))  # fmt: skip
     return v + constant, delta
 
@@ -280,12 +308,12 @@ def node_bounds(walks, weight, vis, xs, ys, rs, tcs, halves, h, aim_h, subj_h, t
         work = make_work(walks)
         cols2 = work[2].copy()
         w2 = np.empty(n)
-        reach = np.empty(n)
+        lens = (np.empty(n), np.empty(n), np.empty(n))
         ones = np.ones(n)
         for i in range(c * m // chunks, (c + 1) * m // chunks):
             ub[i], delta[i] = _node_bound(walks, work[2], wv, ones, xs[i], ys[i], rs[i],
                                           tcs[i], halves[i], h, aim_h, subj_h, tan_h, tan_v,
-                                          body, level, work, cols2, w2, reach, ones)  # fmt: skip
+                                          body, level, work, cols2, w2, lens, ones)  # fmt: skip
     return ub, delta
 
 
