@@ -8,12 +8,11 @@ sweep at (c, tc):
 
 1. View. Moving the camera by up to r turns the direction to a point at distance R from c by at
    most delta = asin(r / R), so whatever is in view from p is in view from c with a lens
-   widened by delta: exactly H + delta for the planar path check, where each walk gets its own
-   delta (its nearest end or centre); for the body check one delta for all walks (the nearest
-   corner or centre of any counted walk), and as the image angles, longitude and latitude about
-   the image axes, move by at most delta / cos of the other angle, the lens (H + delta / cos(V +
-   delta), V + delta / cos(H + delta)). The pitch interval is relaxed on top of that as in
-   `vantage.core.pitch_bnb`.
+   widened by delta, each walk by its own (R its nearest corner or centre): exactly H + delta
+   for the planar path check; for the body check, as the image angles, longitude and latitude
+   about the image axes, move by at most delta / cos of the other angle, the lens (H + delta /
+   cos(V + delta), V + delta / cos(H + delta)), bounded in tangents (`_box_walks`). The pitch
+   interval is relaxed on top of that as in `vantage.core.pitch_bnb`.
 2. Score. A walk scores w (d0 / d)^2 cos(theta) cos(phi) for d >= d0 (theta off its normal,
    phi off the optical axis). Over the box it counts only if d_max >= d0, (d0 / d)^2 <= (d0 /
    max(d0, d_min))^2, cos(theta) <= cos(theta_c) + sin(dc) and cos(phi) <= cos(phi_c) (cos(dc)
