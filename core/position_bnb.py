@@ -64,11 +64,12 @@ INITIAL_BOXES = 16  # boxes along the floor's longer side at the start
 INITIAL_PITCH_WIDTH = math.radians(36.0)
 BATCH = 256  # nodes split per round (both cores share a round's children)
 # Nodes bounded before giving up (the gap is then reported), from the measured cost of a node
-# on the 2-core machine: planar ~0.25 us + 0.014 us per walk, pitched ~2 us + 0.02 us per walk.
-# The planar search is cheap and almost always finishes; the pitched one on a big floor
-# (200 walks over 120 x 110 m) needs far more than its budget, which bounds the time it wastes.
+# on the 2-core machine: planar ~0.25 us + 0.014 us per walk, pitched ~2 us + 0.07 us per walk.
+# The planar search is cheap and almost always finishes; the pitched one finishes on busy
+# floors (80 walks on 40 x 40 m: 20-80k nodes) but a big floor (200 walks over 120 x 110 m)
+# needs far more than its budget; the give-up checks below bound the time it wastes there.
 PLANAR_BUDGET_US = 500_000.0
-PITCHED_BUDGET_US = 250_000.0
+PITCHED_BUDGET_US = 600_000.0
 # A search whose gap is still above these at a quarter and at half of its budget gives up: the
 # gap shrinks about geometrically with the nodes spent (busy mounted floors: 2.7 -> 0.28 ->
 # 0.025 at 10k, 17k, 30k nodes), so it would not reach the tolerance; stopping saves the rest.
@@ -369,7 +370,7 @@ def max_nodes_for(walks: int, level: bool) -> int:
     depend on the machine's speed)."""
     if level:
         return int(PLANAR_BUDGET_US / (0.25 + 0.014 * walks))
-    return int(PITCHED_BUDGET_US / (2.0 + 0.02 * walks))
+    return int(PITCHED_BUDGET_US / (2.0 + 0.07 * walks))
 
 
 def _initial_nodes(region: MountRegion, pitched: bool, lim: float) -> np.ndarray:
