@@ -529,10 +529,17 @@ def summary_markdown(snap: Snapshot) -> str:
     kind = "best camera" if p.objective_kind == "best" else "paper sum"
     stage = {
         "quick": "refining…",
-        "global": "optimal",
+        "global": "optimised",
         "drag": "placed by hand",
         "evaluate": "not re-optimised",
     }[snap.stage]
+    proof = p.extra.get("optimality") if snap.stage == "global" else None
+    if proof:
+        # The position search's certificate (one camera, or the sum objective).
+        stage = (
+            f"optimal: proven within {100 * proof['single_camera_gap']:.2f} % "
+            f"(no single camera scores more than {proof['bound']:.3f})"
+        )
     return (
         f"**Normalized observability: {p.normalized:.3f}**  \n"
         f"Objective ({kind}): {p.objective_value:.3f} · {len(p.cameras)} cameras · {stage}"

@@ -218,3 +218,20 @@ def test_a_team_below_the_best_single_camera_is_restarted_from_it():
     assert good.objective_value >= single.value * (1.0 - 1e-9)
     kept = _at_least_one_camera(scene, pb, q0, list(good.poses), h, 64, lambda: None)
     assert kept == list(good.poses)
+
+
+def test_app_summary_shows_the_proof_only_when_there_is_one():
+    from vantage.app.panels import summary_markdown
+    from vantage.app.state import Snapshot
+
+    scene, _ = _scene(3, planar=True)
+    one = optimize(scene, cameras=1)
+    two = optimize(scene, cameras=2)
+
+    def text(p, stage):
+        return summary_markdown(Snapshot(scene, p, None, stage, 1, None))
+
+    gap = one.extra["optimality"]["single_camera_gap"]
+    assert f"optimal: proven within {100 * gap:.2f} %" in text(one, "global")
+    assert "proven" not in text(two, "global") and "optimised" in text(two, "global")
+    assert "proven" not in text(one, "quick")  # a quick result is not the proven one
