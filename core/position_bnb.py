@@ -70,10 +70,10 @@ BATCH = 256  # nodes split per round (both cores share a round's children)
 # needs far more than its budget; the give-up checks below bound the time it wastes there.
 PLANAR_BUDGET_US = 500_000.0
 PITCHED_BUDGET_US = 600_000.0
-# A search whose gap is still above these at a quarter and at half of its budget gives up: the
+# A search whose gap is still above these at an eighth, a quarter, half of its budget gives up: the
 # gap shrinks about geometrically with the nodes spent (busy mounted floors: 2.7 -> 0.28 ->
 # 0.025 at 10k, 17k, 30k nodes), so it would not reach the tolerance; stopping saves the rest.
-HOPELESS_GAPS = ((0.25, 1.0), (0.5, 0.25))  # (share of the budget spent, gap)
+HOPELESS_GAPS = ((0.125, 2.0), (0.25, 1.0), (0.5, 0.25))  # (share of the budget spent, gap)
 MIN_HALF_M = 1e-6  # boxes are not split below this half-side (the gap is then reported)
 MIN_PITCH_HALF = math.radians(0.005)
 
