@@ -370,9 +370,9 @@ def _at_least_one_camera(scene, problem, q_fixed, poses, height, resolution, che
     the team? Usually no, proven in a few thousand nodes. If one does (the team's greedy
     seeding missed a narrow optimum), the team restarts from it and keeps only improvements.
     """
-    value = _best_value(np.vstack([q_fixed, _q_rows(scene, poses)]), problem.weight)
     if not certifiable(problem):
         return poses
+    value = _best_value(np.vstack([q_fixed, _q_rows(scene, poses)]), problem.weight)
     cert = certify_single_camera(
         problem, mount_region(scene), problem.weight, (0.0, 0.0, 0.0, 0.0, 0.0),
         tol=CERTIFY_TOL, pitch_lim=PITCH_LIMIT_RAD, target=value, check=check,

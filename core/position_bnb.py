@@ -78,6 +78,19 @@ MIN_HALF_M = 1e-6  # boxes are not split below this half-side (the gap is then r
 MIN_PITCH_HALF = math.radians(0.005)
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _in_range(w, d0, rho, r, vz2, lim_f):
+    """(counts, d_eff^2): a walk counts in a box only if some position there is at d >= d0
+    from it, and its resolution (d0 / d)^2 there is at most (d0 / d_eff)^2 with d_eff =
+    max(d0, d_min). Branch-free, for the vectorised box loops."""
+    d_max2 = (rho + r) * (rho + r) + vz2
+    rho_min = rho - r
+    rho_min = rho_min if rho_min > 0.0 else 0.0
+    de2 = rho_min * rho_min + vz2
+    de2 = de2 if de2 > d0 * d0 else d0 * d0
+    return (w > 0.0) & (d_max2 >= d0 * d0 * lim_f), de2
+
+
 # error_model="numpy" and selects, no min/max builtins, no transcendental calls: LLVM vectorises
 # this loop.
 @nb.njit(cache=True, error_model="numpy")
@@ -114,12 +127,7 @@ def _box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v, half, cols
         rho2 = vx * vx + vy * vy
         rho = math.sqrt(rho2)
         d0 = cols[D0, j]
-        d_max2 = (rho + r) * (rho + r) + vz * vz
-        in_range = (weight[j] > 0.0) & (d_max2 >= d0 * d0 * lim_f)
-        rho_min = rho - r
-        rho_min = rho_min if rho_min > 0.0 else 0.0
-        de2 = rho_min * rho_min + vz * vz
-        de2 = de2 if de2 > d0 * d0 else d0 * d0
+        in_range, de2 = _in_range(weight[j], d0, rho, r, vz * vz, lim_f)
         d_c2 = rho2 + vz * vz
         d_c = math.sqrt(d_c2)
         inv_dc = 1.0 / d_c
@@ -218,12 +226,7 @@ def _level_box_rows(cols, weight, x, y, r, vz, hh, d_cap, rows):
         # One division for 1 / rho and 1 / near (the divider limits this loop).
         inv = 1.0 / (rho * near)
         inv_rho = near * inv
-        rho_min = rho - r
-        rho_min = rho_min if rho_min > 0.0 else 0.0
-        d_min2 = rho_min * rho_min + vz2
-        d_max2 = (rho + r) * (rho + r) + vz2
-        de2 = d_min2 if d_min2 > d0 * d0 else d0 * d0
-        in_range = (weight[j] > 0.0) & (d_max2 >= d0 * d0 * lim_f)
+        in_range, de2 = _in_range(weight[j], d0, rho, r, vz2, lim_f)
         # Resolution over the box; the foreshortening |n . v / d| turned by the centre's delta
         # (sin = r / rho) at most. (rho = 0 or near = 0 make NaNs here that the selects turn
         # into the caps, and the walk a constant.)
@@ -273,8 +276,8 @@ def _level_box_rows(cols, weight, x, y, r, vz, hh, d_cap, rows):
 
 
 @nb.njit(cache=True)
-def _node_bound(walks, cols, weight, vis, x, y, r, tc, half, h, aim_h, subj_h, tan_h, tan_v,
-                body, level, work, cols2, w2, lens, ones):  # fmt: skip
+def _node_bound(walks, cols, weight, x, y, r, tc, half, h, aim_h, subj_h, tan_h, tan_v, level,
+                work, cols2, w2, lens, ones):  # fmt: skip
     """(bound, delta): no pose in the node scores more; delta, the position relaxation's
     angle, tells the caller which way to split."""
     arcs, tmp, _, bnb = work
@@ -311,9 +314,9 @@ def node_bounds(walks, weight, vis, xs, ys, rs, tcs, halves, h, aim_h, subj_h, t
         lens = (np.empty(n), np.empty(n), np.empty(n))
         ones = np.ones(n)
         for i in range(c * m // chunks, (c + 1) * m // chunks):
-            ub[i], delta[i] = _node_bound(walks, work[2], wv, ones, xs[i], ys[i], rs[i],
-                                          tcs[i], halves[i], h, aim_h, subj_h, tan_h, tan_v,
-                                          body, level, work, cols2, w2, lens, ones)  # fmt: skip
+            ub[i], delta[i] = _node_bound(walks, work[2], wv, xs[i], ys[i], rs[i], tcs[i],
+                                          halves[i], h, aim_h, subj_h, tan_h, tan_v, level,
+                                          work, cols2, w2, lens, ones)  # fmt: skip
     return ub, delta
 
 
