@@ -542,7 +542,8 @@ def summary_markdown(snap: Snapshot) -> str:
         )
     return (
         f"**Normalized observability: {p.normalized:.3f}**  \n"
-        f"Objective ({kind}): {p.objective_value:.3f} · {len(p.cameras)} cameras · {stage}"
+        f"Objective ({kind}): {p.objective_value:.3f} · {len(p.cameras)} "
+        f"camera{'' if len(p.cameras) == 1 else 's'} · {stage}"
     )
 
 

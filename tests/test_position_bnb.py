@@ -233,5 +233,6 @@ def test_app_summary_shows_the_proof_only_when_there_is_one():
 
     gap = one.extra["optimality"]["single_camera_gap"]
     assert f"optimal: proven within {100 * gap:.2f} %" in text(one, "global")
+    assert "· 1 camera ·" in text(one, "global") and "· 2 cameras ·" in text(two, "global")
     assert "proven" not in text(two, "global") and "optimised" in text(two, "global")
     assert "proven" not in text(one, "quick")  # a quick result is not the proven one
