@@ -27,7 +27,16 @@ import math
 import numba as nb
 import numpy as np
 
-__all__ = ["BINS", "SUB", "best_on_arcs", "make_bnb_work", "tight_bounds"]
+__all__ = [
+    "BINS",
+    "SUB",
+    "best_on_arcs",
+    "clear_bins",
+    "file_arcs",
+    "finish_arcs",
+    "make_bnb_work",
+    "tight_bounds",
+]
 
 BINS = 64
 SUB = 4  # event lists per bin: a solved bin's events arrive almost sorted
@@ -183,25 +192,30 @@ def _solve(b, arcs, head, nxt, sx, sy, sc, c_free, ev_key, ev_idx):
     return best, bx, by
 
 
-# Inlined: a caller passing constant flags gets the branches on them compiled away.
 @nb.njit(cache=True, inline="always")
-def best_on_arcs(arcs, n, c_free, tight, tol, work):
-    """(value, dx, dy): the best sum and its direction over the first n columns of `arcs`.
-
-    `c_free`: every C is 0 (directions may then be unnormalised). `tight`: see `tight_bounds`.
-    Value 0 (direction of some arc, or +x) when nothing is in view.
-    """
-    bins, edge_sums, ub, head, nxt, ev_key, ev_idx, order = work
+def clear_bins(work):
+    """Empty the bins and event lists of `work` (before `file_arcs`)."""
+    bins = work[0]
+    head = work[3]
     for b in range(BINS):
         for k in range(_BIN_ROWS):
             bins[b, k] = 0.0
     for b in range(BINS * SUB):
         head[b] = -1
+
+
+@nb.njit(cache=True, inline="always")
+def file_arcs(arcs, lo, n, c_free, tight, work):
+    """Step 1 of the module doc: file the ends of arcs lo..n-1 into the bins and their event
+    lists, on top of what is filed already (so arcs shared by several sweeps are filed once).
+    Returns the sum over these arcs in view at angle 0 (those that wrap through bin 0) and
+    their first used column (-1: none)."""
+    bins, edge_sums, ub, head, nxt, ev_key, ev_idx, order = work
     base_x = 0.0
     base_y = 0.0
     base_c = 0.0
     first = -1
-    for r in range(n):
+    for r in range(lo, n):
         klo = arcs[_KLO, r]
         if klo < 0.0:
             continue
@@ -242,6 +256,29 @@ def best_on_arcs(arcs, n, c_free, tight, tol, work):
             base_x += p
             base_y += q
             base_c += c
+    return base_x, base_y, base_c, first
+
+
+# Inlined: a caller passing constant flags gets the branches on them compiled away.
+@nb.njit(cache=True, inline="always")
+def best_on_arcs(arcs, n, c_free, tight, tol, work, floor=0.0):
+    """(value, dx, dy): the best sum and its direction over the first n columns of `arcs`.
+
+    `c_free`: every C is 0 (directions may then be unnormalised). `tight`: see `tight_bounds`.
+    Value 0 (direction of some arc, or +x) when nothing is in view. `floor`: only a value
+    above it matters (a caller pruning there): bins that cannot beat it are not solved, and a
+    value at most `floor` only says that the best is at most `floor`.
+    """
+    clear_bins(work)
+    base_x, base_y, base_c, first = file_arcs(arcs, 0, n, c_free, tight, work)
+    return finish_arcs(arcs, base_x, base_y, base_c, first, c_free, tight, tol, work, floor)
+
+
+@nb.njit(cache=True, inline="always")
+def finish_arcs(arcs, base_x, base_y, base_c, first, c_free, tight, tol, work, floor=0.0):
+    """Steps 2 and 3 of the module doc on the arcs filed in `work` (`file_arcs`' sums and
+    first column, summed over its calls): `best_on_arcs`' result."""
+    bins, edge_sums, ub, head, nxt, ev_key, ev_idx, order = work
     if first < 0:
         return 0.0, 1.0, 0.0
     # Per bin: L, the sum over the arcs in view at its lower edge, F = L - E the covering sum
@@ -271,6 +308,7 @@ def best_on_arcs(arcs, n, c_free, tight, tol, work):
     # Candidates: the bins whose bound beats the best edge value, highest bound first. Most
     # bins fail already on |sum| + slack, which needs no square root.
     limit = best * (1.0 + tol)
+    limit = limit if limit > floor else floor
     m = 0
     for b in range(BINS):
         lx = edge_sums[b, 0]
@@ -300,7 +338,7 @@ def best_on_arcs(arcs, n, c_free, tight, tol, work):
         m += 1
     for i in range(m):
         b = order[i]
-        if ub[b] <= best * (1.0 + tol):
+        if ub[b] <= best * (1.0 + tol) or ub[b] <= floor:
             break
         v, dx, dy = _solve(
             b,
