@@ -275,9 +275,15 @@ def best_on_arcs(arcs, n, c_free, tight, tol, work, floor=0.0):
 
 
 @nb.njit(cache=True, inline="always")
-def finish_arcs(arcs, base_x, base_y, base_c, first, c_free, tight, tol, work, floor=0.0):
+def finish_arcs(arcs, base_x, base_y, base_c, first, c_free, tight, tol, work, floor=0.0,
+                coarse=0.0):  # fmt: skip
     """Steps 2 and 3 of the module doc on the arcs filed in `work` (`file_arcs`' sums and
-    first column, summed over its calls): `best_on_arcs`' result."""
+    first column, summed over its calls): `best_on_arcs`' result.
+
+    `coarse` > 0 (with `floor` > 0) trades exactness for time where the caller needs none:
+    once the best found beats the floor by a ratio 1 + e, the sweep stops when no bin can beat
+    it by more than a ratio 1 + coarse * e, and the value returned is then an upper bound (the
+    best found or the highest bin bound left), not a direction's value."""
     bins, edge_sums, ub, head, nxt, ev_key, ev_idx, order = work
     if first < 0:
         return 0.0, 1.0, 0.0
@@ -336,9 +342,13 @@ def finish_arcs(arcs, base_x, base_y, base_c, first, c_free, tight, tol, work, f
             k -= 1
         order[k] = b
         m += 1
+    rest = 0.0
     for i in range(m):
         b = order[i]
         if ub[b] <= best * (1.0 + tol) or ub[b] <= floor:
+            break
+        if coarse > 0.0 and best > floor > 0.0 and ub[b] <= best + coarse * (best - floor):
+            rest = ub[b]
             break
         v, dx, dy = _solve(
             b,
@@ -354,4 +364,6 @@ def finish_arcs(arcs, base_x, base_y, base_c, first, c_free, tight, tol, work, f
         )
         if v > best:
             best, best_x, best_y = v, dx, dy
+    if rest > best:
+        best = rest
     return best, best_x, best_y

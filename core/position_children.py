@@ -32,6 +32,9 @@ __all__ = ["REACH_D0", "REACH_RATIO", "children_bounds", "reach_of"]
 
 REACH_RATIO = 8.0  # a parent's reach: at least this many times its circumradius ...
 REACH_D0 = 6.0  # ... and this many times the walks' median d0
+# A child's bound well above the floor is split anyway: its sweep stops early, within half its
+# margin over the floor (`arc_bnb.finish_arcs`' coarse), since only the order of nodes uses it.
+COARSE = 0.5
 
 
 @nb.njit(cache=True, inline="always")
@@ -83,34 +86,49 @@ def children_bounds(walks, weight, px, py, pr, reach, cx, cy, cr, first, vz, tan
             x = px[k]
             y = py[k]
             reach2 = reach[k] * reach[k]
-            # The near walks gathered; the far ones, every walk with the near ones weighed 0,
-            # relaxed over the parent in one vectorised pass.
-            a = 0
+            far = 0
             for j in range(n):
-                near = _nearest2(cols, j, x, y) <= reach2
-                far_w[j] = 0.0 if near else weight[j]
-                if near:
-                    for row in range(cols.shape[0]):
-                        near_cols[row, a] = cols[row, j]
-                    near_w[a] = weight[j]
-                    a += 1
-            far_const = level_box_rows(cols, far_w, n, x, y, pr[k], vz, hh, d_cap, arcs)
-            clear_bins(bnb)
-            fx, fy, fc, far_first = file_arcs(arcs, 0, n, True, tight, bnb)
-            saved_bins[:] = bins
-            saved_head[:] = head
+                far += _nearest2(cols, j, x, y) > reach2
+            # Sharing pays when a quarter of the walks or more are far; else every walk is
+            # relaxed per child (each child's own bound, as `position_bnb.node_bounds`).
+            shared = 4 * far >= n
+            a = 0
+            fx = fy = fc = far_const = 0.0
+            far_first = -1
+            if shared:
+                # The near walks gathered; the far ones, every walk with the near ones weighed
+                # 0, relaxed over the parent in one vectorised pass and filed.
+                for j in range(n):
+                    near = _nearest2(cols, j, x, y) <= reach2
+                    far_w[j] = 0.0 if near else weight[j]
+                    if near:
+                        for row in range(cols.shape[0]):
+                            near_cols[row, a] = cols[row, j]
+                        near_w[a] = weight[j]
+                        a += 1
+                far_const = level_box_rows(cols, far_w, n, x, y, pr[k], vz, hh, d_cap, arcs)
+                clear_bins(bnb)
+                fx, fy, fc, far_first = file_arcs(arcs, 0, n, True, tight, bnb)
+                saved_bins[:] = bins
+                saved_head[:] = head
             for i in range(first[k], first[k + 1]):
-                if i > first[k]:
-                    bins[:] = saved_bins
-                    head[:] = saved_head
-                const = far_const + level_box_rows(near_cols, near_w, a, cx[i], cy[i], cr[i], vz,
-                                                   hh, d_cap, near_rows)  # fmt: skip
-                for row in range(arcs.shape[0]):
-                    for j in range(a):
-                        arcs[row, n + j] = near_rows[row, j]
-                nx, ny, nc, near_first = file_arcs(arcs, n, n + a, True, tight, bnb)
+                if shared:
+                    if i > first[k]:
+                        bins[:] = saved_bins
+                        head[:] = saved_head
+                    const = far_const + level_box_rows(near_cols, near_w, a, cx[i], cy[i], cr[i],
+                                                       vz, hh, d_cap, near_rows)  # fmt: skip
+                    for row in range(arcs.shape[0]):
+                        for j in range(a):
+                            arcs[row, n + j] = near_rows[row, j]
+                    nx, ny, nc, near_first = file_arcs(arcs, n, n + a, True, tight, bnb)
+                else:
+                    const = level_box_rows(cols, weight, n, cx[i], cy[i], cr[i], vz, hh, d_cap,
+                                           arcs)  # fmt: skip
+                    clear_bins(bnb)
+                    nx, ny, nc, near_first = file_arcs(arcs, 0, n, True, tight, bnb)
                 top = far_first if far_first >= 0 else near_first
                 v, _, _ = finish_arcs(arcs, fx + nx, fy + ny, fc + nc, top, True, tight, 0.0, bnb,
-                                      floor - const)  # fmt: skip
+                                      floor - const, COARSE)  # fmt: skip
                 ub[i] = max(v + const, floor)
     return ub

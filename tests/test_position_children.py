@@ -4,8 +4,8 @@ The shared bound relaxes far walks over the parent and near walks over each chil
 above every pose in the child (else the search could discard the optimum), reduce to the plain
 node bound at either extreme of the reach (every walk near: the child's own bound; every walk
 far: the parent's), and equal one sweep of the mixed relaxation (the bins restored per child,
-the near walks filed on top). A sweep given a floor must be exact above it and say "at most
-the floor" below it.
+the near walks filed on top). A sweep given a floor must be exact above it (within its coarse
+margin, for children) and say "at most the floor" below it.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 from vantage.core.arc_bnb import best_on_arcs, make_bnb_work, tight_bounds
 from vantage.core.box_rows import level_box_rows, level_delta_cap
 from vantage.core.position_bnb import node_bounds
-from vantage.core.position_children import _nearest2, children_bounds
+from vantage.core.position_children import COARSE, _nearest2, children_bounds
 from vantage.core.problem import build_problem
 
 ROOM_M = 40.0
@@ -143,10 +143,12 @@ def test_a_floor_keeps_bounds_above_it_exact_and_caps_the_rest(seed):
     assert above.sum() >= 20 and (~above).sum() >= 20
     np.testing.assert_allclose(floored[above], exact[above], rtol=1e-12)
     np.testing.assert_array_equal(floored[~above], floor)
-    for k in range(5):  # and the children's bounds, the same way
+    for k in range(5):  # the children's: above the floor within COARSE of its margin
         x, y = xs[k], ys[k]
         plain = _children(pb, x, y, 2.0, 6.0)
-        capped = _children(pb, x, y, 2.0, 6.0, float(np.median(plain)))
-        top = plain > np.median(plain)
-        np.testing.assert_allclose(capped[top], plain[top], rtol=1e-12)
-        assert np.all(capped[~top] == np.median(plain))
+        mid = float(np.median(plain))
+        capped = _children(pb, x, y, 2.0, 6.0, mid)
+        top = plain > mid
+        assert np.all(capped[top] >= plain[top] * (1.0 - 1e-12))
+        assert np.all(capped[top] <= plain[top] + COARSE * (plain[top] - mid) + 1e-9)
+        assert np.all(capped[~top] == mid)
