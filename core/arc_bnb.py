@@ -94,13 +94,6 @@ def make_bnb_work(max_arcs: int):
 
 
 @nb.njit(cache=True, inline="always")
-def _sub_bin(key):
-    """Sub-bin of a pseudo-angle key in [0, 4); its bin is `sub // SUB`."""
-    b = int(key * (BINS * SUB / 4.0))
-    return BINS * SUB - 1 if b >= BINS * SUB else b
-
-
-@nb.njit(cache=True, inline="always")
 def _top(fx, fy, b):
     """Maximum of (fx, fy) . u over the directions u of bin b."""
     e0x = EDGES[b, 0]
@@ -210,20 +203,41 @@ def file_arcs(arcs, lo, n, c_free, tight, work):
     lists, on top of what is filed already (so arcs shared by several sweeps are filed once).
     Returns the sum over these arcs in view at angle 0 (those that wrap through bin 0) and
     their first used column (-1: none)."""
+    # The flags as constants in each copy of the loop: no branch on them inside it.
+    if c_free:
+        if tight:
+            return _file(arcs, lo, n, True, True, work)
+        return _file(arcs, lo, n, True, False, work)
+    if tight:
+        return _file(arcs, lo, n, False, True, work)
+    return _file(arcs, lo, n, False, False, work)
+
+
+@nb.njit(cache=True, inline="always")
+def _file(arcs, lo, n, c_free, tight, work):
+    """`file_arcs` for constant flags."""
     bins, edge_sums, ub, head, nxt, ev_key, ev_idx, order = work
+    # Sub-bins first, in a branch-free (vectorised) pass, parked in ev_idx (free until a bin
+    # is solved): the filing pass below then has only the scattered updates left.
+    top = BINS * SUB - 1
+    for r in range(lo, n):
+        klo = arcs[_KLO, r]
+        live = klo >= 0.0
+        slo = int(klo * (BINS * SUB / 4.0)) if live else -1
+        shi = int(arcs[_KHI, r] * (BINS * SUB / 4.0)) if live else 0
+        ev_idx[2 * r] = slo if slo < top else top
+        ev_idx[2 * r + 1] = shi if shi < top else top
     base_x = 0.0
     base_y = 0.0
     base_c = 0.0
     first = -1
     for r in range(lo, n):
-        klo = arcs[_KLO, r]
-        if klo < 0.0:
+        slo = ev_idx[2 * r]
+        if slo < 0:
             continue
         if first < 0:
             first = r
-        khi = arcs[_KHI, r]
-        slo = _sub_bin(klo)
-        shi = _sub_bin(khi)
+        shi = ev_idx[2 * r + 1]
         nxt[2 * r] = head[slo]
         head[slo] = 2 * r
         nxt[2 * r + 1] = head[shi]
@@ -233,7 +247,7 @@ def file_arcs(arcs, lo, n, c_free, tight, work):
         p = arcs[_P, r]
         q = arcs[_Q, r]
         c = arcs[_C, r]
-        if bhi == blo and khi >= klo:
+        if bhi == blo and arcs[_KHI, r] >= arcs[_KLO, r]:
             # Starts and ends inside this bin (rare: an arc narrower than a bin).
             amp = max(0.0, math.sqrt(p * p + q * q) + c)
             bins[blo, _SLACK_IN] += amp
