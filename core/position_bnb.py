@@ -68,10 +68,12 @@ BATCH = 256  # nodes split per round (both cores share a round's children)
 # needs far more than its budget; the give-up checks below bound the time it wastes there.
 PLANAR_BUDGET_US = 500_000.0
 PITCHED_BUDGET_US = 600_000.0
-# A search whose gap is still above these at an eighth, a quarter, half of its budget gives up: the
-# gap shrinks about geometrically with the nodes spent (busy mounted floors: 2.7 -> 0.28 ->
-# 0.025 at 10k, 17k, 30k nodes), so it would not reach the tolerance; stopping saves the rest.
-HOPELESS_GAPS = ((0.125, 2.0), (0.25, 1.0), (0.5, 0.25))  # (share of the budget spent, gap)
+# A search whose gap is still above these at a 16th, an 8th, a quarter, half of its budget gives
+# up: the gap shrinks about geometrically with the nodes spent (busy mounted floors: 2.7, 1.2,
+# 0.5, 0.13 at 2k, 4k, 8k, 16k nodes of a 79k budget; the big mounted floor, 200 walks on
+# 120 x 110 m: 6.0, 3.1, 1.8, 0.7 of 37.5k), so it would not reach the tolerance in its
+# budget; stopping saves the rest for the map-and-refine search.
+HOPELESS_GAPS = ((1 / 16, 4.0), (0.125, 2.0), (0.25, 1.0), (0.5, 0.25))  # (budget share, gap)
 # Children scored per round (lower bounds), the highest bounds first: the best pose is found
 # early and the rest only cost time (1000 walks: 7800 scored of 27k bounded, 20 % of the time).
 SCORED = 64
@@ -240,6 +242,13 @@ def _split(parents: np.ndarray, pitched: bool) -> tuple[np.ndarray, np.ndarray, 
     return np.concatenate(children), parent, parents[~by_pitch & ~by_box]
 
 
+def _highest(nodes: np.ndarray, count: int) -> np.ndarray:
+    """The `count` nodes of highest bound (all of them if fewer)."""
+    if len(nodes) <= count:
+        return nodes
+    return nodes[np.argsort(-nodes[:, _UB], kind="stable")[:count]]
+
+
 def _distinct_peaks(points: np.ndarray, values: np.ndarray, count: int, apart: float):
     """Up to `count` of the best-valued points, each at least `apart` from those before."""
     out: list[tuple[float, float]] = []
@@ -335,7 +344,7 @@ def certify_single_camera(
     open_ = open_[allowed(open_)]
     open_[:, _UB] = np.inf
     bound(open_)
-    score(open_)
+    score(_highest(open_, SCORED))
     count = len(open_)
     dropped = 0.0  # the highest bound of a node given up on (too small to split)
     pruned = 0.0  # the highest bound of a node pruned (within tol of the best when pruned)
@@ -377,10 +386,7 @@ def certify_single_camera(
             pruned = max(pruned, float(children[~alive, _UB].max()))
             children = children[alive]
         if len(children):
-            if len(children) > SCORED:
-                score(children[np.argsort(-children[:, _UB], kind="stable")[:SCORED]])
-            else:
-                score(children)
+            score(_highest(children, SCORED))
             open_ = np.concatenate([open_, children])
     top = max(dropped, pruned, float(open_[:, _UB].max()) if len(open_) else 0.0)
     value = best[4]
