@@ -10,6 +10,7 @@ import numpy as np
 from vantage.core.scene import Scene
 
 BOUNDARY_TOLERANCE_M = 1e-9
+PARALLEL_POINTS = 4096  # point sets this big are tested on both cores (a surface's cells)
 
 
 @nb.njit(cache=True)
@@ -77,6 +78,17 @@ def _allowed(points, outline, obstacles, obstacle_starts, zones, zone_starts, to
     radii = np.full(points.shape[0], tol)
     return _discs_may_be_allowed(points, radii, outline, obstacles, obstacle_starts, zones,
                                  zone_starts)  # fmt: skip
+
+
+@nb.njit(cache=True, parallel=True)
+def _allowed_many(points, outline, obstacles, obstacle_starts, zones, zone_starts, tol):
+    """`_allowed` over both cores, for big point sets (a surface's cells)."""
+    m = points.shape[0]
+    ok = np.zeros(m, dtype=np.bool_)
+    for k in nb.prange(m):
+        ok[k] = _allowed_one(points[k, 0], points[k, 1], outline, obstacles, obstacle_starts,
+                             zones, zone_starts, tol)  # fmt: skip
+    return ok
 
 
 def _stack(polygons) -> tuple[np.ndarray, np.ndarray]:
@@ -149,7 +161,8 @@ class MountRegion:
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
-        ok = _allowed(
+        test = _allowed_many if len(pts) >= PARALLEL_POINTS else _allowed
+        ok = test(
             pts, self.outline, self.obstacles, self.obstacle_starts, self.zones, self.zone_starts,
             BOUNDARY_TOLERANCE_M,
         )  # fmt: skip

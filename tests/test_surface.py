@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import scenes
 
-from vantage.core.floorplan import allowed_positions
+from vantage.core.floorplan import PARALLEL_POINTS, allowed_positions, mount_region
 from vantage.core.model import scene_pair_terms, walk_arrays
 from vantage.core.orientation import CERTIFY_TOL
 from vantage.core.problem import build_problem
@@ -183,3 +183,21 @@ def test_fast_mounted_map_is_close_to_the_certified_search():
     report = f"95th-percentile shortfall {np.round(100 * np.array(p95), 2)} %; within: {within}"
     assert np.mean(p95) <= 0.05, report
     assert np.mean(within) >= 0.82, report
+
+
+def test_big_point_sets_are_tested_on_both_cores_with_the_same_answer():
+    # A surface's cells (>= PARALLEL_POINTS) take the parallel region test; it must agree with
+    # the serial one point by point, obstacles and the boundary tolerance included.
+    hole = scenes.obstacle(((5.0, 5.0), (9.0, 5.0), (9.0, 8.0), (5.0, 8.0)))
+    scene = make(True, [scenes.walk(1, (2.0, 3.0), (6.0, 3.0))], obstacles=[hole])
+    region = mount_region(scene)
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-1.0, 17.0, (PARALLEL_POINTS + 500, 2))
+    pts[:40, 0] = 5.0  # on an obstacle's edge
+    pts[40:80, 1] = 0.0  # on the outline
+    many = region.contains(pts)
+    one_by_one = np.concatenate(
+        [region.contains(pts[k : k + 1000]) for k in range(0, len(pts), 1000)]
+    )
+    assert many.dtype == bool and 0 < many.sum() < len(pts)
+    np.testing.assert_array_equal(many, one_by_one)
