@@ -17,7 +17,11 @@ unused column.
    arcs' maximum plus each partial arc's amplitude does).
 3. Bins whose bound beats the best edge value are solved exactly, highest bound first, by an
    ordered sweep of their few events, until no bound is more than `tol` (relative) above the best
-   value found: the result is within `tol` of the optimum, and exact for `tol=0`.
+   value found: the result is within `tol` of the optimum, and exact for `tol=0`. A caller
+   that prunes at some floor passes it: bins that cannot beat it are never solved.
+
+Filing (1.) and the rest (2., 3.) are separate steps (`file_arcs`, `finish_arcs`) so that
+arcs shared by several sweeps can be filed once and the filing restored for each.
 """
 
 from __future__ import annotations

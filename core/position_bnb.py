@@ -26,9 +26,12 @@ sweep at (c, tc):
 
 Every factor tends to 1 as r and D shrink, so the bounds converge. Nodes are split best bound
 first, in batches over both cores: a box into four (or, pitched, the pitch interval in two when
-it is the looser of the two relaxations), each child's centre scored exactly (level: the best
-yaw; pitched: a yaw-pitch ascent from tc) as a lower bound, until no bound is more than `tol`
-above the best pose found. That pose is within `tol` of the optimum over every allowed position
+it is the looser of the two relaxations), the centres of the `SCORED` children of highest bound
+per round scored exactly (level: the best yaw; pitched: a yaw-pitch ascent from tc) as lower
+bounds, until no bound is more than `tol` above the best pose found. Planar, a parent's four
+children are bounded together, its far walks relaxed over the parent and filed once
+(`vantage.core.position_children`); the sweeps get the pruning limit as a floor (bins that
+cannot beat it are not solved). That pose is within `tol` of the optimum over every allowed position
 (and yaw, pitch): the certificate is relative to the kernels' in-view arcs, like the pitch
 search's. Planar model and the body check only (the mounted path check has no vertical limit,
 so 1. and 2. do not bound it).
