@@ -207,20 +207,41 @@ def file_arcs(arcs, lo, n, c_free, tight, work):
     lists, on top of what is filed already (so arcs shared by several sweeps are filed once).
     Returns the sum over these arcs in view at angle 0 (those that wrap through bin 0) and
     their first used column (-1: none)."""
-    # The flags as constants in each copy of the loop: no branch on them inside it.
+    # The flags as constants in each copy of the loop (no branch on them inside it); the four
+    # copies compiled once each, not inlined into every caller (compile time).
+    bins, _, _, head, nxt, _, ev_idx, _ = work
     if c_free:
         if tight:
-            return _file(arcs, lo, n, True, True, work)
-        return _file(arcs, lo, n, True, False, work)
+            return _file_free_tight(arcs, lo, n, bins, head, nxt, ev_idx)
+        return _file_free_loose(arcs, lo, n, bins, head, nxt, ev_idx)
     if tight:
-        return _file(arcs, lo, n, False, True, work)
-    return _file(arcs, lo, n, False, False, work)
+        return _file_tight(arcs, lo, n, bins, head, nxt, ev_idx)
+    return _file_loose(arcs, lo, n, bins, head, nxt, ev_idx)
+
+
+@nb.njit(cache=True)
+def _file_free_tight(arcs, lo, n, bins, head, nxt, ev_idx):
+    return _file(arcs, lo, n, True, True, bins, head, nxt, ev_idx)
+
+
+@nb.njit(cache=True)
+def _file_free_loose(arcs, lo, n, bins, head, nxt, ev_idx):
+    return _file(arcs, lo, n, True, False, bins, head, nxt, ev_idx)
+
+
+@nb.njit(cache=True)
+def _file_tight(arcs, lo, n, bins, head, nxt, ev_idx):
+    return _file(arcs, lo, n, False, True, bins, head, nxt, ev_idx)
+
+
+@nb.njit(cache=True)
+def _file_loose(arcs, lo, n, bins, head, nxt, ev_idx):
+    return _file(arcs, lo, n, False, False, bins, head, nxt, ev_idx)
 
 
 @nb.njit(cache=True, inline="always")
-def _file(arcs, lo, n, c_free, tight, work):
+def _file(arcs, lo, n, c_free, tight, bins, head, nxt, ev_idx):
     """`file_arcs` for constant flags."""
-    bins, edge_sums, ub, head, nxt, ev_key, ev_idx, order = work
     # Sub-bins first, in a branch-free (vectorised) pass, parked in ev_idx (free until a bin
     # is solved): the filing pass below then has only the scattered updates left.
     top = BINS * SUB - 1
