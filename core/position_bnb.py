@@ -51,7 +51,7 @@ from vantage.core.floorplan import MountRegion, boxes_may_be_allowed
 from vantage.core.kernels import best_yaw, make_work
 from vantage.core.orientation import _ascend
 from vantage.core.pitch_bnb import relaxed_sweep
-from vantage.core.position_children import children_bounds, reach_of
+from vantage.core.position_children import children_bounds, reach_floor, reach_of
 
 __all__ = [
     "PositionCertificate",
@@ -276,7 +276,6 @@ def certify_single_camera(
     peaks: int = 0,
     target: float | None = None,
     check=lambda: None,
-    share_far: bool = True,
 ) -> PositionCertificate:
     """Prove `start` = (x, y, yaw, pitch, value) within `tol` of the single-camera optimum for
     `weight`, or find a better pose and prove that. Planar model or body check (module doc).
@@ -300,6 +299,9 @@ def certify_single_camera(
     seen_pts: list[np.ndarray] = []
     seen_val: list[np.ndarray] = []
 
+    wv = w * vis  # planar children: weights times visibility, and the least far-walk reach
+    least_reach = reach_floor(problem.walks, w) if level else 0.0
+
     def bound(nodes: np.ndarray, floor: float = 0.0) -> None:
         """Bound nodes; a bound at most `floor` (the caller prunes there) may be `floor`."""
         c = np.ascontiguousarray(nodes.T)
@@ -319,10 +321,9 @@ def certify_single_camera(
         p = np.ascontiguousarray(parents[rows].T)
         pr = p[_HALF] * math.sqrt(2.0)
         c = np.ascontiguousarray(children.T)
-        reach = reach_of(problem.walks, w, pr)
-        ub = children_bounds(problem.walks, w * vis, p[_X], p[_Y], pr, reach, c[_X], c[_Y],
-                             c[_HALF] * math.sqrt(2.0), first, problem.aim_height - problem.height,
-                             problem.tan_h, floor)  # fmt: skip
+        ub = children_bounds(problem.walks, wv, p[_X], p[_Y], pr, reach_of(pr, least_reach), c[_X],
+                             c[_Y], c[_HALF] * math.sqrt(2.0), first,
+                             problem.aim_height - problem.height, problem.tan_h, floor)  # fmt: skip
         children[:, _UB] = np.minimum(children[:, _UB], ub)
         children[:, _DELTA] = c[_HALF] * math.sqrt(2.0)
         return children
@@ -378,7 +379,7 @@ def certify_single_camera(
         children, parent = children[keep], parent[keep]
         if len(children) == 0:
             continue
-        if level and share_far:
+        if level:
             children = bound_children(children, parents, parent, limit)
         else:
             bound(children, limit)

@@ -28,7 +28,7 @@ from vantage.core.box_rows import level_box_rows, level_delta_cap
 from vantage.core.kernels import make_work
 from vantage.core.sweep import CX, CY, D0, EX, EY, SX, SY
 
-__all__ = ["REACH_D0", "REACH_RATIO", "children_bounds", "reach_of"]
+__all__ = ["REACH_D0", "REACH_RATIO", "children_bounds", "reach_floor", "reach_of"]
 
 REACH_RATIO = 8.0  # a parent's reach: at least this many times its circumradius ...
 REACH_D0 = 6.0  # ... and this many times the walks' median d0
@@ -51,11 +51,15 @@ def _nearest2(cols, j, x, y):
     return min(near2, dx * dx + dy * dy)
 
 
-def reach_of(walks: np.ndarray, weight: np.ndarray, radius: np.ndarray) -> np.ndarray:
-    """Each parent's reach, from its circumradius: see the module doc."""
+def reach_floor(walks: np.ndarray, weight: np.ndarray) -> float:
+    """The least reach of any parent (`REACH_D0` times the weighted walks' median d0)."""
     live = weight > 0.0
     d0 = walks[live, D0] if live.any() else walks[:, D0]
-    floor = REACH_D0 * float(np.median(d0)) if len(d0) else 0.0
+    return REACH_D0 * float(np.median(d0)) if len(d0) else 0.0
+
+
+def reach_of(radius: np.ndarray, floor: float) -> np.ndarray:
+    """Each parent's reach, from its circumradius and `reach_floor`: see the module doc."""
     return np.maximum(REACH_RATIO * radius, floor)
 
 
