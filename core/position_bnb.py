@@ -61,7 +61,10 @@ __all__ = [
     "node_values",
 ]
 
-INITIAL_BOXES = 16  # boxes along the floor's longer side at the start
+INITIAL_BOXES = 16  # boxes along the floor's longer side at the start (planar)
+# Pitched: fewer, as each box has five pitch intervals and a node costs ~10x a planar one; a
+# hopeless search (a big floor) then gives up after 320 nodes, not 1280 (1000 walks: 72 ms).
+INITIAL_BOXES_PITCHED = 8
 INITIAL_PITCH_WIDTH = math.radians(36.0)
 BATCH = 256  # nodes split per round (both cores share a round's children)
 # Nodes bounded before giving up (the gap is then reported), from the measured cost of a node
@@ -71,12 +74,23 @@ BATCH = 256  # nodes split per round (both cores share a round's children)
 # needs far more than its budget; the give-up checks below bound the time it wastes there.
 PLANAR_BUDGET_US = 500_000.0
 PITCHED_BUDGET_US = 600_000.0
-# A search whose gap is still above these at a 16th, an 8th, a quarter, half of its budget gives
-# up: the gap shrinks about geometrically with the nodes spent (busy mounted floors: 2.7, 1.2,
-# 0.5, 0.13 at 2k, 4k, 8k, 16k nodes of a 79k budget; the big mounted floor, 200 walks on
-# 120 x 110 m: 6.0, 3.1, 1.8, 0.7 of 37.5k), so it would not reach the tolerance in its
-# budget; stopping saves the rest for the map-and-refine search.
-HOPELESS_GAPS = ((1 / 16, 4.0), (0.125, 2.0), (0.25, 1.0), (0.5, 0.25))  # (budget share, gap)
+# A search gives up when its gap shrinks too slowly to reach the tolerance within its budget:
+# checked every round, from the initial nodes on, against `hopeless_gap(share)` for the share
+# of the budget spent (4.0 at a 16th, 2.0 at an 8th, 1.0 at a quarter, 0.25 at half). The gap
+# falls about as the inverse of the nodes spent: busy mounted floors 2.7, 1.2, 0.5, 0.13 at 2k,
+# 4k, 8k, 16k nodes of a 79k budget (gap x share 0.03-0.07); the big mounted floor, 200 walks
+# on 120 x 110 m, 10.2 after its 1200 initial nodes, then 6.0, 3.1, 1.8, 0.7 at 2k-16k of 37.5k
+# (gap x share 0.3-0.4); stopping saves the rest for the map-and-refine search.
+HOPELESS_PRODUCT = 0.25  # the largest gap x budget share while under a quarter of the budget
+
+
+def hopeless_gap(share: float) -> float:
+    """The largest gap a search that has spent `share` of its node budget may still have."""
+    if share <= 0.25:
+        return HOPELESS_PRODUCT / max(share, 1e-12)
+    return HOPELESS_PRODUCT / 4.0 / (share * share)  # 1.0 at a quarter, 0.25 at half
+
+
 # Children scored per round (lower bounds), the highest bounds first: the best pose is found
 # early and the rest only cost time (1000 walks: 7800 scored of 27k bounded, 20 % of the time).
 SCORED = 64
@@ -187,17 +201,17 @@ def max_nodes_for(walks: int, level: bool) -> int:
     return int(PITCHED_BUDGET_US / (2.0 + 0.07 * walks))
 
 
-def _initial_grid(region: MountRegion) -> tuple[np.ndarray, float]:
-    """The initial squares' origin and side: `INITIAL_BOXES` along the longer side."""
+def _initial_grid(region: MountRegion, boxes: int) -> tuple[np.ndarray, float]:
+    """The initial squares' origin and side: `boxes` along the longer side."""
     lo = region.outline.min(axis=0)
     hi = region.outline.max(axis=0)
-    side = float(max(hi - lo)) / INITIAL_BOXES
+    side = float(max(hi - lo)) / boxes
     return lo, side if side > 0 else 1.0
 
 
 def _initial_nodes(region: MountRegion, pitched: bool, lim: float) -> np.ndarray:
     """Squares over the outline's bounding box (times pitch intervals over [-lim, lim])."""
-    lo, side = _initial_grid(region)
+    lo, side = _initial_grid(region, INITIAL_BOXES_PITCHED if pitched else INITIAL_BOXES)
     hi = region.outline.max(axis=0)
     nx = max(1, math.ceil((hi[0] - lo[0]) / side))
     ny = max(1, math.ceil((hi[1] - lo[1]) / side))
@@ -352,7 +366,6 @@ def certify_single_camera(
     count = len(open_)
     dropped = 0.0  # the highest bound of a node given up on (too small to split)
     pruned = 0.0  # the highest bound of a node pruned (within tol of the best when pruned)
-    checkpoint = 0  # the next of HOPELESS_GAPS
     while True:
         check()
         limit = max(best[4] * (1.0 + tol), target if target is not None else 0.0)
@@ -364,12 +377,15 @@ def certify_single_camera(
             open_ = open_[live]
         if len(open_) == 0 or count >= max_nodes:
             break
-        hopeless_check = target is None and checkpoint < len(HOPELESS_GAPS)
-        if hopeless_check and count >= HOPELESS_GAPS[checkpoint][0] * max_nodes:
+        if target is None:
             top = max(dropped, pruned, float(open_[:, _UB].max()))
-            if best[4] <= 0.0 or top > best[4] * (1.0 + HOPELESS_GAPS[checkpoint][1]):
+            share = count / max_nodes
+            if best[4] > 0.0:
+                hopeless = top > best[4] * (1.0 + hopeless_gap(share))
+            else:  # nothing scored yet: give the search a 16th of its budget to find a pose
+                hopeless = share >= 1 / 16
+            if hopeless:
                 break
-            checkpoint += 1
         order = np.argsort(-open_[:, _UB], kind="stable")
         parents, open_ = open_[order[:BATCH]], open_[order[BATCH:]]
         children, parent, stuck = _split(parents, not level)

@@ -8,6 +8,7 @@ misses on a busy floor. Plus the conservative region test the search prunes boxe
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -236,3 +237,35 @@ def test_app_summary_shows_the_proof_only_when_there_is_one():
     assert "· 1 camera ·" in text(one, "global") and "· 2 cameras ·" in text(two, "global")
     assert "proven" not in text(two, "global") and "optimised" in text(two, "global")
     assert "proven" not in text(one, "quick")  # a quick result is not the proven one
+
+
+def test_give_up_limit_falls_with_the_budget_spent():
+    from vantage.core.position_bnb import hopeless_gap
+
+    shares = np.linspace(0.001, 1.0, 400)
+    limits = np.array([hopeless_gap(s) for s in shares])
+    assert np.all(np.diff(limits) < 0), "a search may never get more slack as it spends nodes"
+    for share, limit in ((1 / 16, 4.0), (1 / 8, 2.0), (1 / 4, 1.0), (1 / 2, 0.25)):
+        assert hopeless_gap(share) == pytest.approx(limit)
+
+
+def test_a_hopeless_pitched_search_gives_up_early_and_says_how_far_it_got():
+    # 200 short walks of equal weight over a 110 x 110 m floor, mounted (like the benchmark's
+    # big floor: many near-equal optima far apart): a proof would need ~100k nodes, so the search must stop within its first rounds, report its
+    # (large) gap honestly and still return the best pose it scored (the optimizer falls back
+    # to map-and-refine from there).
+    rng = np.random.default_rng(3)
+    walks = [dataclasses.replace(w, weight=1.0)
+             for w in scenes.random_walks(rng, 200, room=110.0, lo=1.0, hi=6.0)]  # fmt: skip
+    sc = scenes.mounted_scene(walks, outline=scenes.box(0.0, 0.0, 110.0, 110.0))
+    pb = build_problem(sc)
+    cert = certify_single_camera(pb, mount_region(sc), pb.weight, (0.0,) * 5, tol=CERTIFY_TOL,
+                                 pitch_lim=PITCH_LIMIT_RAD)  # fmt: skip
+    from vantage.core.position_bnb import max_nodes_for
+
+    assert cert.nodes < max_nodes_for(pb.count, False) / 16  # no later than its first check
+    assert cert.gap > 1.0 and cert.value > 0.0
+    x, y = cert.x, cert.y
+    terms = scene_pair_terms(sc, np.array([[x, y, sc.cameras.mount_height_m]]),
+                             np.array([cert.yaw]), np.array([cert.pitch]))  # fmt: skip
+    assert float(pb.weight @ terms.q[0]) == pytest.approx(cert.value, rel=1e-9)
