@@ -251,9 +251,9 @@ def test_give_up_limit_falls_with_the_budget_spent():
 
 def test_a_hopeless_pitched_search_gives_up_early_and_says_how_far_it_got():
     # 200 short walks of equal weight over a 110 x 110 m floor, mounted (like the benchmark's
-    # big floor: many near-equal optima far apart): a proof would need ~100k nodes, so the search must stop within its first rounds, report its
-    # (large) gap honestly and still return the best pose it scored (the optimizer falls back
-    # to map-and-refine from there).
+    # big floor: many near-equal optima far apart): a proof would need ~100k nodes, so the
+    # search must stop within its first rounds, report its (large) gap honestly and still
+    # return the best pose it scored (the optimizer falls back to map-and-refine from there).
     rng = np.random.default_rng(3)
     walks = [dataclasses.replace(w, weight=1.0)
              for w in scenes.random_walks(rng, 200, room=110.0, lo=1.0, hi=6.0)]  # fmt: skip
