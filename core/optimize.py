@@ -23,14 +23,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vantage.core import kernels
+from vantage.core import compass, kernels
+from vantage.core.compass import compass_search
 from vantage.core.evaluate import evaluate
 from vantage.core.floorplan import MountRegion, mount_region
 from vantage.core.model import scene_pair_terms
 from vantage.core.orientation import CERTIFY_TOL
 from vantage.core.placements import Placements
 from vantage.core.position_bnb import certify_single_camera
-from vantage.core.problem import PITCH_LIMIT_RAD, Problem, build_problem
+from vantage.core.problem import PITCH_LIMIT_RAD, PROBE_ROUNDS, Problem, build_problem
 from vantage.core.scene import CameraPose, Scene
 from vantage.core.surface import Surface, objective_surface
 
@@ -41,11 +42,6 @@ FINE_REFINES = 2  # coarse-refined peaks that are then refined to POSITION_TOLER
 RESTARTS = 3
 REPLACE_ROUNDS = 1  # rounds of global re-placement of each camera (see _replace_globally)
 MAX_ROUNDS = 6
-# Probe directions of the compass search: the axes and the diagonals.
-_DIRECTIONS = np.array(
-    [[1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1]], dtype=np.float64
-)
-_DIRECTIONS /= np.linalg.norm(_DIRECTIONS, axis=1, keepdims=True)
 
 
 class Cancelled(Exception):
@@ -85,29 +81,16 @@ def refine(
         float(v[0]) for v in problem.best_at(np.array([x]), np.array([y]), weight, polish=True)
     )
     centres, radii = _d0_circles(problem)
-    max_step = step
-    iterations = 0
-    while step >= tolerance and iterations < max_iterations:
-        iterations += 1
-        raw = np.array([x, y]) + step * _DIRECTIONS
-        seen = _seen_walks(scene, problem, (x, y), yaw, pitch, weight)
-        probes = np.vstack([raw, _push_out(raw, centres[seen], radii[seen])]) if seen.any() else raw
-        probes = region.project(probes)
-        ok = region.contains(probes)
-        if not ok.any():
-            step *= 0.5
-            continue
-        pv, pyaw, ppitch = problem.best_at(
-            probes[:, 0], probes[:, 1], weight, pitch_hint=pitch, hint_only=True, polish=False
-        )
-        pv = np.where(ok, pv, -np.inf)
-        k = int(np.argmax(pv))
-        if pv[k] > value * (1.0 + 1e-12) + 1e-15:
-            x, y = float(probes[k, 0]), float(probes[k, 1])
-            value, yaw, pitch = float(pv[k]), float(pyaw[k]), float(ppitch[k])
-            step = min(step * 2.0, max_step)  # a successful move: stride out again
-        else:
-            step *= 0.5
+    lines = region.lines if region.lines is not None else np.zeros((0, 4))
+    x, y, value, yaw, pitch = compass_search(
+        problem.walks, np.ascontiguousarray(weight, dtype=np.float64), problem.visibility, x, y,
+        value, yaw, pitch, float(step), float(tolerance), int(max_iterations), centres, radii,
+        region.outline, region.obstacles, region.obstacle_starts, region.zones,
+        region.zone_starts, np.ascontiguousarray(lines, dtype=np.float64), problem.height,
+        problem.pitch_starts, problem.aim_height, problem.subject_height, problem.tan_h,
+        problem.tan_v, problem.body, problem.fit_pitch, problem.level, PROBE_ROUNDS,
+        PITCH_LIMIT_RAD, problem.count >= compass.PARALLEL_WALKS,
+    )  # fmt: skip
     if problem.fit_pitch:
         # Probes start their pitch search near the current one; a last dense search makes sure
         # the final pose's pitch is the best one there, not just a local one.
@@ -119,27 +102,10 @@ def refine(
 
 def _d0_circles(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     """Walk centres and the floor radius of each walk's d = d0 sphere at mount height."""
-    centres = problem.walks[:, kernels.CX : kernels.CY + 1]
+    centres = np.ascontiguousarray(problem.walks[:, kernels.CX : kernels.CY + 1])
     dz = problem.aim_height - problem.height
     d0 = problem.walks[:, kernels.D0] * (1.0 + 1e-10)
-    return centres, np.sqrt(np.maximum(d0 * d0 - dz * dz, 0.0))
-
-
-def _seen_walks(scene, problem, xy, yaw, pitch, weight) -> np.ndarray:
-    q = kernels.pose_scores(
-        problem.walks, xy[0], xy[1], problem.height, yaw, pitch, problem.aim_height,
-        problem.subject_height, problem.tan_h, problem.tan_v, problem.body,
-    )  # fmt: skip
-    return (q > 0.0) & (weight > 0.0)
-
-
-def _push_out(points: np.ndarray, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """Move each point radially out of every circle it is inside (two passes for overlaps)."""
-    return kernels.push_out_of_circles(
-        np.ascontiguousarray(points, dtype=np.float64),
-        np.ascontiguousarray(centres, dtype=np.float64),
-        np.ascontiguousarray(radii, dtype=np.float64),
-    )
+    return centres, np.ascontiguousarray(np.sqrt(np.maximum(d0 * d0 - dz * dz, 0.0)))
 
 
 def surface_peaks(surface: Surface, count: int) -> list[tuple[float, float]]:
