@@ -193,5 +193,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def run() -> None:
+    """The console script: `main`, then exit without the interpreter's teardown.
+
+    Tearing down numba's compiled state takes ~0.15 s after every command (measured on the
+    demo's `vantage optimize`: 0.18 s of its 1.2 s), and nothing is left to clean up once
+    `main` returns: output files are closed by then and standard streams are flushed here.
+    """
+    code = main()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (BrokenPipeError, ValueError):  # a reader that went away, or closed streams
+        code = code or 1
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    run()

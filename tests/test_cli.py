@@ -250,3 +250,18 @@ def test_console_script_help():
         timeout=120,
     )
     assert r.returncode == 0 and "optimize" in r.stdout and "evaluate" in r.stdout
+
+
+def test_real_entry_point_flushes_all_output_before_its_fast_exit(tmp_path):
+    # `run` skips the interpreter's teardown (os._exit): whatever was written to a pipe must
+    # still arrive whole, and a file written with -o must be complete.
+    demo = str(Path(__file__).resolve().parents[1] / "assets" / "demo_scene.json")
+    cmd = [sys.executable, "-m", "vantage.app.cli", "optimize", demo, "--cameras", "1"]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["format"] == "vantage-placements" and len(doc["cameras"]) == 1
+    assert "proven" in r.stderr
+    out = tmp_path / "p.json"
+    r = subprocess.run([*cmd, "-o", str(out)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0 and json.loads(out.read_text()) == doc
