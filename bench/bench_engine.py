@@ -93,6 +93,22 @@ class _Rows(list):
         print(_row(*row), file=sys.stderr, flush=True)
 
 
+# Issue 2's planar targets (s); the mounted model's are 3x these (docs/decisions.md).
+PLANAR_TARGETS = {"surface128": 0.020, "surface256": 0.080, "one200": 0.050, "one1000": 0.250,
+                  "four": 0.500}  # fmt: skip
+MOUNTED_FACTOR = 3.0
+
+
+def _versus_planar(key: str, ours: float, planar: dict[str, float]) -> str:
+    """A mounted row's ratios: to our planar time, and to its target (3x the planar target)."""
+    target = MOUNTED_FACTOR * PLANAR_TARGETS[key]
+    verdict = "met" if ours <= target else "missed"
+    return (
+        f"; {ours / planar[key]:.1f}x our planar time; target {target:.3f} s "
+        f"(3x the planar target): {verdict}"
+    )
+
+
 def median_time(fn, repeats: int) -> tuple[float, object]:
     fn()  # warm-up (compilation, caches)
     times = []
@@ -241,6 +257,7 @@ def main() -> None:
     args = ap.parse_args()
     reps = 3 if args.quick else 7
     rows = _Rows()
+    planar_times: dict[str, float] = {}
 
     for planar in (True, False):
         model = "planar" if planar else "mounted"
@@ -271,6 +288,10 @@ def main() -> None:
                 else:
                     base = math.nan
                     note = _mounted_accuracy(scene, pb, surf)
+                    if not full:
+                        note += _versus_planar(f"surface{res}", ours, planar_times)
+                if planar:
+                    planar_times[f"surface{res}"] = ours
                 label = "" if planar else (", full pitch search" if full else ", fast map")
                 rows.append((f"surface {res}x{res}, 200 walks, {model}{label}", ours, base, note))
 
@@ -282,6 +303,10 @@ def main() -> None:
             if n == 200 and planar and not args.skip_slow:
                 value, base = paper_baseline(sc)
                 note += f" vs paper-method {value:.3f}"
+            if planar:
+                planar_times[f"one{n}"] = ours
+            else:
+                note += _versus_planar(f"one{n}", ours, planar_times)
             rows.append((f"one camera, {n} walks, {model}", ours, base, note))
 
         ours, placed = median_time(lambda scene=scene: optimize(scene, cameras=4), reps)
@@ -290,6 +315,10 @@ def main() -> None:
         if not args.skip_slow:
             value, base = de_baseline(scene, 4)
             note += f" vs DE {value:.3f} ({100 * (placed.objective_value / value - 1):+.1f}%)"
+        if planar:
+            planar_times["four"] = ours
+        else:
+            note += _versus_planar("four", ours, planar_times)
         rows.append((f"four cameras, 200 walks, {model}, best", ours, base, note))
 
     # Sparse planar floors: the certified single-camera search against the map-and-refine
