@@ -109,9 +109,20 @@ def dumps_document(document: Mapping[str, Any]) -> str:
 
 
 def write_json_atomic(document: Mapping[str, Any], path: str | os.PathLike[str]) -> None:
-    """Write a temp file beside `path`, then rename over it: readers never see half a file."""
+    """Write a temp file beside `path`, then rename over it: readers never see half a file.
+
+    A symlink is written through (its target replaced, the link kept). A target that is not a
+    regular file (`/dev/null`, a pipe) is written to directly: renaming over it would replace
+    the device or pipe with a file, which as root silently breaks `/dev/null` for everyone.
+    """
     text = dumps_document(document)  # Serialise first: a bug must not leave a stray temp file.
     target = Path(path)
+    if target.is_symlink():
+        target = target.resolve()
+    if target.exists() and not target.is_file():
+        with open(target, "w", encoding="utf-8", newline="\n") as handle:
+            handle.write(text)
+        return
     directory = target.parent if str(target.parent) else Path(".")
     fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{target.name}.", suffix=".tmp")
     try:
