@@ -52,6 +52,13 @@ MOUNT_RANGE_M = (1.0, 10.0)
 WALK_PICK_RADIUS_M = 1.0
 
 
+# Shown until the first optimised result when the numba kernels were not compiled yet.
+COMPILING_NOTE = (
+    "*First run: compiling the optimizer (about 2–3 minutes on two cores, once per install). "
+    "The floor plan is ready to edit meanwhile.*"
+)
+
+
 @dataclass
 class AppContext:
     """What a panel needs: the server, the state, the 3D view and a place to follow snapshots."""
@@ -65,6 +72,7 @@ class AppContext:
     handles: dict[str, Any] = field(default_factory=dict)  # by label, for tests and other panels
     walk_drafts: dict[int, tuple[float, float] | None] = field(default_factory=dict)
     drafts_lock: threading.Lock = field(default_factory=threading.Lock)
+    cold_start: bool = False  # the kernels are not compiled yet: the first result takes minutes
 
     def on_snapshot(self, hook: Callable[[Snapshot], None]) -> None:
         self.snapshot_hooks.append(hook)
@@ -162,7 +170,7 @@ def design_panel(ctx: AppContext) -> None:
         live = gui.add_checkbox("Live", state.live)
         run = gui.add_button("Optimize", icon=viser.Icon.PLAYER_PLAY)
         busy = gui.add_progress_bar(100.0, animated=True, visible=False)
-        status = gui.add_markdown("")
+        status = gui.add_markdown(COMPILING_NOTE if ctx.cold_start else "")
         show_surface = gui.add_checkbox("Show objective surface", True)
         from vantage.app.render import legend_html
 
@@ -239,8 +247,12 @@ def design_panel(ctx: AppContext) -> None:
 
     synced = [state.loaded_revision]
 
+    compiling = [ctx.cold_start]
+
     def follow(snap: Snapshot) -> None:
-        status.content = f"*{snap.error}*" if snap.error else ""
+        compiling[0] = compiling[0] and snap.stage != "global"
+        note = COMPILING_NOTE if compiling[0] else ""
+        status.content = f"*{snap.error}*" if snap.error else note
         # viser already mirrors one browser's control changes to the others; the controls need
         # setting only when a file replaced the design. Setting them on every result would pull
         # a slider that is being dragged back to a value the worker has not caught up with.
@@ -284,6 +296,7 @@ def design_panel(ctx: AppContext) -> None:
             "Live": live,
             "Optimize": run,
             "busy": busy,
+            "status": status,
             "Show objective surface": show_surface,
         }
     )

@@ -105,6 +105,12 @@ def run(
         print(f"vantage serve: cannot listen on {args.host}:{args.port}: {exc}", file=sys.stderr)
         return 2
     print(f"Vantage: {scene.name} ({origin}) at {app.url}; autosaving to {save}", file=sys.stderr)
+    if app.ctx.cold_start:
+        print(
+            "Vantage: first run after an install or an edit of core/: compiling the optimizer "
+            "(about 2-3 minutes on two cores, once); the page is usable meanwhile",
+            file=sys.stderr,
+        )
     if ready is not None:
         ready.set()
     try:

@@ -16,6 +16,7 @@ import viser
 from vantage.app.panels import PANELS, AppContext
 from vantage.app.render import SceneView
 from vantage.app.state import DesignState, Engine, Snapshot
+from vantage.core import jit_cache
 from vantage.core.footprint import camera_rotation, wxyz_to_rotation, yaw_pitch_from_rotation
 from vantage.core.scene import Scene
 
@@ -37,6 +38,8 @@ class VantageApp:
             far faster without it.
         live: start with "Live" on.
         engine: core functions to use (tests substitute fakes).
+        cold_start: say on the page that the first result waits for numba to compile the
+            kernels (None: when the real engine finds the cache empty).
     """
 
     def __init__(
@@ -50,6 +53,7 @@ class VantageApp:
         live: bool = True,
         engine: Engine | None = None,
         verbose: bool = False,
+        cold_start: bool | None = None,
     ):
         self.server = viser.ViserServer(host=host, port=port, verbose=verbose)
         if self.server.get_port() != port:
@@ -70,7 +74,11 @@ class VantageApp:
             scene_api.configure_environment_map(None)
         self.server.gui.configure_theme(control_width="large")
         self.view = SceneView(self.server, on_camera_drag=self._on_camera_drag)
-        self.ctx = AppContext(server=self.server, state=self.state, view=self.view)
+        if cold_start is None:  # the real engine on an empty numba cache compiles first
+            cold_start = engine is None and not jit_cache.is_warm()
+        self.ctx = AppContext(
+            server=self.server, state=self.state, view=self.view, cold_start=cold_start
+        )
         for build in PANELS:
             build(self.ctx)
         self.state.add_listener(self._on_snapshot)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["configure", "source_digest"]
+__all__ = ["configure", "is_warm", "source_digest"]
 
 _ROOT = Path(__file__).resolve().parent
 
@@ -56,3 +56,13 @@ def configure() -> Path:
         numba.config.CACHE_DIR = str(target)
         return target
     return Path(numba.config.CACHE_DIR or "")
+
+
+def is_warm() -> bool:
+    """True once this source's kernels have been compiled into the cache at least once.
+
+    False means the next optimisation compiles them (minutes on two cores), which the app and
+    the set-up script say so that a first run does not look hung.
+    """
+    directory = Path(numba.config.CACHE_DIR or "")
+    return directory.is_dir() and any(directory.rglob("*.nbi"))

@@ -1,0 +1,69 @@
+"""First run on an empty numba cache: the app and the set-up say that the optimizer compiles.
+
+Compiling the kernels takes minutes on two cores; without a word the page would look hung.
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+
+import numba
+import pytest
+
+from vantage.app.panels import COMPILING_NOTE
+from vantage.app.state import Engine
+from vantage.core import jit_cache
+from vantage.core.placements import CameraReport, Placements
+from vantage.core.scene import CameraPose, CameraRules, Scene, Sensor, Walk
+
+
+def test_is_warm_only_once_a_kernel_is_cached(tmp_path, monkeypatch):
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "cache"))
+    assert not jit_cache.is_warm()  # no directory yet
+    (tmp_path / "cache" / "core_x").mkdir(parents=True)
+    assert not jit_cache.is_warm()  # a directory, no compiled kernel
+    (tmp_path / "cache" / "core_x" / "kernels.best_yaw-416.py311.nbi").write_bytes(b"")
+    assert jit_cache.is_warm()
+
+
+def _blocking_engine(release: threading.Event) -> Engine:
+    """Quick results at once; the global one waits for `release` (a compile in progress)."""
+
+    def placements(scene: Scene, poses) -> Placements:
+        reports = tuple(CameraReport(p, scene.sensor, 60.0, 40.0, 0.1, ()) for p in poses)
+        return Placements(scene.name, "best", 0.0, 0.0, reports, ())
+
+    def optimize(scene, *, quick=False, should_cancel=None, initial=None, seed=0):
+        if not quick:
+            assert release.wait(60)
+        return placements(scene, [CameraPose("cam1", (0.0, 0.0, 2.7), 0.0)])
+
+    return Engine(optimize=optimize, evaluate=placements, surface=None)
+
+
+def _port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.parametrize("cold", [True, False])
+def test_the_page_says_it_compiles_until_the_first_optimised_result(cold):
+    from vantage.app.server import VantageApp
+
+    scene = Scene(sensor=Sensor(), walks=(Walk("w1", (0.0, 0.0), (4.0, 0.0)),),
+                  cameras=CameraRules(count=1))  # fmt: skip
+    release = threading.Event()
+    app = VantageApp(scene, port=_port(), env_map=False, engine=_blocking_engine(release),
+                     cold_start=cold)  # fmt: skip
+    try:
+        status = app.ctx.handles["status"]
+        assert status.content == (COMPILING_NOTE if cold else "")
+        release.set()
+        assert app.state.wait_idle(60)
+        assert app.state.shown().stage == "global"
+        assert status.content == ""
+    finally:
+        release.set()
+        app.stop()
