@@ -398,7 +398,11 @@ def main() -> None:
 
 def _proof(placed) -> str:
     gap = placed.extra.get("optimality", {}).get("single_camera_gap")
-    return "no proof" if gap is None else f"proven within {100 * gap:.3f} %"
+    if gap is None:
+        return "no proof"
+    if gap > 0.01:  # the position search gave up (out of budget): a bound, not a proof
+        return f"no useful proof (the position search gave up at a gap of {100 * gap:.0f} %)"
+    return f"proven within {100 * gap:.3f} %"
 
 
 def _row(name: str, ours: float, base: float, note: str) -> str:

@@ -162,7 +162,7 @@ def best_orientation(
                 best, best_yaw_, best_pitch = v, a, t
         best, best_yaw_, best_pitch, _ = certified_orientation(
             walks, weight, vis, x, y, h, max(best, 0.0), best_yaw_, best_pitch, aim_h, subj_h,
-            tan_h, tan_v, pitch_lim, CERTIFY_TOL, work,
+            tan_h, tan_v, pitch_lim, CERTIFY_TOL, work, body,
         )  # fmt: skip
         v, a, t = _ascend(walks, weight, vis, x, y, h, best_pitch, best_yaw_, True, aim_h, subj_h,
                           tan_h, tan_v, body, rounds, pitch_lim, work)  # fmt: skip

@@ -90,21 +90,27 @@ def _walk_factors(cols, arcs, x, y, vz, ct, st, half, tan_cap, k_cap):
 
 
 @nb.njit(cache=True)
-def relaxed_bound(walks, weight, vis, x, y, h, tc, half, aim_h, subj_h, tan_h, tan_v, work):
-    """(bound, yaw): no pose with pitch in tc +- half scores more than `bound` (body check)."""
+def relaxed_bound(walks, weight, vis, x, y, h, tc, half, aim_h, subj_h, tan_h, tan_v, work, body):
+    """(bound, yaw): no pose with pitch in tc +- half scores more than `bound` (body check;
+    `body` must be True, see `relaxed_sweep`)."""
     th, tv, k_cap = relaxed_lens(tan_h, tan_v, half)
     return relaxed_sweep(walks, weight, vis, x, y, h, tc, half, aim_h, subj_h, th, tv, k_cap,
-                         work)  # fmt: skip
+                         work, body)  # fmt: skip
 
 
 @nb.njit(cache=True)
-def relaxed_sweep(walks, weight, vis, x, y, h, tc, half, aim_h, subj_h, th, tv, k_cap, work):
+def relaxed_sweep(walks, weight, vis, x, y, h, tc, half, aim_h, subj_h, th, tv, k_cap, work,
+                  body):  # fmt: skip
     """`relaxed_bound` for a relaxed lens given as (th, tv, k_cap): numbers, or one per walk
-    (the position search widens each walk's lens by its own angle)."""
+    (the position search widens each walk's lens by its own angle).
+
+    `body` is always True (the body check) but comes in as a runtime value: passed as the
+    literal True, numba compiles the corner pass a second time specialised on it, 40 of the
+    demo's 150 s of cold compile, for no measurable speed."""
     arcs, tmp, cols, bnb = work
     ct = math.cos(tc)
     st = math.sin(tc)
-    n = pitched_arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, th, tv, True,
+    n = pitched_arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, th, tv, body,
                       arcs, tmp)  # fmt: skip
     _walk_factors(cols, arcs, x, y, aim_h - h, ct, st, half, tv, k_cap)
     top = lens_max(k_cap)
@@ -119,11 +125,12 @@ def relaxed_sweep(walks, weight, vis, x, y, h, tc, half, aim_h, subj_h, th, tv, 
 
 @nb.njit(cache=True)
 def certified_orientation(walks, weight, vis, x, y, h, value, yaw, pitch, aim_h, subj_h, tan_h,
-                          tan_v, lim, tol, work):  # fmt: skip
+                          tan_v, lim, tol, work, body):  # fmt: skip
     """(value, yaw, pitch, gap): the best pose at (x, y, h) with pitch in [-lim, lim], starting
     from a known pose (value, yaw, pitch). `gap` is proven: no pose scores more than
     value * (1 + gap). It is at most `tol` unless an interval reached `MIN_WIDTH` or the node
-    store filled up. Body check only."""
+    store filled up. Body check only: `body` must be True (a runtime value, see
+    `relaxed_sweep`)."""
     beta = math.atan(tan_v)
     if beta >= MAX_DILATED:
         return value, yaw, pitch, np.inf  # a lens this tall: no useful relaxation
@@ -138,7 +145,7 @@ def certified_orientation(walks, weight, vis, x, y, h, value, yaw, pitch, aim_h,
     for i in range(count):
         t0 = -lim + i * width
         b, _ = relaxed_bound(walks, weight, vis, x, y, h, t0 + 0.5 * width, 0.5 * width, aim_h,
-                             subj_h, tan_h, tan_v, work)  # fmt: skip
+                             subj_h, tan_h, tan_v, work, body)  # fmt: skip
         if b > value * (1.0 + tol):
             lo[n] = t0
             hi[n] = t0 + width
@@ -161,7 +168,7 @@ def certified_orientation(walks, weight, vis, x, y, h, value, yaw, pitch, aim_h,
         hi[m] = hi[n]
         ub[m] = ub[n]
         tc = 0.5 * (t0 + t1)
-        v, a = best_yaw(walks, weight, vis, x, y, h, tc, aim_h, subj_h, tan_h, tan_v, True, work)
+        v, a = best_yaw(walks, weight, vis, x, y, h, tc, aim_h, subj_h, tan_h, tan_v, body, work)
         if v > value:
             value, yaw, pitch = v, a, tc
         if t1 - t0 <= MIN_WIDTH or n + 2 > MAX_NODES:
@@ -171,7 +178,7 @@ def certified_orientation(walks, weight, vis, x, y, h, value, yaw, pitch, aim_h,
             c0 = t0 if side == 0 else tc
             c1 = tc if side == 0 else t1
             b, _ = relaxed_bound(walks, weight, vis, x, y, h, 0.5 * (c0 + c1), 0.5 * (c1 - c0),
-                                 aim_h, subj_h, tan_h, tan_v, work)  # fmt: skip
+                                 aim_h, subj_h, tan_h, tan_v, work, body)  # fmt: skip
             if b > value * (1.0 + tol):
                 lo[n] = c0
                 hi[n] = c1

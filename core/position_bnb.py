@@ -99,8 +99,8 @@ MIN_PITCH_HALF = math.radians(0.005)
 
 
 @nb.njit(cache=True)
-def _node_bound(walks, cols, weight, x, y, r, tc, half, h, aim_h, subj_h, tan_h, tan_v, level,
-                floor, work, cols2, w2, lens, ones):  # fmt: skip
+def _node_bound(walks, cols, weight, x, y, r, tc, half, h, aim_h, subj_h, tan_h, tan_v, body,
+                level, floor, work, cols2, w2, lens, ones):  # fmt: skip
     """(bound, delta): no pose in the node scores more; delta, the position relaxation's
     angle, tells the caller which way to split. Planar: a bound at most `floor` may be
     `floor` itself (the sweep stops refining there)."""
@@ -116,7 +116,7 @@ def _node_bound(walks, cols, weight, x, y, r, tc, half, h, aim_h, subj_h, tan_h,
     constant, delta = body_box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v, half,
                                      cols2, w2, th, tv, kc, tmp)  # fmt: skip
     v, _ = relaxed_sweep(walks, w2, ones, x, y, h, tc, half, aim_h, subj_h, th, tv, kc,
-                         (arcs, tmp, cols2, bnb))  # fmt: skip
+                         (arcs, tmp, cols2, bnb), body)  # fmt: skip
     return v + constant, delta
 
 
@@ -140,8 +140,8 @@ def node_bounds(walks, weight, vis, xs, ys, rs, tcs, halves, h, aim_h, subj_h, t
         ones = np.ones(n)
         for i in range(c * m // chunks, (c + 1) * m // chunks):
             ub[i], delta[i] = _node_bound(walks, work[2], wv, xs[i], ys[i], rs[i], tcs[i],
-                                          halves[i], h, aim_h, subj_h, tan_h, tan_v, level,
-                                          floor, work, cols2, w2, lens, ones)  # fmt: skip
+                                          halves[i], h, aim_h, subj_h, tan_h, tan_v, body,
+                                          level, floor, work, cols2, w2, lens, ones)  # fmt: skip
     return ub, delta
 
 

@@ -47,7 +47,7 @@ def test_relaxed_bound_is_above_every_pose_of_its_interval(seed, height, centre_
     for x, y in zip(xs, ys, strict=True):
         bound, _ = relaxed_bound(
             pb.walks, pb.weight, pb.visibility, x, y, pb.height, tc, half, pb.aim_height,
-            pb.subject_height, pb.tan_h, pb.tan_v, work,
+            pb.subject_height, pb.tan_h, pb.tan_v, work, True,
         )  # fmt: skip
         brute, yaw, pitch = grid.best(x, y)
         assert bound >= brute * (1.0 - 1e-9) - 1e-12, (
@@ -83,6 +83,7 @@ def test_certified_search_is_within_its_tolerance_of_a_fine_grid():
             value, yaw, pitch, gap = certified_orientation(
                 pb.walks, pb.weight, pb.visibility, x, y, pb.height, 0.0, 0.0, 0.0,
                 pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, PITCH_LIMIT_RAD, tol, work,
+                True,
             )  # fmt: skip
             assert gap <= tol
             claimed = scenes.reference_value(scene, x, y, yaw, pitch)[0]
