@@ -49,10 +49,11 @@ def _probe_one(walks, cols, wv, weight, vis, px, py, h, starts, aim_h, subj_h, t
 
 
 @nb.njit(cache=True)
-def _probes_serial(walks, cols, wv, weight, vis, probes, ok, h, starts, aim_h, subj_h, tan_h,
-                   tan_v, body, fit_pitch, level, rounds, pitch_lim, lens, work, level_work,
-                   out):  # fmt: skip
-    for i in range(probes.shape[0]):
+def _probe_range(lo, hi, walks, cols, wv, weight, vis, probes, ok, h, starts, aim_h, subj_h,
+                 tan_h, tan_v, body, fit_pitch, level, rounds, pitch_lim, lens, work, level_work,
+                 out):  # fmt: skip
+    """Probes lo .. hi-1 into `out` rows (value, yaw, pitch); -inf where not `ok`."""
+    for i in range(lo, hi):
         if ok[i]:
             out[i, 0], out[i, 1], out[i, 2] = _probe_one(
                 walks, cols, wv, weight, vis, probes[i, 0], probes[i, 1], h, starts, aim_h,
@@ -69,17 +70,9 @@ def _probes_parallel(walks, cols, wv, weight, vis, probes, ok, h, starts, aim_h,
     m = probes.shape[0]
     n = walks.shape[0]
     for c in nb.prange(2):
-        work = make_work(walks)
-        level_work = make_level_work(n)
-        for i in range(c * m // 2, (c + 1) * m // 2):
-            if ok[i]:
-                out[i, 0], out[i, 1], out[i, 2] = _probe_one(
-                    walks, cols, wv, weight, vis, probes[i, 0], probes[i, 1], h, starts, aim_h,
-                    subj_h, tan_h, tan_v, body, fit_pitch, level, rounds, pitch_lim, lens, work,
-                    level_work,
-                )  # fmt: skip
-            else:
-                out[i, 0] = -np.inf
+        _probe_range(c * m // 2, (c + 1) * m // 2, walks, cols, wv, weight, vis, probes, ok, h,
+                     starts, aim_h, subj_h, tan_h, tan_v, body, fit_pitch, level, rounds,
+                     pitch_lim, lens, make_work(walks), make_level_work(n), out)  # fmt: skip
 
 
 @nb.njit(cache=True)
@@ -148,9 +141,9 @@ def compass_search(walks, weight, vis, x, y, value, yaw, pitch, step, tolerance,
                              subj_h, tan_h, tan_v, body, fit_pitch, level, rounds, pitch_lim,
                              lens, out)  # fmt: skip
         else:
-            _probes_serial(walks, cols, wv, weight, vis, probes, ok[:m], h, starts, aim_h,
-                           subj_h, tan_h, tan_v, body, fit_pitch, level, rounds, pitch_lim, lens,
-                           work, level_work, out)  # fmt: skip
+            _probe_range(0, m, walks, cols, wv, weight, vis, probes, ok[:m], h, starts, aim_h,
+                         subj_h, tan_h, tan_v, body, fit_pitch, level, rounds, pitch_lim, lens,
+                         work, level_work, out)  # fmt: skip
         best = 0
         for i in range(1, m):
             if out[i, 0] > out[best, 0]:
