@@ -54,7 +54,7 @@ WALK_PICK_RADIUS_M = 1.0
 
 # Shown until the first optimised result when the numba kernels were not compiled yet.
 COMPILING_NOTE = (
-    "*First run: compiling the optimizer (about 3 minutes on two cores, once per install). "
+    "*First run: compiling the optimizer (about 2 minutes on two cores, once per install). "
     "The floor plan is ready to edit meanwhile.*"
 )
 

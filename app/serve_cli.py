@@ -108,7 +108,7 @@ def run(
     if app.ctx.cold_start:
         print(
             "Vantage: first run after an install or an edit of core/: compiling the optimizer "
-            "(about 3 minutes on two cores, once); the page is usable meanwhile",
+            "(about 2 minutes on two cores, once); the page is usable meanwhile",
             file=sys.stderr,
         )
     if ready is not None:

@@ -5,12 +5,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # Compile the optimizer's numba kernels now, once, with a word about it: on an empty cache the
-# first optimisation takes about 3 minutes on two cores, which would otherwise look like a hang.
+# first optimisation takes about 2 minutes on two cores, which would otherwise look like a hang.
 warm_kernels() {
     if python3 -c "import sys, vantage.core.jit_cache as j; sys.exit(0 if j.is_warm() else 1)"; then
         return
     fi
-    echo "compiling the optimizer's kernels (once per install, about 3 minutes on two cores)..." >&2
+    echo "compiling the optimizer's kernels (once per install, about 2 minutes on two cores)..." >&2
     local out
     out=$(mktemp)
     python3 -m vantage.app.cli optimize assets/demo_scene.json -o "$out" >/dev/null 2>&1 \

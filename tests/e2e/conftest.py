@@ -47,7 +47,7 @@ def app(request, tmp_path_factory) -> Iterator[VantageApp]:
     make = getattr(request.module, "SCENE", small_scene)
     save = tmp_path_factory.mktemp("serve") / "project.json"
     server = VantageApp(make(), port=free_port(), save_path=save, env_map=False)
-    # On a fresh machine the first server also compiles the numba kernels (2-3 minutes on 2
+    # On a fresh machine the first server also compiles the numba kernels (about 2 minutes on 2
     # cores, empty cache): a generous wait on the condition, not a sleep.
     assert server.state.wait_idle(600)
     server.initial_scene = make  # type: ignore[attr-defined]
