@@ -16,7 +16,7 @@ import math
 import numba as nb
 import numpy as np
 
-from vantage.core.floorplan import _allowed_one, _project_to_lines
+from vantage.core.floorplan import BOUNDARY_TOLERANCE_M, _allowed_one, _project_to_lines
 from vantage.core.kernels import make_work, pose_scores, push_out_of_circles
 from vantage.core.level_kernel import lens_terms, level_best_yaw, make_level_work
 from vantage.core.level_kernel import tight_bounds as level_tight_bounds
@@ -31,7 +31,6 @@ DIRECTIONS = np.array(
     dtype=np.float64,
 )
 PARALLEL_WALKS = 4  # from this many walks an iteration's probes use both cores
-BOUNDARY_TOLERANCE_M = 1e-9  # as vantage.core.floorplan
 ON_LINE_M = 1e-6  # wall mounting: a probe this close to a mount line is on it
 
 
