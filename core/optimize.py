@@ -24,7 +24,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from vantage.core import compass, kernels
-from vantage.core.compass import compass_search
 from vantage.core.evaluate import evaluate
 from vantage.core.floorplan import MountRegion, mount_region
 from vantage.core.model import scene_pair_terms
@@ -82,7 +81,7 @@ def refine(
     )
     centres, radii = _d0_circles(problem)
     lines = region.lines if region.lines is not None else np.zeros((0, 4))
-    x, y, value, yaw, pitch = compass_search(
+    x, y, value, yaw, pitch = compass.compass_search(
         problem.walks, np.ascontiguousarray(weight, dtype=np.float64), problem.visibility, x, y,
         value, yaw, pitch, float(step), float(tolerance), int(max_iterations), centres, radii,
         region.outline, region.obstacles, region.obstacle_starts, region.zones,
