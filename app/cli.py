@@ -47,11 +47,60 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _tolerance_arg(top: float, unit: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number of {unit}, got {text!r}") from None
+        if not 0.0 <= value <= top:  # also rejects nan
+            raise argparse.ArgumentTypeError(f"must be between 0 and {top:g} {unit}, got {text}")
+        return value
+
+    return parse
+
+
+def _with_tolerance(scene, args: argparse.Namespace, default=None, where: str = ""):
+    """The scene with the installation tolerance of the flags (else `default`, else its own),
+    checked against its lenses so that a margin too wide fails here, in one line."""
+    from dataclasses import replace
+
+    from vantage.core.scene import InstallTolerance
+    from vantage.core.tolerance import ToleranceError, check_tolerance
+
+    base = default or scene.cameras.tolerance
+    if args.tolerance_m is not None or args.tolerance_deg is not None:
+        base = InstallTolerance(
+            base.position_m if args.tolerance_m is None else args.tolerance_m,
+            base.angle_deg if args.tolerance_deg is None else args.tolerance_deg,
+        )
+        where = f"--tolerance-m {base.position_m:g} --tolerance-deg {base.angle_deg:g}"
+    scene = replace(scene, cameras=replace(scene.cameras, tolerance=base))
+    try:
+        check_tolerance(scene)
+    except ToleranceError as exc:
+        raise ToleranceError(f"{where or args.scene + ': cameras.tolerance'}: {exc}") from None
+    return scene
+
+
+def _log_tolerance(result) -> None:
+    block = result.extra.get("tolerance")
+    if block:
+        inst = block["installed"]
+        _log(
+            f"tolerance {block['position_m']:g} m / {block['angle_deg']:g} deg "
+            f"(image margin {block['edge_margin_deg']:.2f} deg): nominal "
+            f"{block['nominal']['normalized']:.4f}; {inst['trials']} simulated installations: "
+            f"mean {inst['mean_normalized']:.4f}, worst {inst['worst_normalized']:.4f}"
+        )
+
+
 def _run_optimize(args: argparse.Namespace) -> int:
+    from vantage.core.installation import with_tolerance_report
     from vantage.core.io import load_scene, placements_to_dict
     from vantage.core.optimize import optimize
 
-    scene = load_scene(args.scene)
+    scene = _with_tolerance(load_scene(args.scene), args)
     total = args.cameras or scene.cameras.count
     fixed = len(scene.cameras.fixed)
     if fixed >= total:
@@ -63,6 +112,7 @@ def _run_optimize(args: argparse.Namespace) -> int:
         _log(f"note: {args.scene}: paths is empty: every placement scores 0 (add walks)")
     started = time.perf_counter()
     result = optimize(scene, cameras=args.cameras, objective=args.objective, seed=args.seed)
+    result = with_tolerance_report(scene, result)
     _log(
         f"{len(result.cameras)} camera(s), {len(scene.walks)} walks: objective "
         f"{result.objective_kind} = {result.objective_value:.4f} "
@@ -74,21 +124,32 @@ def _run_optimize(args: argparse.Namespace) -> int:
             f"proven: no single camera pose scores more than {proof['bound']:.4f} "
             f"(within {100 * proof['single_camera_gap']:.3f} % of this placement)"
         )
+    _log_tolerance(result)
     _emit(placements_to_dict(result), args.output)
     return EXIT_OK
 
 
 def _run_evaluate(args: argparse.Namespace) -> int:
     from vantage.core.evaluate import evaluate
-    from vantage.core.io import load_camera_poses, load_scene, placements_to_dict
+    from vantage.core.installation import with_tolerance_report
+    from vantage.core.io import (
+        load_camera_poses,
+        load_placements_tolerance,
+        load_scene,
+        placements_to_dict,
+    )
 
     scene = load_scene(args.scene)
     poses = load_camera_poses(args.placements, default_sensor=scene.sensor)
-    result = evaluate(scene, poses, objective=args.objective)
+    scored_with = load_placements_tolerance(args.placements)
+    where = f"{args.placements}: tolerance" if scored_with is not None else ""
+    scene = _with_tolerance(scene, args, scored_with, where)
+    result = with_tolerance_report(scene, evaluate(scene, poses, objective=args.objective))
     _log(
         f"{len(poses)} camera(s): objective {result.objective_kind} = "
         f"{result.objective_value:.4f} (normalized {result.normalized:.4f})"
     )
+    _log_tolerance(result)
     _emit(placements_to_dict(result), args.output)
     return EXIT_OK
 
@@ -127,6 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="scene objective (default: the scene's, normally 'best')",
     )
+    _add_tolerance_options(opt)
     opt.add_argument("--seed", type=int, default=0, help="seed of the restarts (default 0)")
     opt.add_argument("-o", "--output", metavar="OUT", help="write placements here (default stdout)")
     opt.set_defaults(func=_run_optimize)
@@ -143,12 +205,42 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("scene", metavar="SCENE", help="vantage-scene JSON file")
     ev.add_argument("placements", metavar="PLACEMENTS", help="vantage-placements JSON file")
     ev.add_argument("--objective", choices=["best", "sum"], default=None)
+    _add_tolerance_options(ev, evaluate=True)
     ev.add_argument("-o", "--output", metavar="OUT", help="write placements here (default stdout)")
     ev.set_defaults(func=_run_evaluate)
 
     for module in ("vantage.app.cli_paths", "vantage.app.serve_cli"):
         _add_optional(sub, module)
     return parser
+
+
+def _add_tolerance_options(parser, *, evaluate: bool = False) -> None:
+    default = (
+        "the placements file's, else the scene's cameras.tolerance, else 0"
+        if evaluate
+        else "the scene's cameras.tolerance, else 0"
+    )
+    parser.add_argument(
+        "--tolerance-m",
+        type=_tolerance_arg(2.0, "metres"),
+        default=None,
+        metavar="S",
+        help=(
+            "installation tolerance: cameras may end up S metres from the plan in any direction; "
+            f"a walk counts only from d0 + S on (default: {default})"
+        ),
+    )
+    parser.add_argument(
+        "--tolerance-deg",
+        type=_tolerance_arg(20.0, "degrees"),
+        default=None,
+        metavar="A",
+        help=(
+            "installation tolerance: yaw and pitch may each be A degrees off; counted walks keep "
+            "a margin from the image edges that covers both errors, and the output reports the "
+            "objective over 200 simulated installations"
+        ),
+    )
 
 
 def _add_optional(sub, module: str) -> None:

@@ -22,6 +22,8 @@ import viser
 
 from vantage.app.state import DesignState, Snapshot
 from vantage.core.footprint import distances_to_segments, floor_point
+from vantage.core.scene import InstallTolerance
+from vantage.core.tolerance import check_tolerance
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +51,8 @@ RESOLUTIONS: dict[str, dict[str, tuple[int, int]]] = {
 OBJECTIVES: dict[str, str] = {"best camera": "best", "paper sum": "sum"}
 FOCAL_RANGE_MM = (2.0, 25.0)
 MOUNT_RANGE_M = (1.0, 10.0)
+TOLERANCE_RANGE_M = (0.0, 0.5)  # installation tolerance sliders (the CLI allows up to 2 m, 20 deg)
+TOLERANCE_RANGE_DEG = (0.0, 10.0)
 WALK_PICK_RADIUS_M = 1.0
 
 
@@ -162,6 +166,21 @@ def design_panel(ctx: AppContext) -> None:
             step=0.1,
             initial_value=_clamp(scene.cameras.mount_height_m, *MOUNT_RANGE_M),
         )
+        tol = scene.cameras.tolerance
+        tol_m = gui.add_slider(
+            "Install tolerance (m)",
+            *TOLERANCE_RANGE_M,
+            step=0.01,
+            initial_value=_clamp(tol.position_m, *TOLERANCE_RANGE_M),
+            hint="Cameras may end up this far from the plan: walks count from d0 + this on.",
+        )
+        tol_deg = gui.add_slider(
+            "Install tolerance (°)",
+            *TOLERANCE_RANGE_DEG,
+            step=0.5,
+            initial_value=_clamp(tol.angle_deg, *TOLERANCE_RANGE_DEG),
+            hint="Yaw and pitch may each be this far off: walks keep a margin from the edges.",
+        )
         objective = gui.add_dropdown(
             "Objective",
             list(OBJECTIVES),
@@ -224,6 +243,21 @@ def design_panel(ctx: AppContext) -> None:
         h = float(mount.value)
         state.edit(lambda sc: replace(sc, cameras=replace(sc.cameras, mount_height_m=h)))
 
+    def tolerance_edit() -> None:
+        wanted = InstallTolerance(float(tol_m.value), float(tol_deg.value))
+        try:
+            check_tolerance(state.scene, wanted)
+        except ValueError:
+            # A margin wider than the lens: keep the design's tolerance and show it again.
+            kept = state.scene.cameras.tolerance
+            tol_m.value = _clamp(round(kept.position_m, 2), *TOLERANCE_RANGE_M)
+            tol_deg.value = _clamp(round(kept.angle_deg, 1), *TOLERANCE_RANGE_DEG)
+            raise
+        state.edit(lambda sc: replace(sc, cameras=replace(sc.cameras, tolerance=wanted)))
+
+    tol_m.on_update(user_event(lambda event: tolerance_edit()))
+    tol_deg.on_update(user_event(lambda event: tolerance_edit()))
+
     @objective.on_update
     @user_event
     def _(event: Any) -> None:
@@ -268,6 +302,8 @@ def design_panel(ctx: AppContext) -> None:
         resolution.value = _resolution_label(sn.resolution_px)
         count.value = _clamp(sc.cameras.count, 1, 8)
         mount.value = _clamp(round(sc.cameras.mount_height_m, 1), *MOUNT_RANGE_M)
+        tol_m.value = _clamp(round(sc.cameras.tolerance.position_m, 2), *TOLERANCE_RANGE_M)
+        tol_deg.value = _clamp(round(sc.cameras.tolerance.angle_deg, 1), *TOLERANCE_RANGE_DEG)
         objective.value = "paper sum" if sc.objective == "sum" else "best camera"
         live.value = state.live
 
@@ -292,6 +328,8 @@ def design_panel(ctx: AppContext) -> None:
             "Resolution": resolution,
             "Cameras": count,
             "Mount height (m)": mount,
+            "Install tolerance (m)": tol_m,
+            "Install tolerance (°)": tol_deg,
             "Objective": objective,
             "Live": live,
             "Optimize": run,
@@ -553,11 +591,20 @@ def summary_markdown(snap: Snapshot) -> str:
             f"optimal: proven within {100 * proof['single_camera_gap']:.2f} % "
             f"(no single camera scores more than {proof['bound']:.3f})"
         )
-    return (
+    text = (
         f"**Normalized observability: {p.normalized:.3f}**  \n"
         f"Objective ({kind}): {p.objective_value:.3f} · {len(p.cameras)} "
         f"camera{'' if len(p.cameras) == 1 else 's'} · {stage}"
     )
+    block = p.extra.get("tolerance")
+    if block:
+        inst = block["installed"]
+        text += (
+            f"  \nInstalled within {block['position_m']:g} m / {block['angle_deg']:g}°: "
+            f"mean {inst['mean_normalized']:.3f}, worst {inst['worst_normalized']:.3f} "
+            f"({inst['trials']} simulated; planned {block['nominal']['normalized']:.3f})"
+        )
+    return text
 
 
 def camera_table(snap: Snapshot) -> str:

@@ -55,14 +55,22 @@ class Engine:
     optimize: Callable[..., Placements]
     evaluate: Callable[[Scene, Sequence[CameraPose]], Placements]
     surface: Callable[..., Any] | None
+    # Adds the installation tolerance's report to a global result (None: no report).
+    report: Callable[[Scene, Placements], Placements] | None = None
 
     @classmethod
     def default(cls) -> Engine:
         from vantage.core.evaluate import evaluate
+        from vantage.core.installation import with_tolerance_report
         from vantage.core.optimize import optimize
         from vantage.core.surface import objective_surface
 
-        return cls(optimize=optimize, evaluate=evaluate, surface=objective_surface)
+        return cls(
+            optimize=optimize,
+            evaluate=evaluate,
+            surface=objective_surface,
+            report=with_tolerance_report,
+        )
 
 
 class DesignState:
@@ -343,6 +351,8 @@ class DesignState:
                 best = engine.optimize(scene, seed=0, should_cancel=is_stale)
                 if is_stale():
                     return
+                if engine.report is not None:
+                    best = engine.report(scene, best)
                 surface = self._surface(scene, coarse=False)
                 self._accept(scene, best, surface, "global", requested, is_stale)
         except Exception as exc:  # bad input must not take the server down; say what happened

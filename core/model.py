@@ -96,6 +96,7 @@ def pair_terms(
     vfov: np.ndarray | None = None,
     d0: np.ndarray | None = None,
     resolution_w: np.ndarray | None = None,
+    cutoff_m: float = 0.0,
 ) -> PairTerms:
     """Score K cameras against N walks.
 
@@ -104,6 +105,8 @@ def pair_terms(
         yaw, pitch: (K,) radians.
         hfov, vfov, d0, resolution_w: optional per-camera overrides ((K,), (K,), (K, N), (K,))
             for cameras whose lens differs from `sensor`.
+        cutoff_m: a walk counts from d >= d0 + cutoff_m on (an installation tolerance's
+            margin, `vantage.core.tolerance`); the score keeps the plain d0.
     """
     positions = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
     k = positions.shape[0]
@@ -139,7 +142,7 @@ def pair_terms(
         inside &= np.abs(y) <= tan_v * z + tol
     in_view = inside.all(axis=2)
 
-    beyond_d0 = distance >= d0 * (1.0 - 1e-12)
+    beyond_d0 = distance >= (d0 + cutoff_m) * (1.0 - 1e-12)
     ratio = np.where(distance > 0, d0 / safe_d, 0.0)
     q = np.where(in_view & beyond_d0, np.minimum(ratio, 1.0) ** 2 * cos_theta * cos_phi, 0.0)
     pixels_per_m = res_w[:, None] / (2.0 * safe_d * np.tan(hfov / 2.0)[:, None])
@@ -164,18 +167,41 @@ def _view_corners(
 
 
 def scene_pair_terms(scene: Scene, positions, yaw_rad, pitch_rad, sensors=None) -> PairTerms:
-    """`pair_terms` with the scene's walks, subject and view check; `sensors` per camera or None."""
+    """`pair_terms` with the scene's walks, subject and view check; `sensors` per camera or None.
+
+    With an installation tolerance (`scene.cameras.tolerance`) every camera's image is narrowed
+    and the cut-off moved out by its margins (`vantage.core.tolerance`)."""
+    from vantage.core.tolerance import narrowed_tangents, scene_margins
+
     walks = walk_arrays(scene)
     k = np.asarray(positions).reshape(-1, 3).shape[0]
-    kwargs = {}
-    if sensors is not None and any(s is not None and s != scene.sensor for s in sensors):
-        lens = [s or scene.sensor for s in sensors]
-        kwargs = {
-            "hfov": np.array([s.hfov_rad for s in lens]),
-            "vfov": np.array([s.vfov_rad for s in lens]),
-            "d0": np.stack([walk_arrays(scene, s).d0 for s in lens]).reshape(k, walks.count),
-            "resolution_w": np.array([float(s.resolution_px[0]) for s in lens]),
-        }
+    kwargs: dict = {}
+    margins = scene_margins(scene)
+    own_lens = sensors is not None and any(s is not None and s != scene.sensor for s in sensors)
+    if own_lens or margins is not None:
+        lens = [s or scene.sensor for s in sensors] if sensors is not None else [scene.sensor] * k
+        if margins is None:
+            hfov = [s.hfov_rad for s in lens]
+            vfov = [s.vfov_rad for s in lens]
+        else:
+            body = scene.view_check == "body"
+            tangents = [narrowed_tangents(s, margins, body) for s in lens]
+            hfov = [2.0 * math.atan(t[0]) for t in tangents]
+            vfov = [2.0 * math.atan(t[1]) for t in tangents]
+            kwargs["cutoff_m"] = margins.cutoff_m
+        kwargs.update(
+            hfov=np.array(hfov),
+            vfov=np.array(vfov),
+            d0=np.stack([walk_arrays(scene, s).d0 for s in lens]).reshape(k, walks.count),
+            # Pixel density stays the real lens's (the margins narrow what counts, not the
+            # image): pair_terms divides by the narrowed tan(hfov / 2), so scale the width too.
+            resolution_w=np.array(
+                [
+                    float(s.resolution_px[0]) * math.tan(h / 2.0) / math.tan(s.hfov_rad / 2.0)
+                    for s, h in zip(lens, hfov, strict=True)
+                ]
+            ),
+        )
     return pair_terms(
         positions,
         yaw_rad,

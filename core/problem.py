@@ -7,7 +7,7 @@ vary is the per-walk weight vector (the multi-camera search re-weights walks per
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -15,6 +15,7 @@ from vantage.core import kernels, orientation
 from vantage.core.level_kernel import level_points_kernel, level_surface_kernel
 from vantage.core.model import walk_arrays
 from vantage.core.scene import Scene
+from vantage.core.tolerance import narrowed_tangents, scene_margins
 
 PITCH_LIMIT_RAD = math.radians(89.0)
 ASCENT_ROUNDS = 3
@@ -166,7 +167,19 @@ def is_planar(scene: Scene) -> bool:
 
 
 def build_problem(scene: Scene) -> Problem:
+    """The scene's kernel arrays. An installation tolerance's margins (`vantage.core.tolerance`)
+    enter as a narrower lens and a cut-off at d0 + margin: the packed d0 is moved out and the
+    visibility factor (d0 / (d0 + margin))^2 restores the score, so the kernels run unchanged."""
     walks = walk_arrays(scene)
+    visibility = np.ones(walks.count)
+    tan_h = math.tan(scene.sensor.hfov_rad / 2.0)
+    tan_v = math.tan(scene.sensor.vfov_rad / 2.0)
+    margins = scene_margins(scene)
+    if margins is not None:
+        tan_h, tan_v = narrowed_tangents(scene.sensor, margins, scene.view_check == "body")
+        moved = walks.d0 + margins.cutoff_m
+        visibility = (walks.d0 / moved) ** 2
+        walks = replace(walks, d0=moved)
     height = scene.cameras.mount_height_m
     fit_pitch = not is_planar(scene)
     if fit_pitch:
@@ -183,12 +196,12 @@ def build_problem(scene: Scene) -> Problem:
     return Problem(
         walks=kernels.pack_walks(walks),
         weight=np.ascontiguousarray(walks.weight, dtype=np.float64),
-        visibility=np.ones(walks.count),
+        visibility=np.ascontiguousarray(visibility, dtype=np.float64),
         height=float(height),
         aim_height=float(scene.subject.aim_height_m),
         subject_height=float(scene.subject.height_m),
-        tan_h=math.tan(scene.sensor.hfov_rad / 2.0),
-        tan_v=math.tan(scene.sensor.vfov_rad / 2.0),
+        tan_h=float(tan_h),
+        tan_v=float(tan_v),
         body=scene.view_check == "body",
         fit_pitch=fit_pitch,
         pitch_starts=np.ascontiguousarray(starts, dtype=np.float64),

@@ -110,12 +110,26 @@ class CameraPose:
 
 
 @dataclass(frozen=True)
+class InstallTolerance:
+    """How far an installed camera may be off its planned pose: position in any direction
+    (metres), yaw and pitch each (degrees). Zero: the nominal model (`vantage.core.tolerance`)."""
+
+    position_m: float = 0.0
+    angle_deg: float = 0.0
+
+    @property
+    def active(self) -> bool:
+        return self.position_m > 0.0 or self.angle_deg > 0.0
+
+
+@dataclass(frozen=True)
 class CameraRules:
     count: int = 1
     mount_height_m: float = DEFAULT_MOUNT_HEIGHT_M
     mount: MountRule = "anywhere"
     zones: tuple[tuple[tuple[float, float], ...], ...] = ()
     fixed: tuple[CameraPose, ...] = ()
+    tolerance: InstallTolerance = field(default_factory=InstallTolerance)
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
 

@@ -21,6 +21,7 @@ from vantage.core.io.placements_file import (
     PLACEMENTS_VERSION,
     camera_poses_from_dict,
     load_camera_poses,
+    load_placements_tolerance,
     placements_to_dict,
     save_placements,
 )
@@ -47,6 +48,7 @@ __all__ = [
     "camera_poses_from_dict",
     "load_camera_poses",
     "load_paths",
+    "load_placements_tolerance",
     "load_scene",
     "load_schema",
     "paths_from_dict",

@@ -27,7 +27,7 @@ from vantage.core.io._checks import (
     optional,
     required,
 )
-from vantage.core.scene import CameraPose, Sensor, Walk
+from vantage.core.scene import CameraPose, InstallTolerance, Sensor, Walk
 
 LENS_FIELDS = ("focal_length_mm", "sensor_diagonal_mm", "aspect_ratio", "resolution_px")
 WALK_FIELDS = frozenset({"id", "start", "end", "weight", "source"})
@@ -193,3 +193,29 @@ def pose_dict(pose: CameraPose, sensor: Sensor | None) -> dict[str, Any]:
 
 def pose_to_dict(pose: CameraPose) -> dict[str, Any]:
     return with_extras(pose_dict(pose, pose.sensor), pose.extra)
+
+
+# Installation tolerance (`cameras.tolerance` of a scene, `tolerance` of a placements file).
+MAX_TOLERANCE_M = 2.0
+MAX_TOLERANCE_DEG = 20.0
+TOLERANCE_FIELDS = ("position_m", "angle_deg")
+
+
+def tolerance_from_node(node: Node) -> InstallTolerance:
+    """{"position_m": S, "angle_deg": A}, each optional (0), non-negative and bounded."""
+    as_object(node)
+    values = {}
+    for name, top in zip(TOLERANCE_FIELDS, (MAX_TOLERANCE_M, MAX_TOLERANCE_DEG), strict=True):
+        field_node = optional(node, name)
+        value = 0.0 if field_node is None else as_number(field_node, minimum=0.0)
+        if value > top:
+            raise field_node.error(  # type: ignore[union-attr]
+                f"must be at most {top:g}, got {value!r}",
+                "an installation tolerance is a few centimetres and degrees",
+            )
+        values[name] = value
+    return InstallTolerance(**values)
+
+
+def tolerance_to_dict(tolerance: InstallTolerance) -> dict[str, Any]:
+    return {"position_m": number(tolerance.position_m), "angle_deg": number(tolerance.angle_deg)}

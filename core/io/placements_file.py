@@ -14,20 +14,28 @@ from typing import Any
 from vantage.core.io._checks import (
     as_list,
     check_header,
+    optional,
     reject_non_finite,
     required,
     root,
 )
 from vantage.core.io._jsonfile import read_json_file, write_json_atomic
-from vantage.core.io._shapes import number, pose_dict, poses_from_node, with_extras
+from vantage.core.io._shapes import (
+    number,
+    pose_dict,
+    poses_from_node,
+    tolerance_from_node,
+    with_extras,
+)
 from vantage.core.placements import CameraReport, Placements, WalkReport
-from vantage.core.scene import CameraPose, Sensor
+from vantage.core.scene import CameraPose, InstallTolerance, Sensor
 
 __all__ = [
     "PLACEMENTS_FORMAT",
     "PLACEMENTS_VERSION",
     "camera_poses_from_dict",
     "load_camera_poses",
+    "load_placements_tolerance",
     "placements_to_dict",
     "save_placements",
 ]
@@ -68,6 +76,16 @@ def load_camera_poses(
     """The camera poses of a placements file, validated, for `evaluate`."""
     file = os.fspath(path)
     return camera_poses_from_dict(read_json_file(file), file=file, default_sensor=default_sensor)
+
+
+def load_placements_tolerance(path: str | os.PathLike[str]) -> InstallTolerance | None:
+    """The installation tolerance a placements file was scored with (its `tolerance` block),
+    or None when it has none: `evaluate` applies it so that it reproduces the file's figures."""
+    file = os.fspath(path)
+    doc = root(read_json_file(file), file)
+    check_header(doc, PLACEMENTS_FORMAT, PLACEMENTS_VERSION)
+    node = optional(doc, "tolerance")
+    return None if node is None else tolerance_from_node(node)
 
 
 def camera_poses_from_dict(

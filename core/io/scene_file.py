@@ -36,6 +36,8 @@ from vantage.core.io._shapes import (
     poses_from_node,
     sensor_from_node,
     sensor_to_dict,
+    tolerance_from_node,
+    tolerance_to_dict,
     walk_to_dict,
     walks_from_node,
     with_extras,
@@ -43,6 +45,7 @@ from vantage.core.io._shapes import (
 from vantage.core.scene import (
     CameraRules,
     Floor,
+    InstallTolerance,
     Obstacle,
     Scene,
     Sensor,
@@ -70,7 +73,7 @@ _SCENE_FIELDS = frozenset(
 _FLOOR_FIELDS = frozenset({"outline", "walls", "obstacles"})
 _WALL_FIELDS = frozenset({"a", "b", "height_m"})
 _OBSTACLE_FIELDS = frozenset({"polygon", "height_m"})
-_CAMERA_FIELDS = frozenset({"count", "mount_height_m", "mount", "zones", "fixed"})
+_CAMERA_FIELDS = frozenset({"count", "mount_height_m", "mount", "zones", "fixed", "tolerance"})
 _SUBJECT_FIELDS = frozenset({"height_m", "aim_height_m"})
 
 
@@ -194,6 +197,7 @@ def _camera_rules(node: Node, sensor: Sensor) -> CameraRules:
     count_node = optional(node, "count")
     zones_node = optional(node, "zones")
     fixed_node = optional(node, "fixed")
+    tolerance_node = optional(node, "tolerance")
     return CameraRules(
         count=defaults.count
         if count_node is None
@@ -202,6 +206,9 @@ def _camera_rules(node: Node, sensor: Sensor) -> CameraRules:
         mount=_choice(node, "mount", ("anywhere", "walls")),  # type: ignore[arg-type]
         zones=() if zones_node is None else tuple(as_polygon(n) for n in zones_node.items()),
         fixed=() if fixed_node is None else poses_from_node(fixed_node, sensor),
+        tolerance=InstallTolerance()
+        if tolerance_node is None
+        else tolerance_from_node(tolerance_node),
         extra=extras(node, _CAMERA_FIELDS),
     )
 
@@ -249,4 +256,6 @@ def _camera_rules_to_dict(rules: CameraRules) -> dict[str, Any]:
         "zones": [polygon(z) for z in rules.zones],
         "fixed": [pose_to_dict(p) for p in rules.fixed],
     }
+    if rules.tolerance.active:  # written only when set: files without one stay as they were
+        known["tolerance"] = tolerance_to_dict(rules.tolerance)
     return with_extras(known, rules.extra)

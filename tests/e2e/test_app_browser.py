@@ -178,3 +178,24 @@ def test_dragging_focal_slider_for_five_seconds_ends_on_the_final_value(open_pag
     wait_for(lambda: summary(page) == _expected_summary(design))
     # No backlog: after release only the last value's quick+global run remains.
     assert drained < 30.0
+
+
+def test_install_tolerance_sliders_report_simulated_installations(open_page, design):
+    page, _ = open_page()
+    set_control(page, "Install tolerance (m)", 0.1)
+    wait_for(lambda: design.state.scene.cameras.tolerance.position_m == 0.1)
+    set_control(page, "Install tolerance (°)", 2)
+    wait_for(lambda: design.state.scene.cameras.tolerance.angle_deg == 2.0)
+    assert design.state.wait_idle(120)
+    block = wait_for(lambda: design.state.shown().placements.extra.get("tolerance"))
+    assert block["position_m"] == 0.1 and block["angle_deg"] == 2.0
+    line = page.get_by_text("Installed within 0.1 m / 2°")
+    wait_for(lambda: line.count() > 0)
+    assert f"mean {block['installed']['mean_normalized']:.3f}" in line.first.inner_text()
+    # A margin the lens cannot hold is refused with a message; the design keeps its tolerance.
+    set_control(page, "Focal length (mm)", 12)
+    wait_for(lambda: design.state.scene.sensor.focal_length_mm == 12.0)
+    set_control(page, "Install tolerance (°)", 10)
+    wait_for(lambda: page.get_by_text("Could not apply that change").count() > 0)
+    assert design.state.scene.cameras.tolerance.angle_deg == 2.0
+    wait_for(lambda: float(control_input(page, "Install tolerance (°)").input_value()) == 2.0)

@@ -1,0 +1,138 @@
+"""Installation tolerance: placements that keep their walks when the installer is a little off.
+
+The paper's optimum sits on cliffs (a walk counts from d = d0 on, and only while its corners are
+inside the image), so a camera mounted 5 cm or 1 degree away from the plan can lose a walk
+outright. With a tolerance (position within `position_m` in any direction, yaw and pitch each
+within `angle_deg`) the optimizer counts a walk only with margins on both cliffs:
+
+- distance: d >= d0 + position_m (the installed camera is then still at least d0 away);
+- image edges: every corner at least `edge_margin` inside the image, measured as the angle to
+  the image's side planes. The orientation error turns every direction by at most
+  `rotation_error(angle_deg)` (a yaw and a pitch error compose into one rotation), and the
+  position error turns the direction to a point r away by at most asin(position_m / r), taken at
+  the typical cut-off distance `reference_m` (the walks' median d0 + position_m).
+
+So a counted walk whose corners are at least `reference_m` away stays counted under any
+installation error within the tolerance. Its score still drifts with the small change of
+distance and angles; `vantage.core.installation` measures what survives by simulating
+installations. The margins act as a narrower lens (`narrowed_tangents`) and a farther cut-off,
+so every kernel runs unchanged on them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from vantage.core.scene import InstallTolerance, Scene, Sensor
+
+__all__ = [
+    "Margins",
+    "check_tolerance",
+    "ToleranceError",
+    "narrowed_tangents",
+    "rotation_error",
+    "scene_margins",
+]
+
+
+class ToleranceError(ValueError):
+    """A tolerance this scene's lens or walks cannot honour (the message says which and why)."""
+
+
+@dataclass(frozen=True)
+class Margins:
+    """The cliffs' margins for one scene and tolerance (radians and metres)."""
+
+    tolerance: InstallTolerance
+    cutoff_m: float  # added to every walk's d0
+    edge_margin: float  # radians kept between every counted corner and the image's sides
+    reference_m: float  # distance the position error's angle is taken at
+
+    @property
+    def edge_margin_deg(self) -> float:
+        return math.degrees(self.edge_margin)
+
+
+def rotation_error(angle_deg: float) -> float:
+    """Largest turn (radians) of any direction when yaw and pitch are each off by `angle_deg`.
+
+    Yaw turns about the vertical and pitch about the camera's horizontal right axis, which are
+    perpendicular: the composed rotation's angle t has cos(t / 2) = cos(a / 2) cos(b / 2),
+    largest at |a| = |b| = angle_deg. Written with sin(t / 2) = sin(h) sqrt(1 + cos(h)^2),
+    h = angle / 2, which stays exact for tiny angles (acos near 1 would round them to 0).
+    """
+    half = math.radians(angle_deg) / 2.0
+    return 2.0 * math.asin(min(1.0, math.sin(half) * math.sqrt(1.0 + math.cos(half) ** 2)))
+
+
+def scene_margins(scene: Scene) -> Margins | None:
+    """The margins of the scene's tolerance, or None when it has none (the nominal model)."""
+    tol = scene.cameras.tolerance
+    if not tol.active:
+        return None
+    lengths = np.array([w.length for w in scene.walks if w.weight > 0], dtype=np.float64)
+    if lengths.size == 0:
+        lengths = np.array([w.length for w in scene.walks] or [1.0], dtype=np.float64)
+    reference = float(np.median([scene.sensor.d0(x) for x in lengths])) + tol.position_m
+    margin = rotation_error(tol.angle_deg) + math.asin(min(1.0, tol.position_m / reference))
+    return Margins(tol, tol.position_m, margin, reference)
+
+
+def narrowed_tangents(sensor: Sensor, margins: Margins, body: bool) -> tuple[float, float]:
+    """(tan_h, tan_v) of the narrower lens whose image keeps `margins.edge_margin` from the
+    sensor's image sides.
+
+    Body check: both half-angles shrink by the same amount, found by bisection so that the
+    narrowed image's corner direction (the point of it nearest the sides) keeps the margin from
+    both side planes. Path check: there is no vertical limit, so only the horizontal half-angle
+    shrinks, by the margin (exact for a level camera and points at its height).
+    """
+    alpha = sensor.hfov_rad / 2.0
+    beta = sensor.vfov_rad / 2.0
+    m = margins.edge_margin
+    hint = (
+        f"the tolerance's margin is {math.degrees(m):.2f} deg but the lens's half field of view "
+        f"is {math.degrees(alpha):.1f} x {math.degrees(beta):.1f} deg: use a smaller tolerance "
+        "or a wider lens"
+    )
+    if not body:
+        if m >= alpha:
+            raise ToleranceError(hint)
+        return math.tan(alpha - m), math.tan(beta)
+    sin_m = math.sin(m)
+
+    def slack(a: float) -> float:
+        th = math.tan(alpha - a)
+        tv = math.tan(beta - a)
+        norm = math.sqrt(1.0 + th * th + tv * tv)
+        side_h = (math.sin(alpha) - th * math.cos(alpha)) / norm
+        side_v = (math.sin(beta) - tv * math.cos(beta)) / norm
+        return min(side_h, side_v) - sin_m
+
+    top = min(alpha, beta)
+    if slack(top * (1.0 - 1e-9)) < 0.0:
+        raise ToleranceError(hint)
+    lo, hi = 0.0, top * (1.0 - 1e-9)
+    for _ in range(60):  # slack grows with the shrink a; 60 halvings reach double precision
+        mid = 0.5 * (lo + hi)
+        if slack(mid) >= 0.0:
+            hi = mid
+        else:
+            lo = mid
+    return math.tan(alpha - hi), math.tan(beta - hi)
+
+
+def check_tolerance(scene: Scene, tolerance: InstallTolerance | None = None) -> None:
+    """Raise `ToleranceError` when `tolerance` (default: the scene's) leaves no image for the
+    scene's lens or a fixed camera's own lens; the message says why and what to change."""
+    if tolerance is not None:
+        scene = replace(scene, cameras=replace(scene.cameras, tolerance=tolerance))
+    margins = scene_margins(scene)
+    if margins is None:
+        return
+    body = scene.view_check == "body"
+    for lens in {scene.sensor, *(p.sensor for p in scene.cameras.fixed if p.sensor is not None)}:
+        narrowed_tangents(lens, margins, body)
