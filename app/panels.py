@@ -22,7 +22,6 @@ import viser
 
 from vantage.app.state import DesignState, Snapshot
 from vantage.core.footprint import distances_to_segments, floor_point
-from vantage.core.scene import InstallTolerance
 from vantage.core.tolerance import check_tolerance
 
 log = logging.getLogger(__name__)
@@ -195,7 +194,22 @@ def design_panel(ctx: AppContext) -> None:
 
         legend = gui.add_html(legend_html())
 
+    def show_lens(sn: Any) -> None:
+        focal.value = _clamp(round(sn.focal_length_mm, 1), *FOCAL_RANGE_MM)
+        diagonal.value = round(sn.sensor_diagonal_mm, 3)
+        sensor.value = _sensor_label(sn.sensor_diagonal_mm)
+        aspect.value = _nearest_label(ASPECT_RATIOS, sn.aspect_ratio)
+        resolution.value = _resolution_label(sn.resolution_px)
+
     def sensor_edit(**changes: Any) -> None:
+        scene = state.scene
+        try:
+            check_tolerance(replace(scene, sensor=replace(scene.sensor, **changes)))
+        except ValueError:
+            # A lens too narrow for the design's installation tolerance: change nothing and
+            # show the design's lens again.
+            show_lens(scene.sensor)
+            raise
         state.edit(lambda sc: replace(sc, sensor=replace(sc.sensor, **changes)))
 
     @focal.on_update
@@ -243,8 +257,10 @@ def design_panel(ctx: AppContext) -> None:
         h = float(mount.value)
         state.edit(lambda sc: replace(sc, cameras=replace(sc.cameras, mount_height_m=h)))
 
-    def tolerance_edit() -> None:
-        wanted = InstallTolerance(float(tol_m.value), float(tol_deg.value))
+    def tolerance_edit(**changes: float) -> None:
+        # Only the moved slider's field: the other keeps the design's value, which a file may
+        # give beyond the slider's range or finer than its step.
+        wanted = replace(state.scene.cameras.tolerance, **changes)
         try:
             check_tolerance(state.scene, wanted)
         except ValueError:
@@ -255,8 +271,8 @@ def design_panel(ctx: AppContext) -> None:
             raise
         state.edit(lambda sc: replace(sc, cameras=replace(sc.cameras, tolerance=wanted)))
 
-    tol_m.on_update(user_event(lambda event: tolerance_edit()))
-    tol_deg.on_update(user_event(lambda event: tolerance_edit()))
+    tol_m.on_update(user_event(lambda event: tolerance_edit(position_m=float(tol_m.value))))
+    tol_deg.on_update(user_event(lambda event: tolerance_edit(angle_deg=float(tol_deg.value))))
 
     @objective.on_update
     @user_event
@@ -294,12 +310,7 @@ def design_panel(ctx: AppContext) -> None:
             return
         synced[0] = state.loaded_revision
         sc = state.scene
-        sn = sc.sensor
-        focal.value = _clamp(round(sn.focal_length_mm, 1), *FOCAL_RANGE_MM)
-        diagonal.value = round(sn.sensor_diagonal_mm, 3)
-        sensor.value = _sensor_label(sn.sensor_diagonal_mm)
-        aspect.value = _nearest_label(ASPECT_RATIOS, sn.aspect_ratio)
-        resolution.value = _resolution_label(sn.resolution_px)
+        show_lens(sc.sensor)
         count.value = _clamp(sc.cameras.count, 1, 8)
         mount.value = _clamp(round(sc.cameras.mount_height_m, 1), *MOUNT_RANGE_M)
         tol_m.value = _clamp(round(sc.cameras.tolerance.position_m, 2), *TOLERANCE_RANGE_M)

@@ -21,7 +21,7 @@ from threadpoolctl import threadpool_limits
 
 from vantage.app.worker import LatestWinsWorker
 from vantage.core.placements import Placements
-from vantage.core.scene import CameraPose, Scene, Walk
+from vantage.core.scene import CameraPose, InstallTolerance, Scene, Walk
 
 log = logging.getLogger(__name__)
 
@@ -103,9 +103,9 @@ class DesignState:
         self._quick_surface_resolution = min(QUICK_SURFACE_RESOLUTION, surface_resolution)
         self._surface_cache: tuple[Any, Any, bool] | None = None  # (key, surface, coarse)
         self._poses: tuple[CameraPose, ...] = tuple(scene.cameras.fixed)
-        self._placements = self._engine.evaluate(scene, self._poses)
-        self._selected_walk: str | None = None
         self._error: str | None = None
+        self._placements = self._score(scene, self._poses)
+        self._selected_walk: str | None = None
         self._listeners: list[Listener] = []
         self._busy_listeners: list[Callable[[bool], None]] = []
         self._shown: Snapshot | None = None
@@ -285,7 +285,7 @@ class DesignState:
             if pose is None:
                 return
             scene = self._scene
-        placements = self._engine.evaluate(scene, poses)
+        placements = self._score(scene, poses)
         with self._publish_lock:
             # A newer generation makes any running optimisation stale, so it cannot snap the
             # camera back from under the pointer.
@@ -304,6 +304,18 @@ class DesignState:
             self.edit(lambda s: _with_fixed(s, pose))
 
     # --- recomputing ---------------------------------------------------------------------------
+
+    def _score(self, scene: Scene, poses: Sequence[CameraPose]) -> Placements:
+        """`evaluate`, falling back to the nominal model (and saying why) when the scene's
+        installation tolerance cannot be applied, e.g. to a camera's own narrow lens."""
+        try:
+            return self._engine.evaluate(scene, poses)
+        except ValueError as exc:
+            if not scene.cameras.tolerance.active:
+                raise
+            self._error = f"Installation tolerance not applied: {exc}"
+            nominal = replace(scene, cameras=replace(scene.cameras, tolerance=InstallTolerance()))
+            return self._engine.evaluate(nominal, poses)
 
     def _submit(self, *, full: bool, requested: float, fresh: bool = False) -> int:
         with self._lock:

@@ -22,6 +22,7 @@ __all__ = ["INSTALL_TRIALS", "InstallCheck", "installation_check", "with_toleran
 
 INSTALL_TRIALS = 200
 INSTALL_SEED = 0
+CHUNK_PAIRS = 20_000  # camera-walk pairs scored at once (a few MB of reference-model arrays)
 
 
 @dataclass(frozen=True)
@@ -70,15 +71,18 @@ def installation_check(
     moved = (position[None] + radius * direction).reshape(-1, 3)
     moved_yaw = (yaw[None] + rng.uniform(-angle, angle, (trials, k))).reshape(-1)
     moved_pitch = (pitch[None] + rng.uniform(-angle, angle, (trials, k))).reshape(-1)
-    q = scene_pair_terms(nominal, moved, moved_yaw, moved_pitch, sensors=sensors * trials).q
-    q = q.reshape(trials, k, -1)
+    # Scored in chunks of trials: the reference model holds (cameras x walks x corners) arrays.
+    per_chunk = max(1, CHUNK_PAIRS // max(1, k * len(scene.walks)))
+    values = np.empty(trials)
+    for t0 in range(0, trials, per_chunk):
+        t1 = min(trials, t0 + per_chunk)
+        rows = slice(t0 * k, t1 * k)
+        q = scene_pair_terms(
+            nominal, moved[rows], moved_yaw[rows], moved_pitch[rows], sensors=sensors * (t1 - t0)
+        ).q.reshape(t1 - t0, k, -1)
+        values[t0:t1] = q.max(axis=1) @ weight if kind == "best" else (q @ weight).sum(axis=1)
     total = float(weight.sum())
-    if kind == "best":
-        values = q.max(axis=1) @ weight
-        scale = total
-    else:
-        values = (q @ weight).sum(axis=1)
-        scale = k * total
+    scale = total if kind == "best" else k * total
     norm = values / scale if scale > 0 else np.zeros(trials)
     return InstallCheck(
         trials=trials,

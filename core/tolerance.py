@@ -13,20 +13,21 @@ within `angle_deg`) the optimizer counts a walk only with margins on both cliffs
   the typical cut-off distance `reference_m` (the walks' median d0 + position_m).
 
 So a counted walk whose corners are at least `reference_m` away stays counted under any
-installation error within the tolerance. Its score still drifts with the small change of
-distance and angles; `vantage.core.installation` measures what survives by simulating
-installations. The margins act as a narrower lens (`narrowed_tangents`) and a farther cut-off,
+installation error within the tolerance (path check: corners within the real image's vertical
+extent). Its score is no lower bound: it drifts with the change of distance and angles;
+`vantage.core.installation` measures what survives by simulating installations. The margins act as a narrower lens (`narrowed_tangents`) and a farther cut-off,
 so every kernel runs unchanged on them.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from vantage.core.scene import InstallTolerance, Scene, Sensor
+from vantage.core.scene import CameraPose, InstallTolerance, Scene, Sensor
 
 __all__ = [
     "Margins",
@@ -87,8 +88,10 @@ def narrowed_tangents(sensor: Sensor, margins: Margins, body: bool) -> tuple[flo
 
     Body check: both half-angles shrink by the same amount, found by bisection so that the
     narrowed image's corner direction (the point of it nearest the sides) keeps the margin from
-    both side planes. Path check: there is no vertical limit, so only the horizontal half-angle
-    shrinks, by the margin (exact for a level camera and points at its height).
+    both side planes. Path check: only the horizontal half-angle shrinks (the test has no
+    vertical limit), so that directions up to the real image's top and bottom edges keep the
+    margin from the left and right planes (a pitched camera sees the walks off its horizontal
+    midline; a direction beyond the real image's vertical extent is not covered).
     """
     alpha = sensor.hfov_rad / 2.0
     beta = sensor.vfov_rad / 2.0
@@ -98,21 +101,17 @@ def narrowed_tangents(sensor: Sensor, margins: Margins, body: bool) -> tuple[flo
         f"is {math.degrees(alpha):.1f} x {math.degrees(beta):.1f} deg: use a smaller tolerance "
         "or a wider lens"
     )
-    if not body:
-        if m >= alpha:
-            raise ToleranceError(hint)
-        return math.tan(alpha - m), math.tan(beta)
     sin_m = math.sin(m)
 
     def slack(a: float) -> float:
         th = math.tan(alpha - a)
-        tv = math.tan(beta - a)
+        tv = math.tan(beta - a) if body else math.tan(beta)
         norm = math.sqrt(1.0 + th * th + tv * tv)
         side_h = (math.sin(alpha) - th * math.cos(alpha)) / norm
-        side_v = (math.sin(beta) - tv * math.cos(beta)) / norm
+        side_v = (math.sin(beta) - tv * math.cos(beta)) / norm if body else math.inf
         return min(side_h, side_v) - sin_m
 
-    top = min(alpha, beta)
+    top = min(alpha, beta) if body else alpha
     if slack(top * (1.0 - 1e-9)) < 0.0:
         raise ToleranceError(hint)
     lo, hi = 0.0, top * (1.0 - 1e-9)
@@ -122,17 +121,21 @@ def narrowed_tangents(sensor: Sensor, margins: Margins, body: bool) -> tuple[flo
             hi = mid
         else:
             lo = mid
-    return math.tan(alpha - hi), math.tan(beta - hi)
+    return math.tan(alpha - hi), math.tan(beta - hi) if body else math.tan(beta)
 
 
-def check_tolerance(scene: Scene, tolerance: InstallTolerance | None = None) -> None:
+def check_tolerance(
+    scene: Scene, tolerance: InstallTolerance | None = None, poses: Iterable[CameraPose] = ()
+) -> None:
     """Raise `ToleranceError` when `tolerance` (default: the scene's) leaves no image for the
-    scene's lens or a fixed camera's own lens; the message says why and what to change."""
+    scene's lens, a fixed camera's or one of `poses`' own lens; the message says why and what
+    to change."""
     if tolerance is not None:
         scene = replace(scene, cameras=replace(scene.cameras, tolerance=tolerance))
     margins = scene_margins(scene)
     if margins is None:
         return
     body = scene.view_check == "body"
-    for lens in {scene.sensor, *(p.sensor for p in scene.cameras.fixed if p.sensor is not None)}:
+    cameras = (*scene.cameras.fixed, *poses)
+    for lens in {scene.sensor, *(p.sensor for p in cameras if p.sensor is not None)}:
         narrowed_tangents(lens, margins, body)

@@ -270,3 +270,28 @@ def test_optimizer_failure_is_reported_not_raised(fake):
         assert "no room for a camera" in s.shown().error
     finally:
         s.close()
+
+
+def test_a_tolerance_a_fixed_cameras_lens_cannot_hold_is_reported_not_raised(fake):
+    """A scene whose fixed camera has a lens too narrow for its installation tolerance still
+    opens: its poses are scored without the tolerance, and the page says why."""
+    from vantage.core.evaluate import evaluate
+    from vantage.core.scene import InstallTolerance
+
+    narrow = CameraPose("old", (1.0, 8.0, 2.7), -90.0, -10.0, sensor=Sensor(focal_length_mm=50))
+    base = _scene(count=2)
+    scene = replace(
+        base,
+        cameras=replace(base.cameras, fixed=(narrow,), tolerance=InstallTolerance(0.0, 6.0)),
+    )
+    engine = Engine(optimize=fake.optimize, evaluate=evaluate, surface=None)
+    state = DesignState(scene, engine=engine, live=False)
+    try:
+        assert state.placements.cameras[0].pose.id == "old"
+        state.drag_camera("old", (2.0, 8.0, 2.7), -90.0, -10.0)  # re-scored the same way
+        shown = state.shown()
+        assert shown is not None and shown.error is not None
+        assert shown.error.startswith("Installation tolerance not applied")
+        assert "wider lens" in shown.error
+    finally:
+        state.close()

@@ -98,14 +98,11 @@ def test_a_counted_corner_stays_in_the_image_after_any_installation_error(
     th, tv = narrowed_tangents(scene.sensor, margins, body)
     planned = _frame(yaw, pitch)
     camera = np.zeros(3)
-    # A direction inside the narrowed image (path check: level, no vertical limit used), at a
-    # distance no closer than the margins' reference distance.
-    ray = np.array([u * th, v * tv if body else 0.0, 1.0])
+    # A direction inside the narrowed image, at a distance no closer than the margins'
+    # reference distance (path check: within the real image's vertical extent, which the
+    # narrowed lens keeps; the camera pitched as a mounted path-check camera may be).
+    ray = np.array([u * th, v * tv, 1.0])
     point = camera + planned.T @ (ray / np.linalg.norm(ray)) * margins.reference_m * depth
-    if not body:
-        planned = _frame(yaw, 0.0)
-        point = camera + planned.T @ (ray / np.linalg.norm(ray)) * margins.reference_m * depth
-        pitch = 0.0
     shift = np.array(err)
     shift *= position_m / max(1.0, float(np.linalg.norm(shift)))  # within the ball
     e = math.radians(angle_deg)
@@ -113,6 +110,36 @@ def test_a_counted_corner_stays_in_the_image_after_any_installation_error(
     tan_h = math.tan(scene.sensor.hfov_rad / 2)
     tan_v = math.tan(scene.sensor.vfov_rad / 2) if body else math.inf
     assert _in_image(installed, camera + shift, point, tan_h, tan_v)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    focal=st.floats(2.8, 12.0),
+    position_m=st.floats(0.0, 0.3),
+    angle_deg=st.floats(0.01, 4.0),
+    u=st.one_of(st.sampled_from([-1.0, 1.0]), st.floats(-1.0, 1.0)),
+    v=st.one_of(st.sampled_from([-1.0, 1.0]), st.floats(-1.0, 1.0)),
+    body=st.booleans(),
+)
+def test_every_narrowed_direction_keeps_the_margin_from_the_real_image_sides(
+    focal, position_m, angle_deg, u, v, body
+):
+    """The invariant behind the promise, at the narrowed image's corners and inside it: the
+    angle to each real side plane is at least the margin (path check: up to the real image's
+    top and bottom, where a pitched camera sees its walks)."""
+    base = scenes.mounted_scene([scenes.walk(0, (0, 0), (4, 0))], s=scenes.sensor(f=focal))
+    scene = dataclasses.replace(_tolerant(base, position_m, angle_deg),
+                                view_check="body" if body else "path")  # fmt: skip
+    margins = scene_margins(scene)
+    th, tv = narrowed_tangents(scene.sensor, margins, body)
+    alpha, beta = scene.sensor.hfov_rad / 2, scene.sensor.vfov_rad / 2
+    x, y = u * th, v * tv
+    norm = math.sqrt(1 + x * x + y * y)
+    sides = [(math.sin(alpha) - abs(x) * math.cos(alpha)) / norm]
+    if body:
+        sides.append((math.sin(beta) - abs(y) * math.cos(beta)) / norm)
+    for side in sides:
+        assert math.asin(min(1.0, side)) >= margins.edge_margin * (1 - 1e-9)
 
 
 def test_too_wide_a_margin_for_the_lens_says_so():
@@ -306,3 +333,24 @@ def test_bad_scene_tolerance_exits_2_naming_the_field(tmp_path, capsys, toleranc
     assert main(["optimize", scene]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and "cameras.tolerance" in lines[0] and field in lines[0]
+
+
+def test_installations_are_scored_in_chunks_with_the_same_result(monkeypatch):
+    import vantage.core.installation as installation
+
+    scene = scenes.mounted_scene([scenes.walk(i, (i, 0), (i + 2, 1)) for i in range(6)], count=2)
+    poses = optimize(scene, seed=0).poses
+    tol = InstallTolerance(0.1, 2.0)
+    whole = installation_check(scene, poses, tol, trials=30)
+    monkeypatch.setattr(installation, "CHUNK_PAIRS", 7)  # a few trials per chunk
+    assert installation_check(scene, poses, tol, trials=30) == whole
+
+
+def test_a_scene_file_whose_tolerance_leaves_its_lens_no_image_exits_2(tmp_path, capsys):
+    doc = json.loads(json.dumps(SCENE))
+    doc["sensor"]["focal_length_mm"] = 50.0
+    doc["cameras"]["tolerance"] = {"angle_deg": 6}
+    scene = _write(tmp_path / "scene.json", doc)
+    assert main(["optimize", scene]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "cameras.tolerance" in lines[0] and "wider lens" in lines[0]

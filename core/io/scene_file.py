@@ -52,6 +52,7 @@ from vantage.core.scene import (
     Subject,
     Wall,
 )
+from vantage.core.tolerance import ToleranceError, check_tolerance
 
 __all__ = [
     "SCENE_FORMAT",
@@ -103,7 +104,7 @@ def scene_from_dict(data: Any, *, file: str | None = None) -> Scene:
     )
     walks = walks_from_node(required(doc, "paths", 'list the walks as [{"id", "start", "end"}]'))
     name_node = optional(doc, "name")
-    return Scene(
+    scene = Scene(
         sensor=sensor,
         walks=walks,
         name="Untitled" if name_node is None else as_string(name_node),
@@ -114,6 +115,17 @@ def scene_from_dict(data: Any, *, file: str | None = None) -> Scene:
         objective=_choice(doc, "objective", ("best", "sum")),  # type: ignore[arg-type]
         extra=extras(doc, _SCENE_FIELDS),
     )
+    _check_tolerance_fits(doc, scene)
+    return scene
+
+
+def _check_tolerance_fits(doc: Node, scene: Scene) -> None:
+    """An installation tolerance whose margin leaves the lens no image is an input error."""
+    try:
+        check_tolerance(scene)
+    except ToleranceError as exc:
+        cameras = required(doc, "cameras")  # a tolerance is set, so cameras is there
+        raise required(cameras, "tolerance").error(str(exc)) from None
 
 
 def scene_to_dict(scene: Scene) -> dict[str, Any]:

@@ -6,6 +6,7 @@ import json
 import re
 import threading
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -182,6 +183,18 @@ def test_dragging_focal_slider_for_five_seconds_ends_on_the_final_value(open_pag
 
 def test_install_tolerance_sliders_report_simulated_installations(open_page, design):
     page, _ = open_page()
+    set_control(page, "Install tolerance (°)", 2)
+    wait_for(lambda: design.state.scene.cameras.tolerance.angle_deg == 2.0)
+    # Each slider changes only its own field (a file's finer value survives the other).
+    design.state.edit(
+        lambda sc: replace(
+            sc,
+            cameras=replace(sc.cameras, tolerance=replace(sc.cameras.tolerance, position_m=0.125)),
+        )  # fmt: skip
+    )
+    set_control(page, "Install tolerance (°)", 2.5)
+    wait_for(lambda: design.state.scene.cameras.tolerance.angle_deg == 2.5)
+    assert design.state.scene.cameras.tolerance.position_m == 0.125
     set_control(page, "Install tolerance (m)", 0.1)
     wait_for(lambda: design.state.scene.cameras.tolerance.position_m == 0.1)
     set_control(page, "Install tolerance (°)", 2)
