@@ -20,6 +20,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
+PROGRESS_AFTER_S = 1.0  # optimize prints its phases once it has run this long
 
 
 def _log(message: str) -> None:
@@ -111,7 +112,16 @@ def _run_optimize(args: argparse.Namespace) -> int:
     if not scene.walks:
         _log(f"note: {args.scene}: paths is empty: every placement scores 0 (add walks)")
     started = time.perf_counter()
-    result = optimize(scene, cameras=args.cameras, objective=args.objective, seed=args.seed)
+
+    def progress(text: str) -> None:
+        # Quiet for a quick run; on a big floor, one line per phase so it does not look hung.
+        elapsed = time.perf_counter() - started
+        if elapsed >= PROGRESS_AFTER_S:
+            _log(f"... {text} ({elapsed:.1f} s)")
+
+    result = optimize(
+        scene, cameras=args.cameras, objective=args.objective, seed=args.seed, progress=progress
+    )
     result = with_tolerance_report(scene, result)
     _log(
         f"{len(result.cameras)} camera(s), {len(scene.walks)} walks: objective "

@@ -232,6 +232,7 @@ def optimize(
     quick: bool = False,
     should_cancel: Callable[[], bool] | None = None,
     resolution: int = SURFACE_RESOLUTION,
+    progress: Callable[[str], None] | None = None,
 ) -> Placements:
     """Place `cameras` cameras (default `scene.cameras.count`, fixed ones included).
 
@@ -241,6 +242,8 @@ def optimize(
         initial: poses to start from; with `quick` only a local refinement from them is done
             (the UI's fast first answer), without it they join the candidates of the search.
         should_cancel: polled between refinements; raises `Cancelled` when it returns True.
+        progress: called with a short phase description as the search moves on (a big floor
+            takes seconds; the CLI shows these).
     Returns:
         Placements whose figures come from `evaluate` (fixed cameras first).
     """
@@ -253,6 +256,12 @@ def optimize(
     def check() -> None:
         if should_cancel is not None and should_cancel():
             raise Cancelled()
+
+    def phase(text: str, value: float | None = None) -> None:
+        if progress is not None:
+            total_w = float(problem.total_weight)
+            best = f" (best so far {value / total_w:.4f})" if value and total_w > 0 else ""
+            progress(text + best)
 
     problem = build_problem(scene)
     weight = problem.weight
@@ -280,13 +289,16 @@ def optimize(
     # camera makes a better team: +5 % on the four-camera benchmark).
     greedy, seeds, first = _greedy(
         scene, problem, q_fixed, ids, height, resolution, check,
-        certify_first=free == 1 or problem.level,
+        certify_first=free == 1 or problem.level, phase=phase,
     )  # fmt: skip
+    if free > 1:
+        phase("trading walks between the cameras")
     best_poses = _alternate(scene, problem, q_fixed, greedy, height, check)
     best_value = _best_value(np.vstack([q_fixed, _q_rows(scene, best_poses)]), weight)
     if free > 1 and scene.cameras.mount == "anywhere" and not scene.cameras.zones:
         # A second start from the perimeter: cameras on the walls looking in are a strong
         # configuration that greedy seeding from the open floor often misses.
+        phase("a second start from the perimeter", best_value)
         walls = dataclasses.replace(
             scene, cameras=dataclasses.replace(scene.cameras, mount="walls")
         )
@@ -304,6 +316,7 @@ def optimize(
             best_poses, best_value = warm, v
     if free > 1:
         for _ in range(REPLACE_ROUNDS):
+            phase("re-placing each camera over the whole floor", best_value)
             trial = _replace_globally(
                 scene, problem, q_fixed, best_poses, height, resolution, check
             )
@@ -312,15 +325,18 @@ def optimize(
                 break
             best_poses = _alternate(scene, problem, q_fixed, trial, height, check)
             best_value = _best_value(np.vstack([q_fixed, _q_rows(scene, best_poses)]), weight)
-        for _ in range(RESTARTS):
+        for k in range(RESTARTS):
             check()
+            phase(f"restart {k + 1} of {RESTARTS}", best_value)
             trial = _restart(scene, problem, best_poses, seeds, rng, height)
             trial = _alternate(scene, problem, q_fixed, trial, height, check)
             v = _best_value(np.vstack([q_fixed, _q_rows(scene, trial)]), weight)
             if v > best_value * (1.0 + 1e-12):
                 best_poses, best_value = trial, v
+    phase("final polish", best_value)
     best_poses = _polish(scene, problem, q_fixed, best_poses, height, check)
     if free > 1:
+        phase("checking the team against the best single camera")
         best_poses = _at_least_one_camera(
             scene, problem, q_fixed, best_poses, height, resolution, check
         )
@@ -385,7 +401,8 @@ def _others_best(q_all: np.ndarray, skip: int) -> np.ndarray:
     return rows.max(axis=0) if rows.shape[0] else np.zeros(q_all.shape[1])
 
 
-def _greedy(scene, problem, q_fixed, ids, height, resolution, check, *, certify_first=True):
+def _greedy(scene, problem, q_fixed, ids, height, resolution, check, *, certify_first=True,
+            phase=None):  # fmt: skip
     """Place cameras one at a time, each for the share of the walks the others leave.
 
     The first camera is proven optimal (`certify_first`): the cameras together then never score
@@ -395,8 +412,10 @@ def _greedy(scene, problem, q_fixed, ids, height, resolution, check, *, certify_
     q_rows = q_fixed
     first_seeds: list[tuple[float, float]] = []
     proven: Candidate | None = None
-    for cam_id in ids:
+    for k, cam_id in enumerate(ids):
         check()
+        if phase is not None:
+            phase(f"placing camera {k + 1} of {len(ids)}")
         seen = q_rows.max(axis=0) if q_rows.shape[0] else np.zeros(problem.count)
         w = problem.weight * np.maximum(0.0, 1.0 - seen)
         if w.sum() <= 0:

@@ -15,8 +15,9 @@ within `angle_deg`) the optimizer counts a walk only with margins on both cliffs
 So a counted walk whose corners are at least `reference_m` away stays counted under any
 installation error within the tolerance (path check: corners within the real image's vertical
 extent). Its score is no lower bound: it drifts with the change of distance and angles;
-`vantage.core.installation` measures what survives by simulating installations. The margins act as a narrower lens (`narrowed_tangents`) and a farther cut-off,
-so every kernel runs unchanged on them.
+`vantage.core.installation` measures what survives by simulating installations. The margins
+act as a narrower lens (`narrowed_tangents`) and a farther cut-off, so every kernel runs
+unchanged on them.
 """
 
 from __future__ import annotations

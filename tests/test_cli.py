@@ -265,3 +265,19 @@ def test_real_entry_point_flushes_all_output_before_its_fast_exit(tmp_path):
     out = tmp_path / "p.json"
     r = subprocess.run([*cmd, "-o", str(out)], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0 and json.loads(out.read_text()) == doc
+
+
+def test_optimize_reports_its_phases_on_long_runs_only(tmp_path, capsys, monkeypatch):
+    import vantage.app.cli as cli
+
+    scene = write(tmp_path / "scene.json", SCENE)
+    assert main(["optimize", scene, "-o", str(tmp_path / "quiet.json")]) == 0
+    assert "..." not in capsys.readouterr().err  # a quick run says only its result
+    monkeypatch.setattr(cli, "PROGRESS_AFTER_S", 0.0)  # as if it had run long
+    assert main(["optimize", scene, "-o", str(tmp_path / "loud.json")]) == 0
+    phases = [line for line in capsys.readouterr().err.splitlines() if line.startswith("... ")]
+    assert phases[0].startswith("... placing camera 1 of 2")
+    assert any("restart 1 of 3 (best so far" in line for line in phases)
+    assert phases[-1].startswith("... checking the team against the best single camera")
+    # Reporting changes nothing about the result.
+    assert (tmp_path / "quiet.json").read_text() == (tmp_path / "loud.json").read_text()
