@@ -328,6 +328,13 @@ def design_panel(ctx: AppContext) -> None:
     def show_busy(is_busy: bool) -> None:
         busy.visible = is_busy
 
+    def show_progress(text: str) -> None:
+        # The global search's phase while it runs (a result's snapshot replaces it).
+        if not compiling[0]:
+            status.content = f"*Optimising: {text}…*"
+
+    state.add_progress_listener(show_progress)
+
     ctx.on_snapshot(follow)
     ctx.on_busy(show_busy)
     ctx.handles.update(

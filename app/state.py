@@ -108,6 +108,7 @@ class DesignState:
         self._selected_walk: str | None = None
         self._listeners: list[Listener] = []
         self._busy_listeners: list[Callable[[bool], None]] = []
+        self._progress_listeners: list[Callable[[str], None]] = []
         self._shown: Snapshot | None = None
         self._loaded_revision = 0  # bumped when a whole scene is swapped in (upload)
         self._worker = LatestWinsWorker(on_busy=self._notify_busy)
@@ -163,6 +164,10 @@ class DesignState:
 
     def add_busy_listener(self, listener: Callable[[bool], None]) -> None:
         self._busy_listeners.append(listener)
+
+    def add_progress_listener(self, listener: Callable[[str], None]) -> None:
+        """`listener(text)` hears the global optimisation's phases (a big floor takes seconds)."""
+        self._progress_listeners.append(listener)
 
     def wait_idle(self, timeout: float | None = None) -> bool:
         return self._worker.wait_idle(timeout)
@@ -360,7 +365,9 @@ class DesignState:
                     self._accept(scene, quick, surface, "quick", requested, is_stale)
                     if is_stale():
                         return
-                best = engine.optimize(scene, seed=0, should_cancel=is_stale)
+                best = engine.optimize(
+                    scene, seed=0, should_cancel=is_stale, progress=self._progress(is_stale)
+                )
                 if is_stale():
                     return
                 if engine.report is not None:
@@ -447,6 +454,18 @@ class DesignState:
                 listener(snap)
             except Exception:
                 log.exception("view update failed")
+
+    def _progress(self, is_stale: Callable[[], bool]) -> Callable[[str], None]:
+        def tell(text: str) -> None:
+            if is_stale():
+                return  # a newer edit's run speaks now
+            for listener in list(self._progress_listeners):
+                try:
+                    listener(text)
+                except Exception:
+                    log.exception("progress update failed")
+
+        return tell
 
     def _notify_busy(self, busy: bool) -> None:
         for listener in list(self._busy_listeners):

@@ -34,7 +34,7 @@ def _blocking_engine(release: threading.Event) -> Engine:
         reports = tuple(CameraReport(p, scene.sensor, 60.0, 40.0, 0.1, ()) for p in poses)
         return Placements(scene.name, "best", 0.0, 0.0, reports, ())
 
-    def optimize(scene, *, quick=False, should_cancel=None, initial=None, seed=0):
+    def optimize(scene, *, quick=False, should_cancel=None, initial=None, seed=0, progress=None):
         if not quick:
             assert release.wait(60)
         return placements(scene, [CameraPose("cam1", (0.0, 0.0, 2.7), 0.0)])

@@ -44,10 +44,14 @@ class FakeEngine:
         value = scene.sensor.focal_length_mm / 100.0
         return Placements(scene.name, stage, value, value, reports, ())
 
-    def optimize(self, scene, *, quick=False, should_cancel=None, initial=None, seed=0):
+    def optimize(
+        self, scene, *, quick=False, should_cancel=None, initial=None, seed=0, progress=None
+    ):
         stage = "quick" if quick else "global"
         with self.lock:
             self.calls.append((stage, scene.sensor.focal_length_mm))
+        if progress is not None:
+            progress(f"working on f={scene.sensor.focal_length_mm:g}")
         end = time.perf_counter() + (self.quick_s if quick else self.global_s)
         while time.perf_counter() < end:
             if should_cancel is not None and should_cancel():
@@ -295,3 +299,11 @@ def test_a_tolerance_a_fixed_cameras_lens_cannot_hold_is_reported_not_raised(fak
         assert "wider lens" in shown.error
     finally:
         state.close()
+
+
+def test_the_global_runs_phases_reach_progress_listeners(state):
+    heard: list[str] = []
+    state.add_progress_listener(heard.append)
+    _set_focal(state, 6.0)
+    assert state.wait_idle(10)
+    assert heard == ["working on f=6"]

@@ -44,7 +44,7 @@ def _engine() -> Engine:
         reports = tuple(CameraReport(p, scene.sensor, 60.0, 40.0, 0.1, ()) for p in poses)
         return Placements(scene.name, "best", 0.0, 0.0, reports, ())
 
-    def optimize(scene, *, quick=False, should_cancel=None, initial=None, seed=0):
+    def optimize(scene, *, quick=False, should_cancel=None, initial=None, seed=0, progress=None):
         n = scene.cameras.count
         return placements(scene, [CameraPose(f"cam{k}", (0.0, 0.0, 2.7), 0.0) for k in range(n)])
 
