@@ -61,9 +61,10 @@ def _tolerance_arg(top: float, unit: str):
     return parse
 
 
-def _with_tolerance(scene, args: argparse.Namespace, default=None, where: str = ""):
+def _with_tolerance(scene, args: argparse.Namespace, default=None, where: str = "", poses=None):
     """The scene with the installation tolerance of the flags (else `default`, else its own),
-    checked against its lenses so that a margin too wide fails here, in one line."""
+    checked against the lenses it applies to (`poses`' when given) so that a margin too wide
+    fails here, in one line."""
     from dataclasses import replace
 
     from vantage.core.scene import InstallTolerance
@@ -78,7 +79,7 @@ def _with_tolerance(scene, args: argparse.Namespace, default=None, where: str = 
         where = f"--tolerance-m {base.position_m:g} --tolerance-deg {base.angle_deg:g}"
     scene = replace(scene, cameras=replace(scene.cameras, tolerance=base))
     try:
-        check_tolerance(scene)
+        check_tolerance(scene, poses=poses)
     except ToleranceError as exc:
         raise ToleranceError(f"{where or args.scene + ': cameras.tolerance'}: {exc}") from None
     return scene
@@ -153,7 +154,7 @@ def _run_evaluate(args: argparse.Namespace) -> int:
     poses = load_camera_poses(args.placements, default_sensor=scene.sensor)
     scored_with = load_placements_tolerance(args.placements)
     where = f"{args.placements}: tolerance" if scored_with is not None else ""
-    scene = _with_tolerance(scene, args, scored_with, where)
+    scene = _with_tolerance(scene, args, scored_with, where, poses)
     result = with_tolerance_report(scene, evaluate(scene, poses, objective=args.objective))
     _log(
         f"{len(poses)} camera(s): objective {result.objective_kind} = "

@@ -126,17 +126,24 @@ def narrowed_tangents(sensor: Sensor, margins: Margins, body: bool) -> tuple[flo
 
 
 def check_tolerance(
-    scene: Scene, tolerance: InstallTolerance | None = None, poses: Iterable[CameraPose] = ()
+    scene: Scene,
+    tolerance: InstallTolerance | None = None,
+    poses: Iterable[CameraPose] | None = None,
 ) -> None:
-    """Raise `ToleranceError` when `tolerance` (default: the scene's) leaves no image for the
-    scene's lens, a fixed camera's or one of `poses`' own lens; the message says why and what
-    to change."""
+    """Raise `ToleranceError` when `tolerance` (default: the scene's) leaves no image for a
+    lens it applies to; the message says why and what to change.
+
+    The lenses: those of `poses` (each its own or the scene's), or without poses the scene's
+    (the cameras to be placed) and its fixed cameras'."""
     if tolerance is not None:
         scene = replace(scene, cameras=replace(scene.cameras, tolerance=tolerance))
     margins = scene_margins(scene)
     if margins is None:
         return
     body = scene.view_check == "body"
-    cameras = (*scene.cameras.fixed, *poses)
-    for lens in {scene.sensor, *(p.sensor for p in cameras if p.sensor is not None)}:
+    cameras = tuple(scene.cameras.fixed) if poses is None else tuple(poses)
+    lenses = {p.sensor or scene.sensor for p in cameras}
+    if poses is None:
+        lenses.add(scene.sensor)
+    for lens in lenses:
         narrowed_tangents(lens, margins, body)

@@ -51,3 +51,19 @@ def test_a_plain_file_is_replaced_whole_and_keeps_its_mode(tmp_path):
     write_json_atomic(DOC, target)
     assert json.loads(target.read_text()) == DOC
     assert stat.S_IMODE(os.stat(target).st_mode) == 0o640
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/stdout"), reason="no /dev/stdout here")
+def test_dev_stdout_reaches_the_pipe_it_names():
+    """`-o /dev/stdout` leads through /proc/self/fd/1 to a pipe with no path of its own: the
+    writer must open the name it was given, not a resolved path it cannot create files in."""
+    import subprocess
+    import sys
+
+    code = (
+        "from vantage.core.io._jsonfile import write_json_atomic; "
+        f"write_json_atomic({DOC!r}, '/dev/stdout')"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout) == DOC

@@ -354,3 +354,23 @@ def test_a_scene_file_whose_tolerance_leaves_its_lens_no_image_exits_2(tmp_path,
     assert main(["optimize", scene]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and "cameras.tolerance" in lines[0] and "wider lens" in lines[0]
+
+
+def test_evaluate_checks_the_tolerance_against_the_lenses_its_cameras_use(tmp_path, capsys):
+    """Placements record each camera's lens: a narrow scene lens none of them uses is no error,
+    while a camera that does use it is reported."""
+    doc = json.loads(json.dumps(SCENE))
+    scene = _write(tmp_path / "scene.json", doc)
+    out = tmp_path / "out.json"
+    assert main(["optimize", scene, "--tolerance-deg", "6", "-o", str(out)]) == 0
+    doc["sensor"]["focal_length_mm"] = 50.0
+    narrow = _write(tmp_path / "narrow.json", doc)
+    assert main(["evaluate", narrow, str(out)]) == 0  # cameras carry their 4 mm lenses
+    bare = json.loads(out.read_text(encoding="utf-8"))
+    for cam in bare["cameras"]:
+        del cam["focal_length_mm"]  # this camera now uses the scene's 50 mm lens
+    placements = _write(tmp_path / "bare.json", bare)
+    capsys.readouterr()
+    assert main(["evaluate", narrow, placements]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "bare.json: tolerance" in lines[0] and "wider lens" in lines[0]

@@ -117,12 +117,14 @@ def write_json_atomic(document: Mapping[str, Any], path: str | os.PathLike[str])
     """
     text = dumps_document(document)  # Serialise first: a bug must not leave a stray temp file.
     target = Path(path)
-    if target.is_symlink():
-        target = target.resolve()
+    # Through any symlinks to what `path` finally names: `/dev/stdout` leads to a pipe that
+    # has no path of its own, so decide on the original path, which open() follows.
     if target.exists() and not target.is_file():
-        with open(target, "w", encoding="utf-8", newline="\n") as handle:
+        with open(path, "w", encoding="utf-8", newline="\n") as handle:
             handle.write(text)
         return
+    if target.is_symlink():
+        target = target.resolve()
     directory = target.parent if str(target.parent) else Path(".")
     fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{target.name}.", suffix=".tmp")
     try:
