@@ -109,8 +109,18 @@ def _versus_planar(key: str, ours: float, planar: dict[str, float]) -> str:
     )
 
 
+CHEAP_S = 0.1  # a case faster than this is repeated at least CHEAP_REPEATS times
+CHEAP_REPEATS = 15
+
+
 def median_time(fn, repeats: int) -> tuple[float, object]:
+    """Median wall time after a warm-up call. Cases under `CHEAP_S` get at least
+    `CHEAP_REPEATS` runs: on this VM a 20 ms kernel varies by tens of per cent between runs,
+    and a median of three says more about the noise than about the code."""
+    t = time.perf_counter()
     fn()  # warm-up (compilation, caches)
+    if time.perf_counter() - t < CHEAP_S:
+        repeats = max(repeats, CHEAP_REPEATS)
     times = []
     out = None
     for _ in range(repeats):
