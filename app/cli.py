@@ -38,6 +38,62 @@ def _emit(document: dict, out: str | None) -> None:
         sys.stdout.write(json.dumps(document, indent=1) + "\n")
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """Usage errors in one line (DESIGN.md section 5), pointing at the command's --help."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _bounded_float(low: float, high: float, unit: str):
+    """A finite number in [low, high] (argparse type), for options in physical units."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number of {unit}, got {text!r}") from None
+        if not low <= value <= high:  # also rejects nan
+            raise argparse.ArgumentTypeError(
+                f"must be between {low:g} and {high:g} {unit}, got {text}"
+            )
+        return value
+
+    return parse
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 0 <= value < 2**63:
+        raise argparse.ArgumentTypeError(f"must be 0 or more, got {value}")
+    return value
+
+
+def _check_output(out: str | None) -> None:
+    """Fail before minutes of work when `-o` cannot be written: its folder must exist."""
+    if not out:
+        return
+    folder = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(folder):
+        raise OSError(2, "no such folder", out)
+    if os.path.isdir(out):
+        raise OSError(21, "is a folder, not a file", out)
+
+
+def _failed_path(exc: OSError, out: str | None) -> str:
+    """The path to blame for an OSError: `-o`'s, when the error is about writing it (its
+    temporary file, or no file named at all, as for a full disk)."""
+    name = exc.filename
+    if out and (
+        name is None or os.path.basename(str(name)).startswith(f".{os.path.basename(out)}.")
+    ):
+        return out
+    return str(name) if name is not None else "output"
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -49,16 +105,7 @@ def _positive_int(text: str) -> int:
 
 
 def _tolerance_arg(top: float, unit: str):
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number of {unit}, got {text!r}") from None
-        if not 0.0 <= value <= top:  # also rejects nan
-            raise argparse.ArgumentTypeError(f"must be between 0 and {top:g} {unit}, got {text}")
-        return value
-
-    return parse
+    return _bounded_float(0.0, top, unit)
 
 
 def _with_tolerance(scene, args: argparse.Namespace, default=None, where: str = "", poses=None):
@@ -102,6 +149,7 @@ def _run_optimize(args: argparse.Namespace) -> int:
     from vantage.core.io import load_scene, placements_to_dict
     from vantage.core.optimize import optimize
 
+    _check_output(args.output)
     scene = _with_tolerance(load_scene(args.scene), args)
     total = args.cameras or scene.cameras.count
     fixed = len(scene.cameras.fixed)
@@ -145,17 +193,20 @@ def _run_evaluate(args: argparse.Namespace) -> int:
     from vantage.core.installation import with_tolerance_report
     from vantage.core.io import (
         load_camera_poses,
-        load_placements_tolerance,
+        load_placements_context,
         load_scene,
         placements_to_dict,
     )
 
+    _check_output(args.output)
     scene = load_scene(args.scene)
     poses = load_camera_poses(args.placements, default_sensor=scene.sensor)
-    scored_with = load_placements_tolerance(args.placements)
+    kind, scored_with = load_placements_context(args.placements)
     where = f"{args.placements}: tolerance" if scored_with is not None else ""
     scene = _with_tolerance(scene, args, scored_with, where, poses)
-    result = with_tolerance_report(scene, evaluate(scene, poses, objective=args.objective))
+    # The file's objective unless --objective says otherwise: evaluate reproduces the file.
+    objective = args.objective or kind
+    result = with_tolerance_report(scene, evaluate(scene, poses, objective=objective))
     _log(
         f"{len(poses)} camera(s): objective {result.objective_kind} = "
         f"{result.objective_value:.4f} (normalized {result.normalized:.4f})"
@@ -166,7 +217,7 @@ def _run_evaluate(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _OneLineParser(
         prog="vantage",
         description=(
             "Place surveillance cameras where they best observe how people walk "
@@ -174,7 +225,7 @@ def build_parser() -> argparse.ArgumentParser:
             "degrees for angles."
         ),
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineParser)
 
     opt = sub.add_parser(
         "optimize",
@@ -200,7 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="scene objective (default: the scene's, normally 'best')",
     )
     _add_tolerance_options(opt)
-    opt.add_argument("--seed", type=int, default=0, help="seed of the restarts (default 0)")
+    opt.add_argument("--seed", type=_seed, default=0, help="seed of the restarts (default 0)")
     opt.add_argument("-o", "--output", metavar="OUT", help="write placements here (default stdout)")
     opt.set_defaults(func=_run_optimize)
 
@@ -215,7 +266,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("scene", metavar="SCENE", help="vantage-scene JSON file")
     ev.add_argument("placements", metavar="PLACEMENTS", help="vantage-placements JSON file")
-    ev.add_argument("--objective", choices=["best", "sum"], default=None)
+    ev.add_argument(
+        "--objective",
+        choices=["best", "sum"],
+        default=None,
+        help="scene objective (default: the placements file's, else the scene's)",
+    )
     _add_tolerance_options(ev, evaluate=True)
     ev.add_argument("-o", "--output", metavar="OUT", help="write placements here (default stdout)")
     ev.set_defaults(func=_run_evaluate)
@@ -288,8 +344,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return EXIT_BAD_INPUT
         raise
     except OSError as exc:
-        # Output that cannot be written (missing folder, permissions, full disk).
-        _log(f"error: {exc.filename or ''}: {exc.strerror or exc}")
+        # Output that cannot be written (missing folder, permissions, full disk): name the
+        # path the user gave, not the temporary file beside it.
+        _log(f"error: {_failed_path(exc, getattr(args, 'output', None))}: {exc.strerror or exc}")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         _log("interrupted")

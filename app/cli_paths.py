@@ -21,6 +21,12 @@ from vantage.core.video.tracks import TRACK_FORMATS
 __all__ = ["add_parser", "run"]
 
 
+def _bounded_float(low: float, high: float, unit: str):
+    from vantage.app.cli import _bounded_float as bounded
+
+    return bounded(low, high, unit)
+
+
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register `paths` on an argparse subparsers object; its handler is `run`."""
     p = subparsers.add_parser(
@@ -33,19 +39,24 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--chessboard", metavar="COLSxROWS",
                    help="calibrate from a chessboard on the floor in the first frame, e.g. 9x6 "
                    "inner corners")  # fmt: skip
-    p.add_argument("--square-m", type=float, help="chessboard square size in metres")
+    p.add_argument("--square-m", type=_bounded_float(1e-3, 10.0, "metres"),
+                   help="chessboard square size in metres")  # fmt: skip
     p.add_argument("--board-origin", default="0,0", metavar="X,Y",
                    help="floor position of the board's origin corner (default 0,0)")  # fmt: skip
-    p.add_argument("--board-yaw-deg", type=float, default=0.0, help="board x axis direction")
+    p.add_argument("--board-yaw-deg", type=_bounded_float(-360.0, 360.0, "degrees"), default=0.0,
+                   help="board x axis direction")  # fmt: skip
     p.add_argument("--format", choices=TRACK_FORMATS, help="trajectory file format")
-    p.add_argument("--fps", type=float, help="frame rate (video: overrides the file's; "
-                   "trajectories: annotation rate, default 2.5 Hz eth/ucy, 7 Hz mot)")  # fmt: skip
-    p.add_argument("--min-length-m", type=float, default=2.0, help="shortest walk kept (2 m)")
-    p.add_argument("--tolerance-m", type=float, default=0.3,
+    p.add_argument("--fps", type=_bounded_float(0.01, 1000.0, "Hz"),
+                   help="frame rate (video: overrides the file's; trajectories: annotation "
+                   "rate, default 2.5 Hz eth/ucy, 7 Hz mot)")  # fmt: skip
+    p.add_argument("--min-length-m", type=_bounded_float(0.0, 1000.0, "metres"), default=2.0,
+                   help="shortest walk kept (2 m)")  # fmt: skip
+    p.add_argument("--tolerance-m", type=_bounded_float(0.01, 100.0, "metres"), default=0.3,
                    help="split a track where it strays this far from straight (0.3 m)")  # fmt: skip
     p.add_argument("--no-merge", action="store_true", help="keep every straight piece")
     p.add_argument("--no-tracks", action="store_true", help="do not keep the raw tracks")
-    p.add_argument("--max-video-mb", type=float, default=MAX_VIDEO_BYTES / 1024 / 1024,
+    p.add_argument("--max-video-mb", type=_bounded_float(1.0, 1e6, "MB"),
+                   default=MAX_VIDEO_BYTES / 1024 / 1024,
                    help="refuse larger videos (default 500)")  # fmt: skip
     p.add_argument("-o", "--output", metavar="PATHS", help="output file (default stdout)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")

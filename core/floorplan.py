@@ -225,3 +225,48 @@ def bounding_box(scene: Scene) -> tuple[float, float, float, float]:
         float(outline[:, 0].max()),
         float(outline[:, 1].max()),
     )
+
+
+class NoMountPosition(ValueError):
+    """The scene leaves no legal camera position (the message names the fields to change)."""
+
+
+LEGAL_GRID = 200  # candidates per side of the bounding box when looking for legal positions
+
+
+def legal_points(scene: Scene, region: MountRegion | None = None) -> np.ndarray:
+    """Legal camera positions spread over the mount region: a grid over the floor, every
+    polygon's corners nudged inward and its centroid (so a zone smaller than the grid's cells
+    is found), and points along every mount line. (M, 2); M = 0: no legal position at all."""
+    region = region or mount_region(scene)
+    x0, y0, x1, y1 = bounding_box(scene)
+    gx, gy = np.meshgrid(np.linspace(x0, x1, LEGAL_GRID), np.linspace(y0, y1, LEGAL_GRID))
+    parts = [np.stack([gx.ravel(), gy.ravel()], axis=1)]
+    polygons = [scene.outline(), *scene.cameras.zones, *(o.polygon for o in scene.floor.obstacles)]
+    for poly in polygons:
+        p = np.asarray(poly, dtype=np.float64)
+        centre = p.mean(axis=0)
+        parts += [centre[None], p + 1e-3 * (centre - p), p + 0.25 * (centre - p)]
+        # Midpoints of the edges, nudged inward, for slivers whose corners are all sharp.
+        mid = 0.5 * (p + np.roll(p, -1, axis=0))
+        parts.append(mid + 1e-3 * (centre - mid))
+    if region.lines is not None:
+        t = np.linspace(0.0, 1.0, 33)[:, None]
+        for a_x, a_y, b_x, b_y in region.lines:
+            parts.append(np.hstack([a_x + t * (b_x - a_x), a_y + t * (b_y - a_y)]))
+    points = region.project(np.vstack(parts))
+    return points[region.contains(points)]
+
+
+def no_mount_position_message(scene: Scene) -> str:
+    rules = ["floor.outline"]
+    if scene.cameras.zones:
+        rules.append("cameras.zones")
+    if scene.floor.obstacles:
+        rules.append("floor.obstacles")
+    if scene.cameras.mount == "walls":
+        rules.append('cameras.mount "walls" (the outline\'s edges and floor.walls)')
+    return (
+        f"no legal camera position: {', '.join(rules)} leave no place to mount a camera "
+        "(make a zone overlap the floor, or shrink an obstacle)"
+    )

@@ -25,7 +25,13 @@ import numpy as np
 
 from vantage.core import compass, kernels
 from vantage.core.evaluate import evaluate
-from vantage.core.floorplan import MountRegion, mount_region
+from vantage.core.floorplan import (
+    MountRegion,
+    NoMountPosition,
+    legal_points,
+    mount_region,
+    no_mount_position_message,
+)
 from vantage.core.model import scene_pair_terms
 from vantage.core.orientation import CERTIFY_TOL
 from vantage.core.placements import Placements
@@ -107,8 +113,12 @@ def _d0_circles(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     return centres, np.ascontiguousarray(np.sqrt(np.maximum(d0 * d0 - dz * dz, 0.0)))
 
 
-def surface_peaks(surface: Surface, count: int) -> list[tuple[float, float]]:
-    """The `count` highest local maxima of the surface (3x3 neighbourhood), best first."""
+def surface_peaks(
+    surface: Surface, count: int, fallback: np.ndarray | None = None
+) -> list[tuple[float, float]]:
+    """The `count` highest local maxima of the surface (3x3 neighbourhood), best first.
+
+    A surface with no legal cell (a zone smaller than a cell) gives the `fallback` points."""
     v = np.where(surface.mask, surface.value, -np.inf)
     padded = np.pad(v, 1, constant_values=-np.inf)
     neighbourhood = np.stack(
@@ -123,8 +133,11 @@ def surface_peaks(surface: Surface, count: int) -> list[tuple[float, float]]:
     order = np.argsort(-v[iy, ix], kind="stable")[:count]
     peaks = [(float(surface.xs[ix[k]]), float(surface.ys[iy[k]])) for k in order]
     if not peaks:
-        by, bx = surface.best_cell()
-        peaks = [(float(surface.xs[bx]), float(surface.ys[by]))]
+        if surface.mask.any() or fallback is None or len(fallback) == 0:
+            by, bx = surface.best_cell()
+            peaks = [(float(surface.xs[bx]), float(surface.ys[by]))]
+        else:
+            peaks = [(float(x), float(y)) for x, y in fallback[:count]]
     return peaks
 
 
@@ -168,7 +181,8 @@ def best_single_camera(
     surface = objective_surface(
         scene, resolution=resolution, problem=problem, weight=weight, look=False
     )
-    seeds = surface_peaks(surface, peaks)
+    seeds = surface_peaks(surface, peaks, None if surface.mask.any() else _best_legal(
+        scene, problem, weight, peaks))  # fmt: skip
     coarse: list[Candidate] = []
     for seed in seeds:
         check()
@@ -266,6 +280,8 @@ def optimize(
     problem = build_problem(scene)
     weight = problem.weight
     ids = _free_ids(scene, free)
+    if free > 0 and len(legal_points(scene)) == 0:
+        raise NoMountPosition(no_mount_position_message(scene))
     if free == 0 or problem.count == 0 or problem.total_weight <= 0:
         poses = list(fixed) + _idle_poses(scene, ids, initial)
         return evaluate(scene, poses, objective=kind)
@@ -279,7 +295,9 @@ def optimize(
         best, _ = best_single_camera(
             scene, problem, weight, resolution=resolution, check=check, certify=True
         )
-        poses = [_pose(i, best, height) for i in ids]
+        poses = _legalised(
+            scene, problem, _q_rows(scene, fixed), [_pose(i, best, height) for i in ids], height
+        )
         return _with_proof(evaluate(scene, list(fixed) + poses, objective=kind), best, fixed)
 
     rng = np.random.default_rng(seed)
@@ -340,8 +358,43 @@ def optimize(
         best_poses = _at_least_one_camera(
             scene, problem, q_fixed, best_poses, height, resolution, check
         )
+    best_poses = _legalised(scene, problem, q_fixed, best_poses, height)
     result = evaluate(scene, list(fixed) + list(best_poses), objective=kind)
     return _with_proof(result, first, fixed) if free == 1 else result
+
+
+def _best_legal(scene, problem, weight, count: int) -> np.ndarray:
+    """The `count` best legal positions of `legal_points` for `weight` (best first)."""
+    points = legal_points(scene)
+    if len(points) == 0:
+        return points
+    value, _, _ = problem.best_at(points[:, 0], points[:, 1], weight, polish=False)
+    return points[np.argsort(-value, kind="stable")[:count]]
+
+
+def _legalised(scene, problem, q_fixed, poses, height):
+    """Every pose at a legal position: one the search left outside the mount region (a zone
+    narrower than its grid and steps) moves to the best legal candidate for its share of the
+    walks, then refines there. A guard; on ordinary floors it changes nothing."""
+    region = mount_region(scene)
+    poses = list(poses)
+    for i, pose in enumerate(poses):
+        if region.contains(np.array([pose.position[:2]]))[0]:
+            continue
+        others = np.vstack([q_fixed, _q_rows(scene, poses[:i] + poses[i + 1 :])])
+        seen = others.max(axis=0) if others.shape[0] else np.zeros(problem.count)
+        w = problem.weight * np.maximum(0.0, 1.0 - seen)
+        spot = _best_legal(scene, problem, w, 1)
+        if len(spot) == 0:
+            raise NoMountPosition(no_mount_position_message(scene))
+        cand = refine(scene, problem, (float(spot[0, 0]), float(spot[0, 1])), w, step=0.05,
+                      region=region)  # fmt: skip
+        if not region.contains(np.array([[cand.x, cand.y]]))[0]:
+            v, a, t = problem.best_at(spot[:, 0], spot[:, 1], w)
+            cand = Candidate(float(spot[0, 0]), float(spot[0, 1]), float(a[0]), float(t[0]),
+                             float(v[0]))  # fmt: skip
+        poses[i] = _pose(pose.id, cand, height)
+    return poses
 
 
 def _at_least_one_camera(scene, problem, q_fixed, poses, height, resolution, check):

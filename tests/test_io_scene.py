@@ -230,7 +230,7 @@ def test_numpy_numbers_are_written_as_plain_json() -> None:
 
 # --- property: exact values and extras survive --------------------------------------------------
 
-coordinate = st.floats(min_value=-1e9, max_value=1e9, allow_nan=False)
+coordinate = st.floats(min_value=-1e8, max_value=1e8, allow_nan=False)  # readers take |x| <= 1e9
 size = st.floats(min_value=1e-3, max_value=1e3)
 positive = st.floats(min_value=0.0, max_value=1e6, exclude_min=True)
 non_negative = st.floats(min_value=0.0, max_value=1e6)

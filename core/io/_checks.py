@@ -112,6 +112,13 @@ def as_number(
         raise node.error(
             f"expected a finite number, got {value!r}", "NaN and Infinity are not allowed"
         )
+    if abs(number) > MAX_MAGNITUDE:
+        # A weight of 1e308 overflows the weights' sum, a coordinate of 1e300 every squared
+        # distance. (Unknown keys are not read through here: a foreign tool's big numbers stay.)
+        raise node.error(
+            f"number {number:.6g} is out of range",
+            f"Vantage takes numbers up to {MAX_MAGNITUDE:g} (metres, degrees, weights)",
+        )
     if positive and not number > 0:
         raise node.error(f"must be greater than 0, got {value!r}", hint)
     if minimum is not None and number < minimum:
@@ -173,6 +180,45 @@ def polygon_area(points: tuple[tuple[float, float], ...]) -> float:
     return twice / 2.0
 
 
+MAX_CROSSING_CHECK = 5000  # corners; beyond, the O(n^2) self-crossing test is skipped
+
+
+def first_crossing(points) -> tuple[int, int, tuple[float, float]] | None:
+    """The first pair of non-adjacent edges (i from point i to i + 1, closing edge last) that
+    cross properly, with the crossing point; None for a simple polygon. Touching corners and
+    collinear overlaps are not crossings."""
+    import numpy as np
+
+    p = np.asarray(points, dtype=np.float64)
+    n = len(p)
+    if n < 4 or n > MAX_CROSSING_CHECK:
+        return None
+    p = p - p[0]  # relative coordinates: exact orientation signs far from the origin
+    a = p
+    b = np.roll(p, -1, axis=0)
+    d = b - a
+    for i in range(n - 2):
+        j = np.arange(i + 2, n if i > 0 else n - 1)  # skip the neighbours of edge i
+        if j.size == 0:
+            continue
+        c, e = a[j], b[j]
+
+        def side(o, dv, q):
+            return dv[..., 0] * (q[..., 1] - o[..., 1]) - dv[..., 1] * (q[..., 0] - o[..., 0])
+
+        s1 = side(a[i], d[i], c)
+        s2 = side(a[i], d[i], e)
+        s3 = side(c, d[j], a[i])
+        s4 = side(c, d[j], b[i])
+        hit = (s1 * s2 < 0) & (s3 * s4 < 0)
+        if hit.any():
+            k = int(np.argmax(hit))
+            t = s3[k] / (s3[k] - s4[k])
+            x, y = a[i] + t * d[i] + np.asarray(points[0], dtype=np.float64)
+            return i, int(j[k]), (float(x), float(y))
+    return None
+
+
 def as_polygon(node: Node) -> tuple[tuple[float, float], ...]:
     """At least three points enclosing some area (orientation and closure are free)."""
     items = as_list(node)
@@ -181,28 +227,54 @@ def as_polygon(node: Node) -> tuple[tuple[float, float], ...]:
             f"a polygon needs at least 3 points, got {len(items)}", "list corners as [[x, y], ...]"
         )
     points = tuple(as_point2(item) for item in node.items())
+    crossing = first_crossing(points)
+    if crossing is not None:
+        i, j, (x, y) = crossing
+        raise node.error(
+            f"edges {i} and {j} cross at ({x:.6g}, {y:.6g})",
+            "list the corners in order around the polygon; it must not cross itself",
+        )
     if not abs(polygon_area(points)) > MIN_POLYGON_AREA_M2:
         raise node.error("polygon has zero area", "its points must not all lie on one line")
     return points
 
 
-def reject_non_finite(node: Node) -> None:
-    """Find NaN/Infinity anywhere, extras included: JSON cannot carry them, so we never write them.
+MAX_MAGNITUDE = 1e9  # no field of a scene or placements needs more (map coordinates are < 1e8)
+MAX_DEPTH = 64  # nesting levels; real documents use under 10
 
-    Python's json module accepts the non-standard tokens NaN, Infinity and -Infinity, and turns
-    1e999 into inf, so a document can hold them even though no other JSON reader would accept it.
+
+def reject_non_finite(node: Node, depth: int = 0) -> None:
+    """Reject, anywhere in the document (extras included), what no downstream code can carry:
+
+    - NaN and Infinity: Python's json accepts the tokens NaN, Infinity and -Infinity and turns
+      1e999 into inf, though JSON has none of them, so we never write them;
+    - strings with unpaired surrogates (\\ud800 escapes): they cannot be written as UTF-8;
+    - nesting deeper than 64 levels: copying such extras would exhaust the stack.
     """
     value = node.value
     if isinstance(value, float) and not math.isfinite(value):
         raise node.error(
             f"expected a finite number, got {value!r}", "NaN and Infinity are not allowed"
         )
+    if isinstance(value, str):
+        try:
+            value.encode("utf-8")
+        except UnicodeEncodeError:
+            raise node.error(
+                "text contains an unpaired surrogate (an invalid \\u escape)",
+                "use real characters or escape pairs",
+            ) from None
+        return
+    if isinstance(value, Mapping | list | tuple) and depth >= MAX_DEPTH:
+        raise node.error(f"nested more than {MAX_DEPTH} levels deep", "flatten this value")
     if isinstance(value, Mapping):
         for name in value:
-            reject_non_finite(node.key(name))
+            key = Node(name, node.key_path(str(name)), node.file)
+            reject_non_finite(key, depth + 1)
+            reject_non_finite(node.key(name), depth + 1)
     elif isinstance(value, list | tuple):
         for item in node.items():
-            reject_non_finite(item)
+            reject_non_finite(item, depth + 1)
 
 
 def check_header(node: Node, expected_format: str, supported_version: int) -> int:

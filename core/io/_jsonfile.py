@@ -27,16 +27,39 @@ def _non_finite(token: str) -> float:
     return float(token)
 
 
+class _DuplicateKey(Exception):
+    def __init__(self, key: str):
+        self.key = key
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    # json keeps the last of repeated keys silently: a second "paths" would replace the walks.
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKey(key)
+        out[key] = value
+    return out
+
+
 def parse_json_text(text: str, *, file: str | None = None) -> Any:
-    """Decode JSON text; syntax errors carry their line and column as the field."""
+    """Decode JSON text; syntax errors carry their line and column as the field. Repeated keys
+    in an object and integers too long to convert are errors too."""
     try:
-        return json.loads(text, parse_constant=_non_finite)
+        return json.loads(text, parse_constant=_non_finite, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as e:
         raise VantageInputError(
             file, f"line {e.lineno}, column {e.colno}", f"invalid JSON: {e.msg}"
         ) from None
+    except _DuplicateKey as e:
+        raise VantageInputError(
+            file, FILE_FIELD, f"key {e.key!r} appears twice in one object",
+            "give each key once",
+        ) from None  # fmt: skip
     except RecursionError:
         raise VantageInputError(file, FILE_FIELD, "JSON is nested too deeply") from None
+    except ValueError as e:  # an integer of thousands of digits (Python's conversion limit)
+        raise VantageInputError(file, FILE_FIELD, f"a number is too long: {e}") from None
 
 
 def read_json_file(path: str | os.PathLike[str], *, max_bytes: int | None = None) -> Any:

@@ -12,7 +12,9 @@ import os
 from typing import Any
 
 from vantage.core.io._checks import (
+    as_choice,
     as_list,
+    as_object,
     check_header,
     optional,
     reject_non_finite,
@@ -35,6 +37,7 @@ __all__ = [
     "PLACEMENTS_VERSION",
     "camera_poses_from_dict",
     "load_camera_poses",
+    "load_placements_context",
     "load_placements_tolerance",
     "placements_to_dict",
     "save_placements",
@@ -81,11 +84,28 @@ def load_camera_poses(
 def load_placements_tolerance(path: str | os.PathLike[str]) -> InstallTolerance | None:
     """The installation tolerance a placements file was scored with (its `tolerance` block),
     or None when it has none: `evaluate` applies it so that it reproduces the file's figures."""
+    return load_placements_context(path)[1]
+
+
+def load_placements_context(
+    path: str | os.PathLike[str],
+) -> tuple[str | None, InstallTolerance | None]:
+    """(objective kind, installation tolerance) a placements file was scored with, each None
+    when the file does not say: `evaluate` uses them so that it reproduces the file."""
     file = os.fspath(path)
     doc = root(read_json_file(file), file)
     check_header(doc, PLACEMENTS_FORMAT, PLACEMENTS_VERSION)
+    reject_non_finite(doc)
     node = optional(doc, "tolerance")
-    return None if node is None else tolerance_from_node(node)
+    tolerance = None if node is None else tolerance_from_node(node)
+    kind = None
+    objective = optional(doc, "objective")
+    if objective is not None:
+        as_object(objective)
+        kind_node = optional(objective, "kind")
+        if kind_node is not None:
+            kind = as_choice(kind_node, ("best", "sum"))
+    return kind, tolerance
 
 
 def camera_poses_from_dict(

@@ -115,11 +115,21 @@ def tracks_from_rows(
     return tracks
 
 
+MAX_TRACK_FILE_BYTES = 50 * 1024 * 1024  # as for scene files: far above a real annotation file
+MAX_TRACK_VALUE = 1e9  # frames, ids and metres: anything larger is not a trajectory
+
+
 def _read_table(path: Path, name: str, min_cols: int) -> np.ndarray:
     try:
-        text = path.read_text(encoding="utf-8", errors="replace")
+        with open(path, "rb") as handle:
+            raw = handle.read(MAX_TRACK_FILE_BYTES + 1)  # /dev/zero or a pipe: never unbounded
     except OSError as e:
         raise TrackFileError(f"cannot read ({e.strerror})", file=name, field="(file)") from None
+    if len(raw) > MAX_TRACK_FILE_BYTES:
+        raise TrackFileError(
+            f"is larger than {MAX_TRACK_FILE_BYTES // (1024 * 1024)} MB", file=name, field="(file)"
+        )
+    text = raw.decode("utf-8", errors="replace")
     rows = []
     for lineno, line in enumerate(text.splitlines(), start=1):
         s = line.strip()
@@ -140,6 +150,13 @@ def _read_table(path: Path, name: str, min_cols: int) -> np.ndarray:
     if not np.all(np.isfinite(a)):
         bad = int(np.flatnonzero(~np.all(np.isfinite(a), axis=1))[0])
         raise TrackFileError("has a non-finite value", file=name, field=f"data row {bad + 1}")
+    if np.any(np.abs(a) > MAX_TRACK_VALUE):
+        bad = int(np.flatnonzero(np.any(np.abs(a) > MAX_TRACK_VALUE, axis=1))[0])
+        raise TrackFileError(
+            f"has a value beyond {MAX_TRACK_VALUE:g} (metres, frames or ids)",
+            file=name,
+            field=f"data row {bad + 1}",
+        )
     return a
 
 
