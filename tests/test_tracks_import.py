@@ -98,3 +98,22 @@ def test_real_mot_pets_ground_truth() -> None:
     tracks = load_tracks(p, "mot")
     assert len(tracks) == 19
     assert all(np.all(np.diff(t.points[:, 0]) > 0) for t in tracks)
+
+
+def test_the_fast_table_reader_agrees_with_the_checked_one(tmp_path):
+    """Trajectory files are parsed by numpy's C reader, with the line-by-line reader as the
+    fallback that names a bad line: both must give the same table."""
+    import numpy as np
+
+    from vantage.core.video.tracks import _checked_table, _fast_table
+
+    rng = np.random.default_rng(1)
+    rows = rng.uniform(-50, 50, (500, 4))
+    text = "# header\n" + "\n".join(
+        (", " if i % 3 == 0 else " ").join(f"{v:.6f}" for v in r) + ("  9 9" if i % 5 == 0 else "")
+        for i, r in enumerate(rows)
+    )
+    fast = _fast_table(text, 4)
+    assert fast is not None
+    np.testing.assert_array_equal(fast, _checked_table(text, "t.txt", 4))
+    assert _fast_table(text + "\n1 2 3\n", 4) is None  # a short line: the checked reader says

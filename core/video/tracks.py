@@ -130,6 +130,44 @@ def _read_table(path: Path, name: str, min_cols: int) -> np.ndarray:
             f"is larger than {MAX_TRACK_FILE_BYTES // (1024 * 1024)} MB", file=name, field="(file)"
         )
     text = raw.decode("utf-8", errors="replace")
+    a = _fast_table(text, min_cols)
+    if a is None:
+        a = _checked_table(text, name, min_cols)  # slow, but says which line is wrong
+    if not np.all(np.isfinite(a)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(a), axis=1))[0])
+        raise TrackFileError("has a non-finite value", file=name, field=f"data row {bad + 1}")
+    if np.any(np.abs(a) > MAX_TRACK_VALUE):
+        bad = int(np.flatnonzero(np.any(np.abs(a) > MAX_TRACK_VALUE, axis=1))[0])
+        raise TrackFileError(
+            f"has a value beyond {MAX_TRACK_VALUE:g} (metres, frames or ids)",
+            file=name,
+            field=f"data row {bad + 1}",
+        )
+    return a
+
+
+def _fast_table(text: str, min_cols: int) -> np.ndarray | None:
+    """The first `min_cols` columns by numpy's C parser (a 13 MB file: seconds, not a minute),
+    or None when any line needs the checked reader's message (too few columns, not numbers)."""
+    import io
+    import warnings
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # "empty input" and friends: let the checker say it
+            a = np.loadtxt(
+                io.StringIO(text.replace(",", " ")),
+                comments="#",
+                usecols=range(min_cols),
+                ndmin=2,
+                dtype=float,
+            )
+    except (ValueError, UserWarning):
+        return None
+    return a if a.shape[0] > 0 and a.shape[1] == min_cols else None
+
+
+def _checked_table(text: str, name: str, min_cols: int) -> np.ndarray:
     rows = []
     for lineno, line in enumerate(text.splitlines(), start=1):
         s = line.strip()
@@ -146,18 +184,7 @@ def _read_table(path: Path, name: str, min_cols: int) -> np.ndarray:
             raise TrackFileError("is not all numbers", file=name, field=f"line {lineno}") from None
     if not rows:
         raise TrackFileError("has no data rows", file=name, field="(file)")
-    a = np.array(rows, dtype=float)
-    if not np.all(np.isfinite(a)):
-        bad = int(np.flatnonzero(~np.all(np.isfinite(a), axis=1))[0])
-        raise TrackFileError("has a non-finite value", file=name, field=f"data row {bad + 1}")
-    if np.any(np.abs(a) > MAX_TRACK_VALUE):
-        bad = int(np.flatnonzero(np.any(np.abs(a) > MAX_TRACK_VALUE, axis=1))[0])
-        raise TrackFileError(
-            f"has a value beyond {MAX_TRACK_VALUE:g} (metres, frames or ids)",
-            file=name,
-            field=f"data row {bad + 1}",
-        )
-    return a
+    return np.array(rows, dtype=float)
 
 
 def load_tracks(
