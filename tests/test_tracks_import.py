@@ -117,3 +117,30 @@ def test_the_fast_table_reader_agrees_with_the_checked_one(tmp_path):
     assert fast is not None
     np.testing.assert_array_equal(fast, _checked_table(text, "t.txt", 4))
     assert _fast_table(text + "\n1 2 3\n", 4) is None  # a short line: the checked reader says
+
+
+def test_a_file_of_another_format_is_named_not_misread(tmp_path):
+    """Pixels read as metres, or an ETH height column read as y, would make walks silently."""
+    mot = tmp_path / "gt.txt"
+    mot.write_text(
+        "".join(
+            f"{f},{i},{100 + f},{50 + i},30,80,1,{0.1 * f},{0.2 * i},0\n"
+            for f in range(1, 6)
+            for i in (1, 2)
+        ),  # fmt: skip
+        encoding="utf-8",
+    )
+    for wrong in ("ucy", "eth"):
+        with pytest.raises(TrackFileError, match="use --format mot"):
+            load_tracks(mot, wrong)
+    assert load_tracks(mot, "mot")  # and read as what it is
+    eth = tmp_path / "obsmat.txt"
+    eth.write_text(
+        "".join(
+            f"{f} {i} {0.5 * f} 0 {0.3 * i} 0.1 0 0.1\n" for f in range(0, 60, 6) for i in (1, 2)
+        ),  # fmt: skip
+        encoding="utf-8",
+    )
+    with pytest.raises(TrackFileError, match="use --format eth"):
+        load_tracks(eth, "ucy")
+    assert load_tracks(eth, "eth")

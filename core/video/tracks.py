@@ -146,6 +146,27 @@ def _read_table(path: Path, name: str, min_cols: int) -> np.ndarray:
     return a
 
 
+def _check_not_another_format(path: Path, name: str, format: str) -> None:
+    """A MOT gt.txt read as eth/ucy would give pixels as metres: its rows have 10 columns with
+    a constant 1 in the 7th (frame, id, box left/top/width/height, 1, x_m, y_m, 0)."""
+    if format == "mot":
+        return
+    try:
+        with open(path, "rb") as handle:
+            head = handle.read(65536).decode("utf-8", errors="replace").splitlines()
+    except OSError:
+        return  # the reader says why
+    rows = [line.replace(",", " ").split() for line in head[:-1] if line.strip()]
+    rows = [r for r in rows if not r[0].startswith("#")][:50]
+    if rows and all(len(r) == 10 and r[6] in ("1", "1.0") for r in rows):
+        raise TrackFileError(
+            "rows have 10 columns with a 1 in the 7th: this looks like a MOT gt.txt "
+            "(box in pixels, then x_m, y_m); use --format mot",
+            file=name,
+            field="format",
+        )
+
+
 def _fast_table(text: str, min_cols: int) -> np.ndarray | None:
     """The first `min_cols` columns by numpy's C parser (a 13 MB file: seconds, not a minute),
     or None when any line needs the checked reader's message (too few columns, not numbers)."""
@@ -210,12 +231,21 @@ def load_tracks(
     if not rate > 0:
         raise TrackFileError("must be > 0", file=name, field="fps")
     p = Path(path)
+    _check_not_another_format(p, name, format)
     if format == "eth":
         a = _read_table(p, name, 8)
         frame, ids, xy = a[:, 0], a[:, 1], a[:, [2, 4]]
     elif format == "ucy":
         a = _read_table(p, name, 4)
         frame, ids, xy = a[:, 0], a[:, 1], a[:, 2:4]
+        if len(a) > 1 and np.all(xy[:, 1] == 0.0):
+            # An ETH obsmat row is frame, id, x, z, y, ...: read as UCY its "y" is z, always 0.
+            raise TrackFileError(
+                "column 4 (y) is 0 on every row: this looks like an ETH obsmat.txt "
+                "(frame id x z y ...); use --format eth",
+                file=name,
+                field="format",
+            )
     else:
         a = _read_table(p, name, 9)
         frame, ids, xy = a[:, 0], a[:, 1], a[:, 7:9]
