@@ -231,7 +231,7 @@ class NoMountPosition(ValueError):
     """The scene leaves no legal camera position (the message names the fields to change)."""
 
 
-LEGAL_GRID = 200  # candidates per side of the bounding box when looking for legal positions
+LEGAL_GRID = 64  # candidates per side of the bounding box (polygon corners catch small zones)
 
 
 def legal_points(scene: Scene, region: MountRegion | None = None) -> np.ndarray:

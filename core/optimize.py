@@ -280,8 +280,6 @@ def optimize(
     problem = build_problem(scene)
     weight = problem.weight
     ids = _free_ids(scene, free)
-    if free > 0 and len(legal_points(scene)) == 0:
-        raise NoMountPosition(no_mount_position_message(scene))
     if free == 0 or problem.count == 0 or problem.total_weight <= 0:
         poses = list(fixed) + _idle_poses(scene, ids, initial)
         return evaluate(scene, poses, objective=kind)
@@ -290,6 +288,9 @@ def optimize(
     if quick and starts:
         poses = _quick(scene, problem, fixed, starts, ids, height, kind, check)
         return evaluate(scene, list(fixed) + poses, objective=kind)
+    # After the quick path (the app's ~15 ms first answer, refined from legal poses on screen).
+    if len(legal_points(scene)) == 0:
+        raise NoMountPosition(no_mount_position_message(scene))
 
     if kind == "sum":
         best, _ = best_single_camera(
