@@ -104,18 +104,12 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def _tolerance_arg(top: float, unit: str):
-    return _bounded_float(0.0, top, unit)
-
-
 def _with_tolerance(scene, args: argparse.Namespace, default=None, where: str = "", poses=None):
     """The scene with the installation tolerance of the flags (else `default`, else its own),
     checked against the lenses it applies to (`poses`' when given) so that a margin too wide
     fails here, in one line."""
-    from dataclasses import replace
-
     from vantage.core.scene import InstallTolerance
-    from vantage.core.tolerance import ToleranceError, check_tolerance
+    from vantage.core.tolerance import ToleranceError, check_tolerance, with_tolerance
 
     base = default or scene.cameras.tolerance
     if args.tolerance_m is not None or args.tolerance_deg is not None:
@@ -124,7 +118,7 @@ def _with_tolerance(scene, args: argparse.Namespace, default=None, where: str = 
             base.angle_deg if args.tolerance_deg is None else args.tolerance_deg,
         )
         where = f"--tolerance-m {base.position_m:g} --tolerance-deg {base.angle_deg:g}"
-    scene = replace(scene, cameras=replace(scene.cameras, tolerance=base))
+    scene = with_tolerance(scene, base)
     try:
         check_tolerance(scene, poses=poses)
     except ToleranceError as exc:
@@ -191,17 +185,11 @@ def _run_optimize(args: argparse.Namespace) -> int:
 def _run_evaluate(args: argparse.Namespace) -> int:
     from vantage.core.evaluate import evaluate
     from vantage.core.installation import with_tolerance_report
-    from vantage.core.io import (
-        load_camera_poses,
-        load_placements_context,
-        load_scene,
-        placements_to_dict,
-    )
+    from vantage.core.io import load_placements_input, load_scene, placements_to_dict
 
     _check_output(args.output)
     scene = load_scene(args.scene)
-    poses = load_camera_poses(args.placements, default_sensor=scene.sensor)
-    kind, scored_with = load_placements_context(args.placements)
+    poses, kind, scored_with = load_placements_input(args.placements, default_sensor=scene.sensor)
     where = f"{args.placements}: tolerance" if scored_with is not None else ""
     scene = _with_tolerance(scene, args, scored_with, where, poses)
     # The file's objective unless --objective says otherwise: evaluate reproduces the file.
@@ -289,7 +277,7 @@ def _add_tolerance_options(parser, *, evaluate: bool = False) -> None:
     )
     parser.add_argument(
         "--tolerance-m",
-        type=_tolerance_arg(2.0, "metres"),
+        type=_bounded_float(0.0, 2.0, "metres"),
         default=None,
         metavar="S",
         help=(
@@ -299,7 +287,7 @@ def _add_tolerance_options(parser, *, evaluate: bool = False) -> None:
     )
     parser.add_argument(
         "--tolerance-deg",
-        type=_tolerance_arg(20.0, "degrees"),
+        type=_bounded_float(0.0, 20.0, "degrees"),
         default=None,
         metavar="A",
         help=(

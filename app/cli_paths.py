@@ -15,16 +15,11 @@ import json
 import sys
 from typing import Any
 
+from vantage.app.cli import _bounded_float
 from vantage.core.video.errors import MAX_VIDEO_BYTES
 from vantage.core.video.tracks import TRACK_FORMATS
 
 __all__ = ["add_parser", "run"]
-
-
-def _bounded_float(low: float, high: float, unit: str):
-    from vantage.app.cli import _bounded_float as bounded
-
-    return bounded(low, high, unit)
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:

@@ -22,7 +22,7 @@ import viser
 
 from vantage.app.state import DesignState, Snapshot
 from vantage.core.footprint import distances_to_segments, floor_point
-from vantage.core.tolerance import check_tolerance
+from vantage.core.tolerance import check_tolerance, with_tolerance
 
 log = logging.getLogger(__name__)
 
@@ -269,7 +269,7 @@ def design_panel(ctx: AppContext) -> None:
             tol_m.value = _clamp(round(kept.position_m, 2), *TOLERANCE_RANGE_M)
             tol_deg.value = _clamp(round(kept.angle_deg, 1), *TOLERANCE_RANGE_DEG)
             raise
-        state.edit(lambda sc: replace(sc, cameras=replace(sc.cameras, tolerance=wanted)))
+        state.edit(lambda sc: with_tolerance(sc, wanted))
 
     tol_m.on_update(user_event(lambda event: tolerance_edit(position_m=float(tol_m.value))))
     tol_deg.on_update(user_event(lambda event: tolerance_edit(angle_deg=float(tol_deg.value))))

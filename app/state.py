@@ -21,7 +21,8 @@ from threadpoolctl import threadpool_limits
 
 from vantage.app.worker import LatestWinsWorker
 from vantage.core.placements import Placements
-from vantage.core.scene import CameraPose, InstallTolerance, Scene, Walk
+from vantage.core.scene import CameraPose, Scene, Walk
+from vantage.core.tolerance import with_tolerance
 
 log = logging.getLogger(__name__)
 
@@ -319,8 +320,7 @@ class DesignState:
             if not scene.cameras.tolerance.active:
                 raise
             self._error = f"Installation tolerance not applied: {exc}"
-            nominal = replace(scene, cameras=replace(scene.cameras, tolerance=InstallTolerance()))
-            return self._engine.evaluate(nominal, poses)
+            return self._engine.evaluate(with_tolerance(scene), poses)
 
     def _submit(self, *, full: bool, requested: float, fresh: bool = False) -> int:
         with self._lock:

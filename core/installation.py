@@ -17,6 +17,7 @@ import numpy as np
 from vantage.core.model import scene_objective, scene_pair_terms, walk_arrays
 from vantage.core.placements import Placements
 from vantage.core.scene import CameraPose, InstallTolerance, Scene
+from vantage.core.tolerance import with_tolerance
 
 __all__ = ["INSTALL_TRIALS", "InstallCheck", "installation_check", "with_tolerance_report"]
 
@@ -49,7 +50,7 @@ def installation_check(
 ) -> InstallCheck:
     """Score `trials` random installations of `poses` within `tolerance` (deterministic in seed)."""
     kind = kind or scene.objective
-    nominal = replace(scene, cameras=replace(scene.cameras, tolerance=InstallTolerance()))
+    nominal = with_tolerance(scene)
     poses = tuple(poses)
     weight = walk_arrays(scene).weight
     if not poses or not scene.walks:
@@ -108,7 +109,7 @@ def with_tolerance_report(scene: Scene, placements: Placements) -> Placements:
     margins = scene_margins(scene)
     if margins is None:
         return placements
-    nominal_scene = replace(scene, cameras=replace(scene.cameras, tolerance=InstallTolerance()))
+    nominal_scene = with_tolerance(scene)
     nominal = evaluate(nominal_scene, placements.poses, objective=placements.objective_kind)
     check = installation_check(
         scene, placements.poses, margins.tolerance, kind=placements.objective_kind

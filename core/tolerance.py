@@ -37,6 +37,7 @@ __all__ = [
     "narrowed_tangents",
     "rotation_error",
     "scene_margins",
+    "with_tolerance",
 ]
 
 
@@ -56,6 +57,11 @@ class Margins:
     @property
     def edge_margin_deg(self) -> float:
         return math.degrees(self.edge_margin)
+
+
+def with_tolerance(scene: Scene, tolerance: InstallTolerance | None = None) -> Scene:
+    """`scene` with `tolerance` (default: none, the nominal model) as its cameras' tolerance."""
+    return replace(scene, cameras=replace(scene.cameras, tolerance=tolerance or InstallTolerance()))
 
 
 def rotation_error(angle_deg: float) -> float:
@@ -136,7 +142,7 @@ def check_tolerance(
     The lenses: those of `poses` (each its own or the scene's), or without poses the scene's
     (the cameras to be placed) and its fixed cameras'."""
     if tolerance is not None:
-        scene = replace(scene, cameras=replace(scene.cameras, tolerance=tolerance))
+        scene = with_tolerance(scene, tolerance)
     margins = scene_margins(scene)
     if margins is None:
         return

@@ -37,8 +37,7 @@ __all__ = [
     "PLACEMENTS_VERSION",
     "camera_poses_from_dict",
     "load_camera_poses",
-    "load_placements_context",
-    "load_placements_tolerance",
+    "load_placements_input",
     "placements_to_dict",
     "save_placements",
 ]
@@ -81,21 +80,16 @@ def load_camera_poses(
     return camera_poses_from_dict(read_json_file(file), file=file, default_sensor=default_sensor)
 
 
-def load_placements_tolerance(path: str | os.PathLike[str]) -> InstallTolerance | None:
-    """The installation tolerance a placements file was scored with (its `tolerance` block),
-    or None when it has none: `evaluate` applies it so that it reproduces the file's figures."""
-    return load_placements_context(path)[1]
-
-
-def load_placements_context(
-    path: str | os.PathLike[str],
-) -> tuple[str | None, InstallTolerance | None]:
-    """(objective kind, installation tolerance) a placements file was scored with, each None
-    when the file does not say: `evaluate` uses them so that it reproduces the file."""
+def load_placements_input(
+    path: str | os.PathLike[str], *, default_sensor: Sensor | None = None
+) -> tuple[tuple[CameraPose, ...], str | None, InstallTolerance | None]:
+    """What `evaluate` takes from a placements file, read once: the camera poses, and the
+    objective kind and installation tolerance it was scored with (None when it does not say),
+    so that evaluating it reproduces it."""
     file = os.fspath(path)
-    doc = root(read_json_file(file), file)
-    check_header(doc, PLACEMENTS_FORMAT, PLACEMENTS_VERSION)
-    reject_non_finite(doc)
+    data = read_json_file(file)
+    poses = camera_poses_from_dict(data, file=file, default_sensor=default_sensor)
+    doc = root(data, file)
     node = optional(doc, "tolerance")
     tolerance = None if node is None else tolerance_from_node(node)
     kind = None
@@ -105,7 +99,7 @@ def load_placements_context(
         kind_node = optional(objective, "kind")
         if kind_node is not None:
             kind = as_choice(kind_node, ("best", "sum"))
-    return kind, tolerance
+    return poses, kind, tolerance
 
 
 def camera_poses_from_dict(
