@@ -108,8 +108,8 @@ def _with_tolerance(scene, args: argparse.Namespace, default=None, where: str = 
     """The scene with the installation tolerance of the flags (else `default`, else its own),
     checked against the lenses it applies to (`poses`' when given) so that a margin too wide
     fails here, in one line."""
-    from vantage.core.scene import InstallTolerance
-    from vantage.core.tolerance import ToleranceError, check_tolerance, with_tolerance
+    from vantage.core.model.margins import ToleranceError, check_tolerance, with_tolerance
+    from vantage.core.model.scene import InstallTolerance
 
     base = default or scene.cameras.tolerance
     if args.tolerance_m is not None or args.tolerance_deg is not None:
@@ -139,9 +139,9 @@ def _log_tolerance(result) -> None:
 
 
 def _run_optimize(args: argparse.Namespace) -> int:
-    from vantage.core.installation import with_tolerance_report
     from vantage.core.io import load_scene, placements_to_dict
-    from vantage.core.optimize import optimize
+    from vantage.core.objective.simulated_installs import with_tolerance_report
+    from vantage.core.optimize.placement import optimize
 
     _check_output(args.output)
     scene = _with_tolerance(load_scene(args.scene), args)
@@ -183,9 +183,9 @@ def _run_optimize(args: argparse.Namespace) -> int:
 
 
 def _run_evaluate(args: argparse.Namespace) -> int:
-    from vantage.core.evaluate import evaluate
-    from vantage.core.installation import with_tolerance_report
     from vantage.core.io import load_placements_input, load_scene, placements_to_dict
+    from vantage.core.objective.evaluate import evaluate
+    from vantage.core.objective.simulated_installs import with_tolerance_report
 
     _check_output(args.output)
     scene = load_scene(args.scene)

@@ -16,8 +16,8 @@ from vantage.core.io import (
     scene_from_dict,
     scene_to_dict,
 )
-from vantage.core.placements import Placements
-from vantage.core.scene import Scene
+from vantage.core.model.placements import Placements
+from vantage.core.model.scene import Scene
 
 UPLOAD_LIMIT_BYTES = min(MAX_FILE_BYTES, 10 * 1024 * 1024)  # a scene is kilobytes
 

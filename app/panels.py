@@ -21,8 +21,8 @@ from typing import Any
 import viser
 
 from vantage.app.state import DesignState, Snapshot
-from vantage.core.footprint import distances_to_segments, floor_point
-from vantage.core.tolerance import check_tolerance, with_tolerance
+from vantage.core.model import distances_to_segments, floor_point
+from vantage.core.model.margins import check_tolerance, with_tolerance
 
 log = logging.getLogger(__name__)
 

@@ -15,14 +15,14 @@ import numpy as np
 import viser
 
 from vantage.app.state import Snapshot
-from vantage.core.footprint import (
+from vantage.core.model import (
     camera_footprint,
     camera_rotation,
     prism_mesh,
     rotation_to_wxyz,
     yaw_rotation,
 )
-from vantage.core.scene import Scene
+from vantage.core.model.scene import Scene
 
 # Distinct, colour-blind-friendly camera colours (Okabe-Ito), cycled past eight cameras.
 CAMERA_COLORS: tuple[tuple[int, int, int], ...] = (

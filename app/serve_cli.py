@@ -55,8 +55,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def choose_scene(scene_arg: str | None, save: Path):
     """(scene, where it came from): the save file wins over SCENE, SCENE over the demo."""
-    from vantage.core.demo import demo_scene_path
     from vantage.core.io import load_scene
+    from vantage.core.io.demo import demo_scene_path
 
     if save.exists():
         return load_scene(save), f"restored {save}"

@@ -17,8 +17,8 @@ from vantage.app.panels import PANELS, AppContext
 from vantage.app.render import SceneView
 from vantage.app.state import DesignState, Engine, Snapshot
 from vantage.core import jit_cache
-from vantage.core.footprint import camera_rotation, wxyz_to_rotation, yaw_pitch_from_rotation
-from vantage.core.scene import Scene
+from vantage.core.model import camera_rotation, wxyz_to_rotation, yaw_pitch_from_rotation
+from vantage.core.model.scene import Scene
 
 log = logging.getLogger(__name__)
 

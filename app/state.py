@@ -20,9 +20,9 @@ from typing import Any, Literal
 from threadpoolctl import threadpool_limits
 
 from vantage.app.worker import LatestWinsWorker
-from vantage.core.placements import Placements
-from vantage.core.scene import CameraPose, Scene, Walk
-from vantage.core.tolerance import with_tolerance
+from vantage.core.model.margins import with_tolerance
+from vantage.core.model.placements import Placements
+from vantage.core.model.scene import CameraPose, Scene, Walk
 
 log = logging.getLogger(__name__)
 
@@ -38,7 +38,7 @@ class Snapshot:
 
     scene: Scene
     placements: Placements
-    surface: Any | None  # vantage.core.surface.Surface
+    surface: Any | None  # vantage.core.objective.surface.Surface
     stage: Stage
     generation: int
     selected_walk: str | None
@@ -61,10 +61,10 @@ class Engine:
 
     @classmethod
     def default(cls) -> Engine:
-        from vantage.core.evaluate import evaluate
-        from vantage.core.installation import with_tolerance_report
-        from vantage.core.optimize import optimize
-        from vantage.core.surface import objective_surface
+        from vantage.core.objective.evaluate import evaluate
+        from vantage.core.objective.simulated_installs import with_tolerance_report
+        from vantage.core.objective.surface import objective_surface
+        from vantage.core.optimize.placement import optimize
 
         return cls(
             optimize=optimize,

@@ -36,7 +36,7 @@ from typing import Any, Literal
 import numpy as np
 
 from vantage.app.state import DesignState
-from vantage.core.scene import Scene, Walk
+from vantage.core.model.scene import Scene, Walk
 from vantage.core.video import (
     MAX_VIDEO_BYTES,
     TRACK_FORMATS,
@@ -740,7 +740,7 @@ def build_video_panel(ctx: Any, *, max_bytes: int | None = None) -> VideoSession
 
     from vantage.app.panels import user_event
     from vantage.app.render import draw_tracks
-    from vantage.core.footprint import floor_point
+    from vantage.core.model import floor_point
 
     server, state = ctx.server, ctx.state
     gui = server.gui

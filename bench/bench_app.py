@@ -22,7 +22,7 @@ from dataclasses import replace
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # DESIGN.md section 8
 
 from vantage.app.server import VantageApp  # noqa: E402
-from vantage.core.demo import demo_scene  # noqa: E402
+from vantage.core.io.demo import demo_scene  # noqa: E402
 
 
 def _free_port() -> int:

@@ -6,7 +6,8 @@ after a warm-up call (numba compiled and cached). Scene: 200 (or 1000) random st
 1-6 m on a 120 x 110 m domain, weights 1, the demo's 4 mm / 6 mm / 16:9 sensor.
 
 Baselines:
-- surface: `vantage.core.sweep` — a numba kernel that sorts every in-view interval end point per
+- surface: `vantage.core.kernels.reference_sweep` — a numba kernel that sorts every in-view interval
+  end point per
   cell (the "exact sweep"), i.e. the straightforward fast implementation;
 - one camera: the paper's method as a typical user writes it — 25 x 25 positions x 36 yaws sampled
   in Python loops, then SLSQP from the best sample;
@@ -32,14 +33,14 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 from scipy.optimize import differential_evolution, minimize  # noqa: E402
 
-from vantage.core import sweep  # noqa: E402
-from vantage.core.model import pair_terms, walk_arrays  # noqa: E402
-from vantage.core.optimize import best_single_camera, optimize  # noqa: E402
-from vantage.core.problem import (  # noqa: E402
+from vantage.core.kernels import reference_sweep as sweep  # noqa: E402
+from vantage.core.kernels.problem import (  # noqa: E402
     build_problem,
 )
-from vantage.core.scene import CameraRules, Floor, Scene, Sensor, Walk  # noqa: E402
-from vantage.core.surface import objective_surface, surface_grid  # noqa: E402
+from vantage.core.model.observability import pair_terms, walk_arrays  # noqa: E402
+from vantage.core.model.scene import CameraRules, Floor, Scene, Sensor, Walk  # noqa: E402
+from vantage.core.objective.surface import objective_surface, surface_grid  # noqa: E402
+from vantage.core.optimize.placement import best_single_camera, optimize  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 DENSE_FLOORS = 8

@@ -2,10 +2,10 @@
 
 For each scene and tolerance, two plans: the nominal optimum and the optimum with the tolerance's
 margins (`vantage optimize --tolerance-m S --tolerance-deg A`). Both are installed `TRIALS` times
-with random errors within the tolerance (`vantage.core.installation`) and scored with the
-nominal model. Printed: optimize time (median, in-process, warm), the planned objective, and the
-installed mean / 5th percentile / worst (normalized), plus the tolerant plan's installed mean
-over the nominal plan's.
+with random errors within the tolerance (`vantage.core.objective.simulated_installs`) and scored
+with the nominal model. Printed: optimize time (median, in-process, warm), the planned objective,
+and the installed mean / 5th percentile / worst (normalized), plus the tolerant plan's installed
+mean over the nominal plan's.
 
     python bench/bench_tolerance.py [--quick]
 """
@@ -23,11 +23,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_engine import random_scene  # noqa: E402
 
-from vantage.core.demo import demo_scene_path  # noqa: E402
-from vantage.core.installation import installation_check  # noqa: E402
 from vantage.core.io import load_scene  # noqa: E402
-from vantage.core.optimize import optimize  # noqa: E402
-from vantage.core.scene import InstallTolerance, Scene  # noqa: E402
+from vantage.core.io.demo import demo_scene_path  # noqa: E402
+from vantage.core.model.scene import InstallTolerance, Scene  # noqa: E402
+from vantage.core.objective.simulated_installs import installation_check  # noqa: E402
+from vantage.core.optimize.placement import optimize  # noqa: E402
 
 TRIALS = 1000
 

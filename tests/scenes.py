@@ -2,7 +2,7 @@
 
 Imported as a plain module (`import scenes`): pytest's default import mode puts `tests/` on
 `sys.path`. The brute-force searches here are independent of the kernels under test; their
-winning poses are re-scored with the numpy reference model (`vantage.core.model`).
+winning poses are re-scored with the numpy reference model (`vantage.core.model.observability`).
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ import math
 import numba as nb
 import numpy as np
 
-from vantage.core.model import scene_pair_terms, walk_arrays
-from vantage.core.scene import CameraPose, CameraRules, Floor, Obstacle, Scene, Sensor, Walk
+from vantage.core.model.observability import scene_pair_terms, walk_arrays
+from vantage.core.model.scene import CameraPose, CameraRules, Floor, Obstacle, Scene, Sensor, Walk
 
 AIM = 1.0  # default aim height (DESIGN.md section 3)
 SUBJECT = 1.8

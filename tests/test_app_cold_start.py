@@ -14,8 +14,8 @@ import pytest
 from vantage.app.panels import COMPILING_NOTE
 from vantage.app.state import Engine
 from vantage.core import jit_cache
-from vantage.core.placements import CameraReport, Placements
-from vantage.core.scene import CameraPose, CameraRules, Scene, Sensor, Walk
+from vantage.core.model.placements import CameraReport, Placements
+from vantage.core.model.scene import CameraPose, CameraRules, Scene, Sensor, Walk
 
 
 def test_is_warm_only_once_a_kernel_is_cached(tmp_path, monkeypatch):

@@ -7,10 +7,10 @@ import json
 import pytest
 
 from vantage.app.files import placements_bytes, scene_bytes, scene_from_upload
-from vantage.core.demo import demo_scene
-from vantage.core.evaluate import evaluate
 from vantage.core.io import VantageInputError, validate_against_schema
-from vantage.core.scene import CameraPose
+from vantage.core.io.demo import demo_scene
+from vantage.core.model.scene import CameraPose
+from vantage.core.objective.evaluate import evaluate
 
 
 def test_scene_round_trips_through_download_and_upload():

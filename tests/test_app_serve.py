@@ -7,8 +7,8 @@ import socket
 from dataclasses import replace
 
 from vantage.app.serve_cli import add_parser, choose_scene, run
-from vantage.core.demo import demo_scene
 from vantage.core.io import save_scene
+from vantage.core.io.demo import demo_scene
 
 
 def _args(*argv: str) -> argparse.Namespace:

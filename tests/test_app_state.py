@@ -10,8 +10,8 @@ import pytest
 
 from vantage.app.state import DesignState, Engine, Snapshot
 from vantage.app.worker import LatestWinsWorker
-from vantage.core.placements import CameraReport, Placements
-from vantage.core.scene import CameraPose, CameraRules, Scene, Sensor, Walk
+from vantage.core.model.placements import CameraReport, Placements
+from vantage.core.model.scene import CameraPose, CameraRules, Scene, Sensor, Walk
 
 
 def _scene(focal: float = 4.0, count: int = 2) -> Scene:
@@ -279,8 +279,8 @@ def test_optimizer_failure_is_reported_not_raised(fake):
 def test_a_tolerance_a_fixed_cameras_lens_cannot_hold_is_reported_not_raised(fake):
     """A scene whose fixed camera has a lens too narrow for its installation tolerance still
     opens: its poses are scored without the tolerance, and the page says why."""
-    from vantage.core.evaluate import evaluate
-    from vantage.core.scene import InstallTolerance
+    from vantage.core.model.scene import InstallTolerance
+    from vantage.core.objective.evaluate import evaluate
 
     narrow = CameraPose("old", (1.0, 8.0, 2.7), -90.0, -10.0, sensor=Sensor(focal_length_mm=50))
     base = _scene(count=2)

@@ -22,8 +22,8 @@ from vantage.app.video_panel import (
     with_video_walks,
 )
 from vantage.core.io import load_scene
-from vantage.core.placements import CameraReport, Placements
-from vantage.core.scene import CameraPose, CameraRules, Scene, Sensor, Walk
+from vantage.core.model.placements import CameraReport, Placements
+from vantage.core.model.scene import CameraPose, CameraRules, Scene, Sensor, Walk
 from vantage.core.video import (
     AnalysisCancelled,
     CalibrationError,

@@ -1,4 +1,4 @@
-"""The compiled compass search (`vantage.core.compass`) against the same search in Python.
+"""The compiled compass search (`vantage.core.kernels.compass`) against the same search in Python.
 
 The Python loop below is the optimizer's search as it was written before it was compiled, built
 on the public per-position solver `Problem.best_at`. Both must take the same steps and end on
@@ -16,12 +16,12 @@ import scenes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vantage.core import kernels
-from vantage.core.compass import PARALLEL_WALKS
-from vantage.core.floorplan import mount_region
-from vantage.core.optimize import _d0_circles, refine
-from vantage.core.problem import build_problem
-from vantage.core.scene import CameraRules
+from vantage.core.floorplan.mounting import mount_region
+from vantage.core.kernels import best_yaw as kernels
+from vantage.core.kernels.compass import PARALLEL_WALKS
+from vantage.core.kernels.problem import build_problem
+from vantage.core.model.scene import CameraRules
+from vantage.core.optimize.placement import _d0_circles, refine
 
 _DIRS = np.array([[1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1]], float)
 _DIRS /= np.linalg.norm(_DIRS, axis=1, keepdims=True)

@@ -9,8 +9,8 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from vantage.core.floorplan import points_in_polygon
-from vantage.core.footprint import (
+from vantage.core.floorplan.mounting import points_in_polygon
+from vantage.core.model import (
     camera_footprint,
     camera_rotation,
     distances_to_segments,
@@ -22,7 +22,7 @@ from vantage.core.footprint import (
     yaw_pitch_from_rotation,
     yaw_rotation,
 )
-from vantage.core.scene import CameraPose, Sensor
+from vantage.core.model.scene import CameraPose, Sensor
 
 SENSOR = Sensor(focal_length_mm=4.0, sensor_diagonal_mm=6.0, aspect_ratio=16 / 9)
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from vantage.app.cli import main
-from vantage.core.floorplan import allowed_positions
+from vantage.core.floorplan.mounting import allowed_positions
 from vantage.core.io import load_scene
 
 SCENE = {

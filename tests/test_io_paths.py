@@ -16,7 +16,7 @@ from vantage.core.io import (
     save_paths,
     validate_against_schema,
 )
-from vantage.core.scene import Walk
+from vantage.core.model.scene import Walk
 
 WALKS = (
     Walk("v1", (0.1, 0.2), (3.3, 4.4), 2.0, "video", extra={"frames": [10, 52]}),

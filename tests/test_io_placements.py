@@ -17,8 +17,8 @@ from vantage.core.io import (
     save_placements,
     validate_against_schema,
 )
-from vantage.core.placements import CameraReport, Placements, WalkReport
-from vantage.core.scene import CameraPose, Sensor
+from vantage.core.model.placements import CameraReport, Placements, WalkReport
+from vantage.core.model.scene import CameraPose, Sensor
 
 LENS = Sensor(4.0, 6.0, 1.7778, (1920, 1080))
 

@@ -23,7 +23,7 @@ from vantage.core.io import (
     scene_to_dict,
     validate_against_schema,
 )
-from vantage.core.scene import CameraRules, Floor, Scene, Sensor, Subject
+from vantage.core.model.scene import CameraRules, Floor, Scene, Sensor, Subject
 
 EXAMPLE: dict[str, Any] = {
     "format": "vantage-scene",

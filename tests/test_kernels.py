@@ -14,8 +14,8 @@ import pytest
 import scenes
 from scenes import GridSearch, reference_value
 
-from vantage.core.orientation import CERTIFY_TOL
-from vantage.core.problem import build_problem
+from vantage.core.kernels.orientation import CERTIFY_TOL
+from vantage.core.kernels.problem import build_problem
 
 ROOM = scenes.box(0.0, 0.0, 12.0, 12.0)
 
@@ -153,8 +153,8 @@ def test_mounted_best_orientation_beats_a_1deg_grid(mounted_results):
     )
     print(report)
     assert ok >= 0.97, report
-    # The body check's full search is certified (vantage.core.pitch_bnb): no grid pose may beat
-    # it by more than its tolerance, anywhere.
+    # The body check's full search is certified (vantage.core.kernels.pitch_search): no grid pose
+    # may beat it by more than its tolerance, anywhere.
     body = [r for r in seen if r["case"][1] == "body"]
     assert len(body) >= 75
     over = [r for r in body if r["brute"] - r["value"] > CERTIFY_TOL * r["brute"] + 1e-12]

@@ -12,10 +12,12 @@ import math
 import numpy as np
 import pytest
 
-from vantage.core import arc_bnb, kernels, sweep
-from vantage.core.model import scene_pair_terms
-from vantage.core.problem import PITCH_LIMIT_RAD, build_problem
-from vantage.core.scene import CameraRules, Scene, Sensor, Walk
+from vantage.core.kernels import arc_search as arc_bnb
+from vantage.core.kernels import best_yaw as kernels
+from vantage.core.kernels import reference_sweep as sweep
+from vantage.core.kernels.problem import PITCH_LIMIT_RAD, build_problem
+from vantage.core.model.observability import scene_pair_terms
+from vantage.core.model.scene import CameraRules, Scene, Sensor, Walk
 
 
 def _scene(rng, view_check: str, focal_mm: float, height: float) -> Scene:
@@ -51,9 +53,10 @@ def test_best_yaw_equals_the_sorted_sweep(view_check, focal_mm, height):
         pitch = 0.0 if height == 1.0 else float(rng.uniform(-0.35, 0.1))
         v, yaw = kernels.best_yaw(pb.walks, pb.weight, pb.visibility, x, y, pb.height, pitch,
                                   *args, work)  # fmt: skip
-        n = sweep._yaw_terms(pb.walks, pb.weight, pb.visibility, x, y, pb.height, pitch,
+        n = sweep.yaw_terms(pb.walks, pb.weight, pb.visibility, x, y, pb.height, pitch,
                              *args, buf)  # fmt: skip
-        ref_v, _ = sweep._sweep(buf[:n, 0], buf[:n, 1], buf[:n, 2], buf[:n, 3], buf[:n, 4], n,
+        ref_v, _ = sweep.sweep_intervals(buf[:n, 0], buf[:n, 1], buf[:n, 2], buf[:n, 3], buf[:n, 4],
+        n,
                                 True)  # fmt: skip
         # The fast kernel may also count corners seen only when looking past them (two arcs),
         # which the sweep drops: never less, and equal whenever the sweep sees anything simpler.
@@ -79,9 +82,10 @@ def test_best_pitch_equals_the_sorted_sweep(view_check, focal_mm, height):
         yaw = float(rng.uniform(-math.pi, math.pi))
         v, pitch = kernels.best_pitch(pb.walks, pb.weight, pb.visibility, x, y, pb.height, yaw,
                                       *args, PITCH_LIMIT_RAD, work)  # fmt: skip
-        n = sweep._pitch_terms(pb.walks, pb.weight, pb.visibility, x, y, pb.height, yaw, *args,
+        n = sweep.pitch_terms(pb.walks, pb.weight, pb.visibility, x, y, pb.height, yaw, *args,
                                PITCH_LIMIT_RAD, buf)  # fmt: skip
-        ref_v, _ = sweep._sweep(buf[:n, 0], buf[:n, 1], buf[:n, 2], buf[:n, 3], buf[:n, 4], n,
+        ref_v, _ = sweep.sweep_intervals(buf[:n, 0], buf[:n, 1], buf[:n, 2], buf[:n, 3], buf[:n, 4],
+        n,
                                 False)  # fmt: skip
         assert v == pytest.approx(ref_v, rel=1e-9, abs=1e-12)
         q = scene_pair_terms(scene, np.array([[x, y, pb.height]]), np.array([yaw]),

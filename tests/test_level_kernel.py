@@ -1,4 +1,4 @@
-"""The planar-model kernel (`vantage.core.level_kernel`) against the plain sorted sweep.
+"""The planar-model kernel (`vantage.core.kernels.planar`) against the plain sorted sweep.
 
 Both solve the same problem exactly (best yaw of a level camera with the path check), so values
 must agree to rounding at any position and any field of view; with a tolerance the value may be
@@ -16,9 +16,11 @@ import scenes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vantage.core import level_kernel, orientation, sweep
-from vantage.core.model import scene_pair_terms
-from vantage.core.problem import build_problem
+from vantage.core.kernels import orientation
+from vantage.core.kernels import planar as level_kernel
+from vantage.core.kernels import reference_sweep as sweep
+from vantage.core.kernels.problem import build_problem
+from vantage.core.model.observability import scene_pair_terms
 
 
 def _walks(rng, count, span=30.0, shared=False):
@@ -37,8 +39,10 @@ def _walks(rng, count, span=30.0, shared=False):
 
 def _exact(pb, x, y, buf):
     args = (pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body)
-    n = sweep._yaw_terms(pb.walks, pb.weight, pb.visibility, x, y, pb.height, 0.0, *args, buf)
-    value, _ = sweep._sweep(buf[:n, 0], buf[:n, 1], buf[:n, 2], buf[:n, 3], buf[:n, 4], n, True)
+    n = sweep.yaw_terms(pb.walks, pb.weight, pb.visibility, x, y, pb.height, 0.0, *args, buf)
+    value, _ = sweep.sweep_intervals(
+        buf[:n, 0], buf[:n, 1], buf[:n, 2], buf[:n, 3], buf[:n, 4], n, True
+    )
     return value
 
 

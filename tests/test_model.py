@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 import scenes
 
-from vantage.core.evaluate import evaluate
-from vantage.core.model import (
+from vantage.core.model.observability import (
     DORI_CLASSES,
     camera_axes,
     dori_class,
@@ -18,7 +17,8 @@ from vantage.core.model import (
     scene_pair_terms,
     walk_arrays,
 )
-from vantage.core.scene import CameraPose, Sensor
+from vantage.core.model.scene import CameraPose, Sensor
+from vantage.core.objective.evaluate import evaluate
 
 
 def one_pair(scene, x, y, z, yaw_deg, pitch_deg=0.0):

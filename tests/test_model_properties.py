@@ -10,8 +10,8 @@ import scenes
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from vantage.core.model import pair_terms, walk_arrays
-from vantage.core.scene import Scene, Walk
+from vantage.core.model.observability import pair_terms, walk_arrays
+from vantage.core.model.scene import Scene, Walk
 
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 MARGIN = 1e-7  # keep random draws off the model's discontinuities when comparing two computations

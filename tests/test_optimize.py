@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import scenes
 
-from vantage.core.evaluate import evaluate
 from vantage.core.io import placements_to_dict
-from vantage.core.optimize import optimize
-from vantage.core.scene import CameraPose
+from vantage.core.model.scene import CameraPose
+from vantage.core.objective.evaluate import evaluate
+from vantage.core.optimize.placement import optimize
 
 ROOM = scenes.box(0.0, 0.0, 12.0, 12.0)
 
@@ -174,8 +174,8 @@ def test_sum_objective_piles_all_cameras_onto_one_spot():
 
 def test_wall_mounting_puts_cameras_on_the_outline_or_a_wall():
     """cameras.mount = "walls": every optimised position lies on an outline edge or a wall."""
-    from vantage.core.demo import demo_scene
-    from vantage.core.floorplan import mount_region
+    from vantage.core.floorplan.mounting import mount_region
+    from vantage.core.io.demo import demo_scene
 
     demo = demo_scene()
     scene = dataclasses.replace(demo, cameras=dataclasses.replace(demo.cameras, mount="walls"))
@@ -196,7 +196,7 @@ def test_wall_mounting_puts_cameras_on_the_outline_or_a_wall():
 
 def test_wall_mounted_design_is_no_better_than_anywhere():
     """Wall positions are a subset of 'anywhere': the unrestricted search must not do worse."""
-    from vantage.core.demo import demo_scene
+    from vantage.core.io.demo import demo_scene
 
     demo = demo_scene()
     walls = dataclasses.replace(demo, cameras=dataclasses.replace(demo.cameras, mount="walls"))

@@ -1,4 +1,4 @@
-"""The certified orientation search (`vantage.core.pitch_bnb`) against brute force.
+"""The certified orientation search (`vantage.core.kernels.pitch_search`) against brute force.
 
 Its two claims: a relaxed sweep's value bounds every pose whose pitch lies in the interval (a
 bound that is too low would let the search discard the optimum), and the search's result is
@@ -16,9 +16,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scenes import GridSearch
 
-from vantage.core import kernels
-from vantage.core.pitch_bnb import certified_orientation, relaxed_bound, relaxed_lens
-from vantage.core.problem import PITCH_LIMIT_RAD, build_problem
+from vantage.core.kernels import best_yaw as kernels
+from vantage.core.kernels.pitch_search import certified_orientation, relaxed_bound, relaxed_lens
+from vantage.core.kernels.problem import PITCH_LIMIT_RAD, build_problem
 
 ROOM = scenes.box(0.0, 0.0, 12.0, 12.0)
 

@@ -1,4 +1,4 @@
-"""The certified single-camera search (`vantage.core.position_bnb`) against brute force.
+"""The certified single-camera search (`vantage.core.optimize.certify`) against brute force.
 
 Its claims: a node's bound is above every pose in the node (positions in the box, pitches in the
 interval; a bound too low would let the search discard the optimum), the search's result is
@@ -18,14 +18,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scenes import GridSearch
 
-from vantage.core.floorplan import boxes_may_be_allowed, mount_region
+from vantage.core.floorplan.mounting import boxes_may_be_allowed, mount_region
 from vantage.core.io import placements_to_dict
 from vantage.core.io.schema import validate_against_schema
-from vantage.core.model import scene_pair_terms
-from vantage.core.optimize import best_single_camera, optimize
-from vantage.core.orientation import CERTIFY_TOL
-from vantage.core.position_bnb import certify_single_camera, node_bounds
-from vantage.core.problem import PITCH_LIMIT_RAD, build_problem
+from vantage.core.kernels.orientation import CERTIFY_TOL
+from vantage.core.kernels.problem import PITCH_LIMIT_RAD, build_problem
+from vantage.core.model.observability import scene_pair_terms
+from vantage.core.optimize.certify import certify_single_camera, node_bounds
+from vantage.core.optimize.placement import best_single_camera, optimize
 
 ROOM = scenes.box(0.0, 0.0, 12.0, 12.0)
 
@@ -201,8 +201,8 @@ def test_optimize_records_the_proof_in_the_placements_file():
 
 
 def test_a_team_below_the_best_single_camera_is_restarted_from_it():
-    from vantage.core.optimize import _at_least_one_camera, _best_value, _q_rows
-    from vantage.core.scene import CameraPose
+    from vantage.core.model.scene import CameraPose
+    from vantage.core.optimize.placement import _at_least_one_camera, _best_value, _q_rows
 
     scene = _sparse_floor()
     pb = build_problem(scene)
@@ -240,7 +240,7 @@ def test_app_summary_shows_the_proof_only_when_there_is_one():
 
 
 def test_give_up_limit_falls_with_the_budget_spent():
-    from vantage.core.position_bnb import hopeless_gap
+    from vantage.core.optimize.certify import hopeless_gap
 
     shares = np.linspace(0.001, 1.0, 400)
     limits = np.array([hopeless_gap(s) for s in shares])
@@ -261,7 +261,7 @@ def test_a_hopeless_pitched_search_gives_up_early_and_says_how_far_it_got():
     pb = build_problem(sc)
     cert = certify_single_camera(pb, mount_region(sc), pb.weight, (0.0,) * 5, tol=CERTIFY_TOL,
                                  pitch_lim=PITCH_LIMIT_RAD)  # fmt: skip
-    from vantage.core.position_bnb import max_nodes_for
+    from vantage.core.optimize.certify import max_nodes_for
 
     assert cert.nodes < max_nodes_for(pb.count, False) / 16  # no later than its first check
     assert cert.gap > 1.0 and cert.value > 0.0

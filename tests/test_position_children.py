@@ -1,4 +1,4 @@
-"""Children bounded together (`vantage.core.position_children`) and the sweep's floor.
+"""Children bounded together (`vantage.core.kernels.box_children`) and the sweep's floor.
 
 The shared bound relaxes far walks over the parent and near walks over each child: it must be
 above every pose in the child (else the search could discard the optimum), reduce to the plain
@@ -18,11 +18,11 @@ import scenes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vantage.core.arc_bnb import best_on_arcs, make_bnb_work, tight_bounds
-from vantage.core.box_rows import level_box_rows, level_delta_cap
-from vantage.core.position_bnb import node_bounds
-from vantage.core.position_children import COARSE, _nearest2, children_bounds
-from vantage.core.problem import build_problem
+from vantage.core.kernels.arc_search import best_on_arcs, make_bnb_work, tight_bounds
+from vantage.core.kernels.box_bounds import level_box_rows, level_delta_cap
+from vantage.core.kernels.box_children import COARSE, _nearest2, children_bounds
+from vantage.core.kernels.problem import build_problem
+from vantage.core.optimize.certify import node_bounds
 
 ROOM_M = 40.0
 

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 import scenes
 
-from vantage.core.floorplan import PARALLEL_POINTS, allowed_positions, mount_region
-from vantage.core.model import scene_pair_terms, walk_arrays
-from vantage.core.orientation import CERTIFY_TOL
-from vantage.core.problem import build_problem
-from vantage.core.scene import CameraPose
-from vantage.core.surface import objective_surface
+from vantage.core.floorplan.mounting import PARALLEL_POINTS, allowed_positions, mount_region
+from vantage.core.kernels.orientation import CERTIFY_TOL
+from vantage.core.kernels.problem import build_problem
+from vantage.core.model.observability import scene_pair_terms, walk_arrays
+from vantage.core.model.scene import CameraPose
+from vantage.core.objective.surface import objective_surface
 
 ROOM = scenes.box(0.0, 0.0, 16.0, 16.0)
 ANGLE = math.radians(30.0)

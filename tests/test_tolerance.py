@@ -1,4 +1,5 @@
-"""Installation tolerance (`vantage.core.tolerance`, `vantage.core.installation`, the CLI flags).
+"""Installation tolerance (`vantage.core.model.margins`,
+`vantage.core.objective.simulated_installs`, the CLI flags).
 
 The margins' promise is geometric: a corner the narrowed lens counts, at least `reference_m`
 away, stays inside the real image under any installation error within the tolerance. That is
@@ -20,18 +21,23 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vantage.app.cli import main
-from vantage.core.installation import installation_check, with_tolerance_report
 from vantage.core.io import scene_from_dict, scene_to_dict, validate_against_schema
-from vantage.core.model import camera_axes, scene_objective, scene_pair_terms, walk_arrays
-from vantage.core.optimize import optimize
-from vantage.core.problem import build_problem
-from vantage.core.scene import InstallTolerance
-from vantage.core.tolerance import (
+from vantage.core.kernels.problem import build_problem
+from vantage.core.model.margins import (
     ToleranceError,
     narrowed_tangents,
     rotation_error,
     scene_margins,
 )
+from vantage.core.model.observability import (
+    camera_axes,
+    scene_objective,
+    scene_pair_terms,
+    walk_arrays,
+)
+from vantage.core.model.scene import InstallTolerance
+from vantage.core.objective.simulated_installs import installation_check, with_tolerance_report
+from vantage.core.optimize.placement import optimize
 
 
 def _tolerant(scene, position_m: float, angle_deg: float):
@@ -198,7 +204,7 @@ def test_the_optimizer_maximises_the_margin_model():
     tolerant = _tolerant(scene, 0.1, 2.0)
     nominal_plan = optimize(scene, seed=0)
     tolerant_plan = optimize(tolerant, seed=0)
-    from vantage.core.evaluate import evaluate
+    from vantage.core.objective.evaluate import evaluate
 
     # Judged by the margins, the tolerant plan is at least as good as the nominal optimum.
     judged = evaluate(tolerant, nominal_plan.poses)
@@ -336,7 +342,7 @@ def test_bad_scene_tolerance_exits_2_naming_the_field(tmp_path, capsys, toleranc
 
 
 def test_installations_are_scored_in_chunks_with_the_same_result(monkeypatch):
-    import vantage.core.installation as installation
+    import vantage.core.objective.simulated_installs as installation
 
     scene = scenes.mounted_scene([scenes.walk(i, (i, 0), (i + 2, 1)) for i in range(6)], count=2)
     poses = optimize(scene, seed=0).poses

@@ -27,7 +27,7 @@ from vantage.core.io._checks import (
     optional,
     required,
 )
-from vantage.core.scene import CameraPose, InstallTolerance, Sensor, Walk
+from vantage.core.model.scene import CameraPose, InstallTolerance, Sensor, Walk
 
 LENS_FIELDS = ("focal_length_mm", "sensor_diagonal_mm", "aspect_ratio", "resolution_px")
 WALK_FIELDS = frozenset({"id", "start", "end", "weight", "source"})

@@ -24,7 +24,7 @@ from vantage.core.io._checks import (
 )
 from vantage.core.io._jsonfile import read_json_file, write_json_atomic
 from vantage.core.io._shapes import number, walk_to_dict, walks_from_node
-from vantage.core.scene import Walk
+from vantage.core.model.scene import Walk
 
 __all__ = [
     "PATHS_FORMAT",

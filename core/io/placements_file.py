@@ -29,8 +29,8 @@ from vantage.core.io._shapes import (
     tolerance_from_node,
     with_extras,
 )
-from vantage.core.placements import CameraReport, Placements, WalkReport
-from vantage.core.scene import CameraPose, InstallTolerance, Sensor
+from vantage.core.model.placements import CameraReport, Placements, WalkReport
+from vantage.core.model.scene import CameraPose, InstallTolerance, Sensor
 
 __all__ = [
     "PLACEMENTS_FORMAT",

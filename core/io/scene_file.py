@@ -1,9 +1,9 @@
 """The `vantage-scene` file (DESIGN.md section 4): what the UI saves and the CLI reads.
 
 Only `format`, `version`, `sensor` and `paths` are required; everything else takes the documented
-default, which is also the dataclass default in `vantage.core.scene`. Unknown keys at any object
-level are kept in the dataclasses' `extra` and written back, so newer or foreign tools' additions
-survive a load/save by this version.
+default, which is also the dataclass default in `vantage.core.model.scene`. Unknown keys at any
+object level are kept in the dataclasses' `extra` and written back, so newer or foreign tools'
+additions survive a load/save by this version.
 """
 
 from __future__ import annotations
@@ -42,7 +42,8 @@ from vantage.core.io._shapes import (
     walks_from_node,
     with_extras,
 )
-from vantage.core.scene import (
+from vantage.core.model.margins import ToleranceError, check_tolerance
+from vantage.core.model.scene import (
     CameraRules,
     Floor,
     InstallTolerance,
@@ -52,7 +53,6 @@ from vantage.core.scene import (
     Subject,
     Wall,
 )
-from vantage.core.tolerance import ToleranceError, check_tolerance
 
 __all__ = [
     "SCENE_FORMAT",

@@ -18,7 +18,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ..scene import Walk
+from vantage.core.model.scene import Walk
+
 from .calibration import Calibration, check_homography
 from .detection import DEFAULT_WORKING_WIDTH, Detection, PersonDetector
 from .errors import (

@@ -16,7 +16,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ..scene import Walk
+from vantage.core.model.scene import Walk
 
 __all__ = ["SyntheticCamera", "SyntheticVideo", "Walker", "make_synthetic_video", "render_floor"]
 

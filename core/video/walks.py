@@ -26,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
-from ..scene import Walk
+from vantage.core.model.scene import Walk
+
 from .tracks import Track
 
 __all__ = [

@@ -15,8 +15,8 @@ import pytest
 
 from e2e.helpers import wait_for
 from vantage.app.server import VantageApp
-from vantage.core.demo import demo_scene
-from vantage.core.scene import Scene
+from vantage.core.io.demo import demo_scene
+from vantage.core.model.scene import Scene
 
 CHROMIUM_ARGS = [
     "--no-sandbox",

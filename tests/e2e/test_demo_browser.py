@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from e2e.helpers import ARTIFACTS, SUMMARY, camera_labels, settled_screenshot, summary, wait_for
-from vantage.core.demo import demo_scene
+from vantage.core.io.demo import demo_scene
 
 pytestmark = pytest.mark.browser
 

@@ -11,8 +11,8 @@ import cv2
 import pytest
 
 from e2e.helpers import ARTIFACTS, click_button, settled_screenshot, wait_for
-from vantage.core.demo import demo_scene
-from vantage.core.scene import Scene
+from vantage.core.io.demo import demo_scene
+from vantage.core.model.scene import Scene
 from vantage.core.video.synthetic import Walker, make_synthetic_video
 
 pytestmark = pytest.mark.browser

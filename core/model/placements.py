@@ -1,7 +1,7 @@
 """The result of optimize/evaluate: camera poses with per-camera and per-walk figures.
 
-Mirrors the `vantage-placements` file (DESIGN.md section 4). Built by `vantage.core.evaluate`;
-read and written by `vantage.core.io.placements_file`.
+Mirrors the `vantage-placements` file (DESIGN.md section 4). Built by
+`vantage.core.objective.evaluate`; read and written by `vantage.core.io.placements_file`.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from vantage.core.scene import CameraPose, Sensor
+from vantage.core.model.scene import CameraPose, Sensor
 
 
 @dataclass(frozen=True)

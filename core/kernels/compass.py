@@ -1,12 +1,12 @@
 """The optimizer's compass search over camera positions, compiled: one call per refinement.
 
-`vantage.core.optimize.refine` describes the search (eight probe directions, each probe also
-pushed out of the d0 circles of the walks the camera sees, the orientation solved at every
-probe, a step that doubles on success and halves otherwise). Run from Python it made five
-compiled calls and a dozen small numpy operations per iteration, ~50 us of overhead each: on
-the demo scene's 36 walks that was more than the probes themselves. Here the loop runs in
-machine code, each iteration's probes spread over both cores (that pays from a handful of
-walks on: demo scene, 36 walks, 0.34 s serial against 0.25 s for its whole optimisation).
+`vantage.core.optimize.placement.refine` describes the search (eight probe directions, each probe
+also pushed out of the d0 circles of the walks the camera sees, the orientation solved at every
+probe, a step that doubles on success and halves otherwise). Run from Python it made five compiled
+calls and a dozen small numpy operations per iteration, ~50 us of overhead each: on the demo scene's
+36 walks that was more than the probes themselves. Here the loop runs in machine code, each
+iteration's probes spread over both cores (that pays from a handful of walks on: demo scene, 36
+walks, 0.34 s serial against 0.25 s for its whole optimisation).
 """
 
 from __future__ import annotations
@@ -16,11 +16,11 @@ import math
 import numba as nb
 import numpy as np
 
-from vantage.core.floorplan import BOUNDARY_TOLERANCE_M, _allowed_one, _project_to_lines
-from vantage.core.kernels import make_work, pose_scores, push_out_of_circles
-from vantage.core.level_kernel import lens_terms, level_best_yaw, make_level_work
-from vantage.core.level_kernel import tight_bounds as level_tight_bounds
-from vantage.core.orientation import best_orientation
+from vantage.core.floorplan.mounting import BOUNDARY_TOLERANCE_M, allowed_one, project_to_lines
+from vantage.core.kernels.best_yaw import make_work, pose_scores, push_out_of_circles
+from vantage.core.kernels.orientation import best_orientation
+from vantage.core.kernels.planar import lens_terms, level_best_yaw, make_level_work
+from vantage.core.kernels.planar import tight_bounds as level_tight_bounds
 
 __all__ = ["PARALLEL_WALKS", "compass_search"]
 
@@ -86,7 +86,7 @@ def compass_search(walks, weight, vis, x, y, value, yaw, pitch, step, tolerance,
                    lines, h, pitch_starts, aim_h, subj_h, tan_h, tan_v, body, fit_pitch, level,
                    rounds, pitch_lim, parallel):  # fmt: skip
     """From the pose (x, y, yaw, pitch) scoring `value`, the compass search of
-    `vantage.core.optimize.refine`; returns the final (x, y, value, yaw, pitch).
+    `vantage.core.optimize.placement.refine`; returns the final (x, y, value, yaw, pitch).
 
     `lines` (M, 4) are the mount segments when mounting on walls (M = 0: anywhere). With
     `fit_pitch` each probe starts its ascent from the current pitch, else from
@@ -121,11 +121,11 @@ def compass_search(walks, weight, vis, x, y, value, yaw, pitch, step, tolerance,
         m = probes.shape[0]
         off_line = np.zeros(m)
         if on_lines:
-            probes = _project_to_lines(probes, lines)[0]
-            off_line = _project_to_lines(probes, lines)[1]  # ~0: rounding of the projection
+            probes = project_to_lines(probes, lines)[0]
+            off_line = project_to_lines(probes, lines)[1]  # ~0: rounding of the projection
         any_ok = False
         for i in range(m):
-            ok[i] = off_line[i] <= ON_LINE_M and _allowed_one(
+            ok[i] = off_line[i] <= ON_LINE_M and allowed_one(
                 probes[i, 0], probes[i, 1], outline, obstacles, obstacle_starts, zones,
                 zone_starts, BOUNDARY_TOLERANCE_M,
             )  # fmt: skip

@@ -1,7 +1,7 @@
 """The single-camera optimum, certified: branch and bound over position boxes (and pitch).
 
-The compass search of `vantage.core.optimize` finds a very good pose but proves nothing: on a
-busy floor the optimum can be a narrow spike (several walks on their d0 cliffs at once) between
+The compass search of `vantage.core.optimize.placement` finds a very good pose but proves nothing:
+on a busy floor the optimum can be a narrow spike (several walks on their d0 cliffs at once) between
 the seed map's cells. Here every node, a square of camera positions (centre c, circumradius r)
 times, for a pitched camera, a pitch interval tc +- D, gets an upper bound from one relaxed yaw
 sweep at (c, tc):
@@ -12,15 +12,15 @@ sweep at (c, tc):
    for the planar path check; for the body check, as the image angles, longitude and latitude
    about the image axes, move by at most delta / cos of the other angle, the lens (H + delta /
    cos(V + delta), V + delta / cos(H + delta)), bounded in tangents (`body_box_walks`). The pitch
-   interval is relaxed on top of that as in `vantage.core.pitch_bnb`.
+   interval is relaxed on top of that as in `vantage.core.kernels.pitch_search`.
 2. Score. A walk scores w (d0 / d)^2 cos(theta) cos(phi) for d >= d0 (theta off its normal,
    phi off the optical axis). Over the box it counts only if d_max >= d0, (d0 / d)^2 <= (d0 /
-   max(d0, d_min))^2, cos(theta) <= cos(theta_c) + sin(dc) and cos(phi) <= cos(phi_c) (cos(dc)
-   + tan(T) sin(dc)), dc = asin(r / d_c) the centre's turn, T the widened lens's largest angle
-   off the axis (the centre is in view, so within T). These per-walk factors reach the
-   unchanged kernels through a modified copy of the walk columns (d0 := d_c, normal := the
-   bearing, weight := the bound), so the bound is the kernels' own exact sweep of a relaxed
-   problem (planar: the same arithmetic in `level_box_rows`; both in `vantage.core.box_rows`).
+   max(d0, d_min))^2, cos(theta) <= cos(theta_c) + sin(dc) and cos(phi) <= cos(phi_c) (cos(dc) +
+   tan(T) sin(dc)), dc = asin(r / d_c) the centre's turn, T the widened lens's largest angle off the
+   axis (the centre is in view, so within T). These per-walk factors reach the unchanged kernels
+   through a modified copy of the walk columns (d0 := d_c, normal := the bearing, weight := the
+   bound), so the bound is the kernels' own exact sweep of a relaxed problem (planar: the same
+   arithmetic in `level_box_rows`; both in `vantage.core.kernels.box_bounds`).
 3. A walk too near the box for a useful delta (nearer than r / sin(`box_rows.MAX_DELTA`))
    counts as a constant, its score bound with cos(phi) <= 1, whatever the orientation.
 
@@ -30,7 +30,7 @@ it is the looser of the two relaxations), the centres of the `SCORED` children o
 per round scored exactly (level: the best yaw; pitched: a yaw-pitch ascent from tc) as lower
 bounds, until no bound is more than `tol` above the best pose found. Planar, a parent's four
 children are bounded together, its far walks relaxed over the parent and filed once
-(`vantage.core.position_children`); the sweeps get the pruning limit as a floor (bins that
+(`vantage.core.kernels.box_children`); the sweeps get the pruning limit as a floor (bins that
 cannot beat it are not solved). That pose is within `tol` of the optimum over every allowed position
 (and yaw, pitch): the certificate is relative to the kernels' in-view arcs, like the pitch
 search's. Planar model and the body check only (the mounted path check has no vertical limit,
@@ -45,13 +45,13 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from vantage.core.arc_bnb import best_on_arcs, tight_bounds
-from vantage.core.box_rows import body_box_walks, level_box_rows, level_delta_cap
-from vantage.core.floorplan import MountRegion, boxes_may_be_allowed
-from vantage.core.kernels import best_yaw, make_work
-from vantage.core.orientation import _ascend
-from vantage.core.pitch_bnb import relaxed_sweep
-from vantage.core.position_children import children_bounds, reach_floor, reach_of
+from vantage.core.floorplan.mounting import MountRegion, boxes_may_be_allowed
+from vantage.core.kernels.arc_search import best_on_arcs, tight_bounds
+from vantage.core.kernels.best_yaw import best_yaw, make_work
+from vantage.core.kernels.box_bounds import body_box_walks, level_box_rows, level_delta_cap
+from vantage.core.kernels.box_children import children_bounds, reach_floor, reach_of
+from vantage.core.kernels.orientation import ascend
+from vantage.core.kernels.pitch_search import relaxed_sweep
 
 __all__ = [
     "PositionCertificate",
@@ -165,7 +165,7 @@ def node_values(walks, weight, vis, xs, ys, tcs, ok, h, aim_h, subj_h, tan_h, ta
                                             subj_h, tan_h, tan_v, body, work)  # fmt: skip
                 pitch[i] = 0.0
             else:
-                value[i], yaw[i], pitch[i] = _ascend(walks, weight, vis, xs[i], ys[i], h, tcs[i],
+                value[i], yaw[i], pitch[i] = ascend(walks, weight, vis, xs[i], ys[i], h, tcs[i],
                                                      0.0, False, aim_h, subj_h, tan_h, tan_v,
                                                      body, 1, pitch_lim, work)  # fmt: skip
     return value, yaw, pitch

@@ -11,11 +11,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from vantage.core import kernels, orientation
-from vantage.core.level_kernel import level_points_kernel, level_surface_kernel
-from vantage.core.model import walk_arrays
-from vantage.core.scene import Scene
-from vantage.core.tolerance import narrowed_tangents, scene_margins
+from vantage.core.kernels import orientation
+from vantage.core.kernels.planar import level_points_kernel, level_surface_kernel
+from vantage.core.kernels.walk_layout import pack_walks
+from vantage.core.model.margins import narrowed_tangents, scene_margins
+from vantage.core.model.observability import walk_arrays
+from vantage.core.model.scene import Scene
 
 PITCH_LIMIT_RAD = math.radians(89.0)
 ASCENT_ROUNDS = 3
@@ -32,7 +33,7 @@ SURFACE_PITCH_DEG = np.arange(-85.0, 40.1, SURFACE_PITCH_STEP_DEG)
 
 @dataclass(frozen=True)
 class Problem:
-    walks: np.ndarray  # packed, see kernels.pack_walks
+    walks: np.ndarray  # packed rows, see vantage.core.kernels.walk_layout
     weight: np.ndarray
     visibility: np.ndarray  # per-walk factor in [0, 1]; walls will make it per pair
     height: float
@@ -56,7 +57,7 @@ class Problem:
 
     @property
     def level(self) -> bool:
-        """The paper's planar model (level camera, path check): `vantage.core.level_kernel`."""
+        """The paper's planar model (level camera, path check): `vantage.core.kernels.planar`."""
         return not self.fit_pitch and not self.body and float(self.pitch_starts[0]) == 0.0
 
     def best_at(
@@ -119,11 +120,11 @@ class Problem:
     ):
         """Per-cell best (value, yaw, pitch).
 
-        Mounted model: `full` runs the full search per cell (body check: certified within
-        0.1 %, `vantage.core.pitch_bnb`; path check: a 2-degree pitch scan), tens of times the
-        planar cost; the default (the fast map) warm-starts from the neighbour cell and the
-        typical pitch and (`look`) looks once at the strongest walk: a map and a source of
-        seeds, as the optimizer re-solves every pose it keeps with the full search.
+        Mounted model: `full` runs the full search per cell (body check: certified within 0.1 %,
+        `vantage.core.kernels.pitch_search`; path check: a 2-degree pitch scan), tens of times the
+        planar cost; the default (the fast map) warm-starts from the neighbour cell and the typical
+        pitch and (`look`) looks once at the strongest walk: a map and a source of seeds, as the
+        optimizer re-solves every pose it keeps with the full search.
         """
         w = self.weight if weight is None else np.ascontiguousarray(weight, dtype=np.float64)
         xs = np.ascontiguousarray(xs, dtype=np.float64)
@@ -167,7 +168,7 @@ def is_planar(scene: Scene) -> bool:
 
 
 def build_problem(scene: Scene) -> Problem:
-    """The scene's kernel arrays. An installation tolerance's margins (`vantage.core.tolerance`)
+    """The scene's kernel arrays. An installation tolerance's margins (`vantage.core.model.margins`)
     enter as a narrower lens and a cut-off at d0 + margin: the packed d0 is moved out and the
     visibility factor (d0 / (d0 + margin))^2 restores the score, so the kernels run unchanged."""
     walks = walk_arrays(scene)
@@ -194,7 +195,7 @@ def build_problem(scene: Scene) -> Problem:
         polish = starts
         grid = starts
     return Problem(
-        walks=kernels.pack_walks(walks),
+        walks=pack_walks(walks),
         weight=np.ascontiguousarray(walks.weight, dtype=np.float64),
         visibility=np.ascontiguousarray(visibility, dtype=np.float64),
         height=float(height),

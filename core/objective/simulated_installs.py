@@ -1,6 +1,6 @@
 """What a layout still scores once installed: simulated installation errors within a tolerance.
 
-The margins of `vantage.core.tolerance` keep a counted walk counted, but the scores drift and
+The margins of `vantage.core.model.margins` keep a counted walk counted, but the scores drift and
 a walk counted without margins may be lost. This is the check a reader can trust: each trial
 moves every camera by a random offset in the ball of radius `position_m` and turns its yaw and
 pitch by random amounts within +-`angle_deg` (uniform), and scores the moved layout with the
@@ -14,10 +14,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from vantage.core.model import scene_objective, scene_pair_terms, walk_arrays
-from vantage.core.placements import Placements
-from vantage.core.scene import CameraPose, InstallTolerance, Scene
-from vantage.core.tolerance import with_tolerance
+from vantage.core.model.margins import with_tolerance
+from vantage.core.model.observability import scene_objective, scene_pair_terms, walk_arrays
+from vantage.core.model.placements import Placements
+from vantage.core.model.scene import CameraPose, InstallTolerance, Scene
 
 __all__ = ["INSTALL_TRIALS", "InstallCheck", "installation_check", "with_tolerance_report"]
 
@@ -103,8 +103,8 @@ def with_tolerance_report(scene: Scene, placements: Placements) -> Placements:
     Unchanged when the scene has no tolerance. `evaluate` of the written file reads the block's
     tolerance back, so it reproduces every figure.
     """
-    from vantage.core.evaluate import evaluate
-    from vantage.core.tolerance import scene_margins
+    from vantage.core.model.margins import scene_margins
+    from vantage.core.objective.evaluate import evaluate
 
     margins = scene_margins(scene)
     if margins is None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-from vantage.core.scene import Scene
+from vantage.core.model.scene import Scene
 
 
 def demo_scene_path() -> Path:

@@ -1,8 +1,8 @@
 """The observability of (camera, walk) pairs — the reference implementation of DESIGN.md section 3.
 
 Vectorised numpy over cameras x walks. It is the single source of truth for scores: the numba
-kernels in `vantage.core.kernels` are checked against it in tests, and every reported figure
-(evaluate, the UI's tables) is computed here. Angles are radians inside this module.
+kernels in `vantage.core.kernels.best_yaw` are checked against it in tests, and every reported
+figure (evaluate, the UI's tables) is computed here. Angles are radians inside this module.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vantage.core.scene import Scene, Sensor
+from vantage.core.model.scene import Scene, Sensor
 
 # EN 62676-4 horizontal pixel-density classes, px/m, strongest first.
 DORI_CLASSES: tuple[tuple[str, float], ...] = (
@@ -106,7 +106,7 @@ def pair_terms(
         hfov, vfov, d0, resolution_w: optional per-camera overrides ((K,), (K,), (K, N), (K,))
             for cameras whose lens differs from `sensor`.
         cutoff_m: a walk counts from d >= d0 + cutoff_m on (an installation tolerance's
-            margin, `vantage.core.tolerance`); the score keeps the plain d0.
+            margin, `vantage.core.model.margins`); the score keeps the plain d0.
     """
     positions = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
     k = positions.shape[0]
@@ -170,8 +170,8 @@ def scene_pair_terms(scene: Scene, positions, yaw_rad, pitch_rad, sensors=None) 
     """`pair_terms` with the scene's walks, subject and view check; `sensors` per camera or None.
 
     With an installation tolerance (`scene.cameras.tolerance`) every camera's image is narrowed
-    and the cut-off moved out by its margins (`vantage.core.tolerance`)."""
-    from vantage.core.tolerance import narrowed_tangents, scene_margins
+    and the cut-off moved out by its margins (`vantage.core.model.margins`)."""
+    from vantage.core.model.margins import narrowed_tangents, scene_margins
 
     walks = walk_arrays(scene)
     k = np.asarray(positions).reshape(-1, 3).shape[0]

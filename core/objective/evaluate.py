@@ -7,9 +7,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from vantage.core.model import dori_class, scene_objective, scene_pair_terms, walk_arrays
-from vantage.core.placements import CameraReport, Placements, WalkReport
-from vantage.core.scene import CameraPose, Scene
+from vantage.core.model.observability import (
+    dori_class,
+    scene_objective,
+    scene_pair_terms,
+    walk_arrays,
+)
+from vantage.core.model.placements import CameraReport, Placements, WalkReport
+from vantage.core.model.scene import CameraPose, Scene
 
 
 def evaluate(

@@ -23,22 +23,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vantage.core import compass, kernels
-from vantage.core.evaluate import evaluate
-from vantage.core.floorplan import (
+from vantage.core.floorplan.mounting import (
     MountRegion,
     NoMountPosition,
     legal_points,
     mount_region,
     no_mount_position_message,
 )
-from vantage.core.model import scene_pair_terms
-from vantage.core.orientation import CERTIFY_TOL
-from vantage.core.placements import Placements
-from vantage.core.position_bnb import certify_single_camera
-from vantage.core.problem import PITCH_LIMIT_RAD, PROBE_ROUNDS, Problem, build_problem
-from vantage.core.scene import CameraPose, Scene
-from vantage.core.surface import Surface, objective_surface
+from vantage.core.kernels import compass
+from vantage.core.kernels.orientation import CERTIFY_TOL
+from vantage.core.kernels.problem import PITCH_LIMIT_RAD, PROBE_ROUNDS, Problem, build_problem
+from vantage.core.kernels.walk_layout import CX, CY, D0
+from vantage.core.model.observability import scene_pair_terms
+from vantage.core.model.placements import Placements
+from vantage.core.model.scene import CameraPose, Scene
+from vantage.core.objective.evaluate import evaluate
+from vantage.core.objective.surface import Surface, objective_surface
+from vantage.core.optimize.certify import certify_single_camera
 
 POSITION_TOLERANCE_M = 1e-5
 SURFACE_RESOLUTION = 64
@@ -107,9 +108,9 @@ def refine(
 
 def _d0_circles(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     """Walk centres and the floor radius of each walk's d = d0 sphere at mount height."""
-    centres = np.ascontiguousarray(problem.walks[:, kernels.CX : kernels.CY + 1])
+    centres = np.ascontiguousarray(problem.walks[:, CX : CY + 1])
     dz = problem.aim_height - problem.height
-    d0 = problem.walks[:, kernels.D0] * (1.0 + 1e-10)
+    d0 = problem.walks[:, D0] * (1.0 + 1e-10)
     return centres, np.ascontiguousarray(np.sqrt(np.maximum(d0 * d0 - dz * dz, 0.0)))
 
 
@@ -154,7 +155,7 @@ def best_single_camera(
     """The single-camera optimum for `weight`; also returns the seeds it tried.
 
     With `certify` (planar model or body check) a branch and bound over positions finds the
-    optimum and proves it within `CERTIFY_TOL` (`vantage.core.position_bnb`), then a compass
+    optimum and proves it within `CERTIFY_TOL` (`vantage.core.optimize.certify`), then a compass
     search polishes it onto its cliff; the result's `gap` is the proof. Otherwise (or if the
     proof runs out of nodes) the map-and-refine search below, which proves nothing.
     """

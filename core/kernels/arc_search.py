@@ -1,10 +1,10 @@
 """The best direction on a set of arcs: branch and bound over angle bins, shared by the kernels.
 
-At a fixed camera position (and pitch, or yaw) each walk adds `p cos(a) + q sin(a) + c` on the
-arc of angles `a` that keeps it in view and nothing elsewhere; the best angle maximises the sum.
-Arcs come as columns of a (9, m) array in `vantage.core.kernels`' layout (LOX, LOY, HIX, HIY: end
-directions; P, Q, C: coefficients; KLO, KHI: pseudo-angle keys in [0, 4)); a negative KLO marks an
-unused column.
+At a fixed camera position (and pitch, or yaw) each walk adds `p cos(a) + q sin(a) + c` on the arc
+of angles `a` that keeps it in view and nothing elsewhere; the best angle maximises the sum. Arcs
+come as columns of a (9, m) array in `vantage.core.kernels.best_yaw`' layout (LOX, LOY, HIX, HIY:
+end directions; P, Q, C: coefficients; KLO, KHI: pseudo-angle keys in [0, 4)); a negative KLO marks
+an unused column.
 
 1. Each arc's two ends are filed into `BINS` bins (and per `SUB` sub-bins, into event lists), and
    each bin sums the coefficients of the arcs starting and of those ending in it. Running sums
@@ -44,7 +44,7 @@ __all__ = [
 
 BINS = 64
 SUB = 4  # event lists per bin: a solved bin's events arrive almost sorted
-# Arc rows (as vantage.core.kernels; an arc's end is its start's row + 1 for keys, + 2 for
+# Arc rows (as vantage.core.kernels.best_yaw; an arc's end is its start's row + 1 for keys, + 2 for
 # directions).
 _LOX, _LOY, _HIX, _HIY, _P, _Q, _C, _KLO, _KHI = range(9)
 # Per-bin sums: (p, q, c) of the arcs that start in the bin and stay in view past its upper edge,

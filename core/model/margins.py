@@ -12,11 +12,11 @@ within `angle_deg`) the optimizer counts a walk only with margins on both cliffs
   position error turns the direction to a point r away by at most asin(position_m / r), taken at
   the typical cut-off distance `reference_m` (the walks' median d0 + position_m).
 
-So a counted walk whose corners are at least `reference_m` away stays counted under any
-installation error within the tolerance (path check: corners within the real image's vertical
-extent). Its score is no lower bound: it drifts with the change of distance and angles;
-`vantage.core.installation` measures what survives by simulating installations. The margins
-act as a narrower lens (`narrowed_tangents`) and a farther cut-off, so every kernel runs
+So a counted walk whose corners are at least `reference_m` away stays counted under any installation
+error within the tolerance (path check: corners within the real image's vertical extent). Its score
+is no lower bound: it drifts with the change of distance and angles;
+`vantage.core.objective.simulated_installs` measures what survives by simulating installations. The
+margins act as a narrower lens (`narrowed_tangents`) and a farther cut-off, so every kernel runs
 unchanged on them.
 """
 
@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from vantage.core.scene import CameraPose, InstallTolerance, Scene, Sensor
+from vantage.core.model.scene import CameraPose, InstallTolerance, Scene, Sensor
 
 __all__ = [
     "Margins",

@@ -1,14 +1,14 @@
 """Every walk's in-view yaw arc for a pitched camera, in one vectorised pass over the walks.
 
-The same arcs as the scalar general path of `vantage.core.kernels._arcs` (corner tests of
+The same arcs as the scalar general path of `vantage.core.kernels.best_yaw._arcs` (corner tests of
 DESIGN.md section 3, with its two conservative simplifications), written branch-free so that LLVM
 vectorises the loop over walks: every corner is evaluated (a walk found dead stays dead) and the
 per-corner choices are selects. The body check's four corners dominate the mounted model's cost.
 
-Output: walk j's arc in column j of an arc array in `vantage.core.arc_bnb`'s layout (KLO < 0: not
-in view). The rare walk that needs more (a corner seen only when looking past it, which gives two
-arcs, or a corner needing over 90 degrees of yaw half-width) gets KHI = `REDO` and is left to the
-scalar path.
+Output: walk j's arc in column j of an arc array in `vantage.core.kernels.arc_search`'s layout (KLO
+    < 0: not in view). The rare walk that needs more (a corner seen only when looking past it, which
+    gives two arcs, or a corner needing over 90 degrees of yaw half-width) gets KHI = `REDO` and is
+    left to the scalar path.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import numpy as np
 from numba.core import types
 from numba.extending import overload
 
-from vantage.core.sweep import (
+from vantage.core.kernels.walk_layout import (
     CX,
     CY,
     D0,
@@ -359,7 +359,7 @@ def _pitch_corner(along, across, uz, tan_v, body, state):
 @nb.njit(cache=True, error_model="numpy")
 def pitch_pass(cols, weight, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, arcs):
     """Every walk's pitch arc (within [-lim, lim]) at a fixed yaw in column j (KLO < 0: none):
-    the vectorised counterpart of `vantage.core.kernels._pitch_arcs`. `weight` includes any
+    the vectorised counterpart of `vantage.core.kernels.best_yaw._pitch_arcs`. `weight` includes any
     visibility factor."""
     n = cols.shape[1]
     cyaw = math.cos(yaw)

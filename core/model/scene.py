@@ -112,7 +112,8 @@ class CameraPose:
 @dataclass(frozen=True)
 class InstallTolerance:
     """How far an installed camera may be off its planned pose: position in any direction
-    (metres), yaw and pitch each (degrees). Zero: the nominal model (`vantage.core.tolerance`)."""
+    (metres), yaw and pitch each (degrees). Zero: the nominal model
+    (`vantage.core.model.margins`)."""
 
     position_m: float = 0.0
     angle_deg: float = 0.0

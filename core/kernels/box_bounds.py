@@ -1,6 +1,6 @@
 """Per-walk relaxations over a box of camera positions: the bounds `position_bnb` sweeps.
 
-`vantage.core.position_bnb`'s module doc derives them (1.-3. there): each walk's lens widened by
+`vantage.core.optimize.certify`'s module doc derives them (1.-3. there): each walk's lens widened by
 its own turn delta = asin(r / R), its score bounded over the box, walks too near for a useful
 delta counted as constants. Planar model (`level_box_rows`, arc rows for `arc_bnb`) and body
 check (`body_box_walks`, modified walk columns for `pitch_bnb.relaxed_sweep`).
@@ -13,10 +13,10 @@ import math
 import numba as nb
 import numpy as np
 
-from vantage.core.arc_bnb import BINS
-from vantage.core.level_kernel import fits_and_ends
-from vantage.core.pitch_bnb import MAX_DILATED
-from vantage.core.sweep import CX, CY, D0, D0_TOLERANCE, EX, EY, NX, NY, SX, SY
+from vantage.core.kernels.arc_search import BINS
+from vantage.core.kernels.pitch_search import MAX_DILATED
+from vantage.core.kernels.planar import fits_and_ends
+from vantage.core.kernels.walk_layout import CX, CY, D0, D0_TOLERANCE, EX, EY, NX, NY, SX, SY
 
 __all__ = ["MAX_DELTA", "body_box_walks", "level_box_rows", "level_delta_cap", "range_bound"]
 
@@ -153,7 +153,7 @@ def level_box_rows(cols, weight, n, x, y, r, vz, hh, d_cap, rows):
     """`level_kernel.level_rows` for a box (planar model): each walk's arc for the lens widened
     by its own delta = asin(r / R), R its nearest point, and its score bound (module doc, 2.).
     Returns the constant of the walks too near for a widening up to `d_cap` (3.). Walks: the
-    first n columns of `cols` (a subset: `vantage.core.position_children`)."""
+    first n columns of `cols` (a subset: `vantage.core.kernels.box_children`)."""
     vz2 = vz * vz
     lim_f = (1.0 - D0_TOLERANCE) ** 2
     s_cap = math.sin(d_cap)

@@ -1,6 +1,6 @@
 """The straightforward exact kernel: sort every in-view arc end point, sweep (reference, baseline).
 
-Kept beside the fast kernels of `vantage.core.kernels` as the plain implementation they are
+Kept beside the fast kernels of `vantage.core.kernels.best_yaw` as the plain implementation they are
 tested against (tests/test_kernels_vs_sweep.py) and as the benchmark's baseline surface.
 
 For a camera at a fixed position and pitch, a walk's contribution to the single-camera objective is
@@ -8,10 +8,10 @@ For a camera at a fixed position and pitch, a walk's contribution to the single-
 (DESIGN.md section 3, "useful structure"). The best yaw is found exactly by sweeping the arcs'
 end points in order while keeping running sums; the best pitch at a fixed yaw likewise.
 
-Walk data are passed as a (N, WALK_FIELDS) float64 array (see `pack_walks`); `weight` and the
-per-walk `visibility` factor are separate (N,) arrays.
+Walk data are passed as a (N, WALK_FIELDS) float64 array (`vantage.core.kernels.walk_layout`).
 
-The plain numpy model in `vantage.core.model` is the reference these are tested against.
+The plain numpy model in `vantage.core.model.observability` is the reference these are tested
+against.
 """
 
 from __future__ import annotations
@@ -21,24 +21,18 @@ import math
 import numba as nb
 import numpy as np
 
-from vantage.core.model import WalkArrays
-
-# Columns of the packed walk array.
-SX, SY, EX, EY, CX, CY, NX, NY, D0 = range(9)
-WALK_FIELDS = 9
-
-TWO_PI = 2.0 * math.pi
-D0_TOLERANCE = 1e-12  # d >= d0 * (1 - tol): the optimum sits exactly on the d = d0 circle
-
-
-def pack_walks(walks: WalkArrays) -> np.ndarray:
-    out = np.empty((walks.count, WALK_FIELDS), dtype=np.float64)
-    out[:, SX : SY + 1] = walks.start
-    out[:, EX : EY + 1] = walks.end
-    out[:, CX : CY + 1] = walks.centre
-    out[:, NX : NY + 1] = walks.normal
-    out[:, D0] = walks.d0
-    return out
+from vantage.core.kernels.walk_layout import (
+    CX,
+    CY,
+    D0,
+    D0_TOLERANCE,
+    NX,
+    NY,
+    SX,
+    SY,
+    TWO_PI,
+    cos_window,
+)
 
 
 @nb.njit(cache=True, inline="always")
@@ -48,7 +42,7 @@ def _wrap(a: float) -> float:
 
 
 @nb.njit(cache=True)
-def _sweep(lo, hi, p, q, c, n, wrap):
+def sweep_intervals(lo, hi, p, q, c, n, wrap):
     """Maximise sum of (p cos a + q sin a + c) over the intervals [lo, hi] that contain a.
 
     Intervals are closed. Returns (best value, best angle); value 0 (nothing in view) when no
@@ -106,25 +100,6 @@ def _sweep(lo, hi, p, q, c, n, wrap):
                     best = r + sc
                     best_angle = peak
     return best, best_angle
-
-
-@nb.njit(cache=True, inline="always")
-def cos_window(a1, a2, b1f, b2f, rho, uz):
-    """(c_lo, c_hi): the cosines c of a yaw offset from a corner's bearing for which the body
-    check's two vertical conditions a c + b >= 0 hold (a = a1 rho or a2 rho, b = b1f uz or b2f
-    uz; see walk_yaw_interval). c_hi = -2 when one can never hold."""
-    c_lo = -1.0
-    c_hi = 1.0
-    for cond in range(2):
-        a = (a1 if cond == 0 else a2) * rho
-        b = (b1f if cond == 0 else b2f) * uz
-        if a > 0.0:
-            c_lo = max(c_lo, -b / a)
-        elif a < 0.0:
-            c_hi = min(c_hi, -b / a)
-        elif b < 0.0:
-            c_hi = -2.0
-    return c_lo, c_hi
 
 
 @nb.njit(cache=True)
@@ -192,7 +167,7 @@ def walk_yaw_interval(walks, j, x, y, h, st, eps, mh, a1, a2, b1f, b2f, tan_h, a
 
 
 @nb.njit(cache=True)
-def _yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, out):
+def yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, out):
     """Fill `out` (N, 5: lo, hi, p, q, c) with each walk's yaw arc and cosine coefficients.
 
     Returns the number of arcs written (a walk may give two arcs when it straddles yaw = pi).
@@ -259,7 +234,7 @@ def _yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, 
 
 
 @nb.njit(cache=True)
-def _pitch_terms(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, out):
+def pitch_terms(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, out):
     """Fill `out` with each walk's pitch interval (within [-lim, lim]) and cosine coefficients."""
     n = walks.shape[0]
     cy = math.cos(yaw)
@@ -344,8 +319,8 @@ def yaw_surface_kernel(walks, weight, vis, xs, ys, h, pitch, aim_h, subj_h, tan_
     for iy in nb.prange(ys.shape[0]):
         buf = np.empty((2 * n + 1, 5))
         for ix in range(xs.shape[0]):
-            cnt = _yaw_terms(walks, weight, vis, xs[ix], ys[iy], h, pitch, aim_h, subj_h, tan_h,
+            cnt = yaw_terms(walks, weight, vis, xs[ix], ys[iy], h, pitch, aim_h, subj_h, tan_h,
                              tan_v, body, buf)  # fmt: skip
-            value[iy, ix] = _sweep(buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3],
+            value[iy, ix] = sweep_intervals(buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3],
                                    buf[:cnt, 4], cnt, True)[0]  # fmt: skip
     return value

@@ -1,6 +1,6 @@
 """The best (yaw, pitch) at a position, certified: branch and bound over pitch intervals.
 
-At a fixed pitch the best yaw is exact (`vantage.core.kernels.best_yaw`); pitch is the hard
+At a fixed pitch the best yaw is exact (`vantage.core.kernels.best_yaw.best_yaw`); pitch is the hard
 direction, because a walk may be in view only inside a pitch window a degree wide. Here every
 pitch interval [tc - D, tc + D] gets an upper bound from one relaxed yaw sweep at its centre:
 
@@ -16,12 +16,12 @@ pitch interval [tc - D, tc + D] gets an upper bound from one relaxed yaw sweep a
    factor is ~1 + D^2 / 2, at the image edge ~1 + tan(beta) D). The relaxed sweep's best value
    is then an upper bound of the interval's.
 
-Intervals are split, best bound first, each split scoring the exact best yaw at the centre pitch
-(a lower bound), until no interval's bound is more than `tol` above the best pose found: that
-pose is within `tol` of the optimum over yaw and pitch in [-lim, lim]. Body check only (the path
-check has no vertical limit, so 1. does not apply). The certificate is relative to the kernels'
-in-view arcs, whose two documented simplifications (see `vantage.core.kernels`) can only drop
-yaws in rare steep views.
+Intervals are split, best bound first, each split scoring the exact best yaw at the centre pitch (a
+lower bound), until no interval's bound is more than `tol` above the best pose found: that pose is
+within `tol` of the optimum over yaw and pitch in [-lim, lim]. Body check only (the path check has
+no vertical limit, so 1. does not apply). The certificate is relative to the kernels' in-view arcs,
+whose two documented simplifications (see `vantage.core.kernels.best_yaw`) can only drop yaws in
+rare steep views.
 """
 
 from __future__ import annotations
@@ -31,13 +31,13 @@ import math
 import numba as nb
 import numpy as np
 
-from vantage.core.arc_bnb import best_on_arcs
-from vantage.core.corner_arcs import lens_at, lens_max
-from vantage.core.kernels import HIX, HIY, LOX, LOY, best_yaw, lens_is_tight, pitched_arcs
-from vantage.core.kernels import C as _C
-from vantage.core.kernels import P as _P
-from vantage.core.kernels import Q as _Q
-from vantage.core.sweep import CX, CY
+from vantage.core.kernels.arc_search import best_on_arcs
+from vantage.core.kernels.best_yaw import HIX, HIY, LOX, LOY, best_yaw, lens_is_tight, pitched_arcs
+from vantage.core.kernels.best_yaw import C as _C
+from vantage.core.kernels.best_yaw import P as _P
+from vantage.core.kernels.best_yaw import Q as _Q
+from vantage.core.kernels.view_arcs import lens_at, lens_max
+from vantage.core.kernels.walk_layout import CX, CY
 
 __all__ = ["certified_orientation", "relaxed_bound", "relaxed_lens", "relaxed_sweep"]
 

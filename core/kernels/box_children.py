@@ -1,6 +1,6 @@
 """A parent box's children bounded together (planar model): far walks relaxed and filed once.
 
-A node's bound (`vantage.core.position_bnb`) relaxes every walk over the box and sweeps them
+A node's bound (`vantage.core.optimize.certify`) relaxes every walk over the box and sweeps them
 all, but most walks are far from the box: their relaxation barely depends on which child of
 a parent is bounded. So, per parent:
 
@@ -23,10 +23,10 @@ import math
 import numba as nb
 import numpy as np
 
-from vantage.core.arc_bnb import clear_bins, file_arcs, finish_arcs, tight_bounds
-from vantage.core.box_rows import level_box_rows, level_delta_cap
-from vantage.core.kernels import make_work
-from vantage.core.sweep import CX, CY, D0, EX, EY, SX, SY
+from vantage.core.kernels.arc_search import clear_bins, file_arcs, finish_arcs, tight_bounds
+from vantage.core.kernels.best_yaw import make_work
+from vantage.core.kernels.box_bounds import level_box_rows, level_delta_cap
+from vantage.core.kernels.walk_layout import CX, CY, D0, EX, EY, SX, SY
 
 __all__ = ["REACH_D0", "REACH_RATIO", "children_bounds", "reach_floor", "reach_of"]
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from vantage.core.scene import Scene
+from vantage.core.model.scene import Scene
 
 BOUNDARY_TOLERANCE_M = 1e-9
 PARALLEL_POINTS = 4096  # point sets this big are tested on both cores (a surface's cells)
@@ -43,7 +43,7 @@ def _inside(px, py, poly, tol):
 
 
 @nb.njit(cache=True)
-def _allowed_one(px, py, outline, obstacles, obstacle_starts, zones, zone_starts, tol):
+def allowed_one(px, py, outline, obstacles, obstacle_starts, zones, zone_starts, tol):
     """Inside the outline, out of every obstacle's interior, in a zone when zones exist; all
     within `tol` (a point that close to a boundary counts as on it)."""
     if _inside(px, py, outline, tol) == 0:
@@ -64,11 +64,11 @@ def _allowed_one(px, py, outline, obstacles, obstacle_starts, zones, zone_starts
 
 @nb.njit(cache=True)
 def _discs_may_be_allowed(points, radii, outline, obstacles, obstacle_starts, zones, zone_starts):
-    """`_allowed_one` per point with its own tolerance (a disc's radius)."""
+    """`allowed_one` per point with its own tolerance (a disc's radius)."""
     m = points.shape[0]
     ok = np.zeros(m, dtype=np.bool_)
     for k in range(m):
-        ok[k] = _allowed_one(points[k, 0], points[k, 1], outline, obstacles, obstacle_starts,
+        ok[k] = allowed_one(points[k, 0], points[k, 1], outline, obstacles, obstacle_starts,
                              zones, zone_starts, radii[k])  # fmt: skip
     return ok
 
@@ -86,7 +86,7 @@ def _allowed_many(points, outline, obstacles, obstacle_starts, zones, zone_start
     m = points.shape[0]
     ok = np.zeros(m, dtype=np.bool_)
     for k in nb.prange(m):
-        ok[k] = _allowed_one(points[k, 0], points[k, 1], outline, obstacles, obstacle_starts,
+        ok[k] = allowed_one(points[k, 0], points[k, 1], outline, obstacles, obstacle_starts,
                              zones, zone_starts, tol)  # fmt: skip
     return ok
 
@@ -99,7 +99,7 @@ def _stack(polygons) -> tuple[np.ndarray, np.ndarray]:
 
 
 @nb.njit(cache=True)
-def _project_to_lines(points, lines):
+def project_to_lines(points, lines):
     """Nearest point on any segment (ax, ay, bx, by) for each point, and its distance."""
     m = points.shape[0]
     out = np.empty((m, 2))
@@ -150,14 +150,14 @@ class MountRegion:
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
         if self.lines is None:
             return pts
-        return _project_to_lines(pts, self.lines)[0]
+        return project_to_lines(pts, self.lines)[0]
 
     def near_mount(self, points: np.ndarray, within: float) -> np.ndarray:
         """True for points within `within` metres of a mount line (all points: anywhere)."""
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
         if self.lines is None:
             return np.ones(len(pts), dtype=bool)
-        return _project_to_lines(pts, self.lines)[1] <= within
+        return project_to_lines(pts, self.lines)[1] <= within
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
@@ -167,7 +167,7 @@ class MountRegion:
             BOUNDARY_TOLERANCE_M,
         )  # fmt: skip
         if self.lines is not None:
-            ok &= _project_to_lines(pts, self.lines)[1] <= 1e-6  # on the outline or a wall
+            ok &= project_to_lines(pts, self.lines)[1] <= 1e-6  # on the outline or a wall
         return ok
 
 
@@ -199,7 +199,7 @@ def boxes_may_be_allowed(
         region.zone_starts,
     )  # fmt: skip
     if region.lines is not None:
-        ok &= _project_to_lines(pts, region.lines)[1] <= r
+        ok &= project_to_lines(pts, region.lines)[1] <= r
     return ok
 
 

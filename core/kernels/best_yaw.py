@@ -1,14 +1,14 @@
 """Fast numba kernels: the exact best yaw of one camera at a position, without trigonometry.
 
-Same problem as `vantage.core.sweep` (which sorts every arc end point and is kept as the plain
-reference and for pitch): at a fixed position and pitch each walk adds `p cos(yaw) + q sin(yaw) + c`
-on the arc of yaws that keeps it in view. Here:
+Same problem as `vantage.core.kernels.reference_sweep` (which sorts every arc end point and is kept
+as the plain reference and for pitch): at a fixed position and pitch each walk adds `p cos(yaw) + q
+sin(yaw) + c` on the arc of yaws that keeps it in view. Here:
 
 1. Arcs are built from direction vectors (rotations by the half field of view), not angles, so a
    pair costs a few multiplications and square roots and no atan2/asin.
 2. Each arc's ends get pseudo-angle keys (monotone in the angle, one division), and
-   `vantage.core.arc_bnb` finds the best angle on the arcs by branch and bound over angle bins,
-   exact to rounding. Pitch at a fixed yaw is solved the same way.
+   `vantage.core.kernels.arc_search` finds the best angle on the arcs by branch and bound over angle
+   bins, exact to rounding. Pitch at a fixed yaw is solved the same way.
 
 In-view arcs use the corner tests of DESIGN.md section 3. A corner seen only when looking past
 it sideways (steep pitch: straight on it is above the image) allows two arcs, and a walk's set is
@@ -24,10 +24,10 @@ import math
 import numba as nb
 import numpy as np
 
-from vantage.core.arc_bnb import best_on_arcs, make_bnb_work, tight_bounds
-from vantage.core.corner_arcs import REDO, corner_pass, lens_at, pitch_pass
-from vantage.core.level_kernel import lens_terms, level_rows
-from vantage.core.sweep import (
+from vantage.core.kernels.arc_search import best_on_arcs, make_bnb_work, tight_bounds
+from vantage.core.kernels.planar import lens_terms, level_rows
+from vantage.core.kernels.view_arcs import REDO, corner_pass, lens_at, pitch_pass
+from vantage.core.kernels.walk_layout import (
     CX,
     CY,
     D0,
@@ -37,15 +37,11 @@ from vantage.core.sweep import (
     SX,
     SY,
     TWO_PI,
-    WALK_FIELDS,
     cos_window,
-    pack_walks,
 )
 
 __all__ = [
     "make_work",
-    "WALK_FIELDS",
-    "pack_walks",
     "best_yaw",
     "best_pitch",
     "lens_is_tight",
@@ -53,7 +49,7 @@ __all__ = [
     "pose_scores",
 ]
 
-IN_VIEW_TOL = 1e-9  # as vantage.core.model.IN_VIEW_TOLERANCE
+IN_VIEW_TOL = 1e-9  # as vantage.core.model.observability.IN_VIEW_TOLERANCE
 # Yaw arcs of one walk: four corners, each adding at most two (two arcs, one cut at +-pi).
 MAX_ARCS = 9
 MAX_PIECES = 2 * MAX_ARCS + 4  # scratch of `_wide_walk_set`
@@ -201,7 +197,7 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
     `cols` is the packed walk array transposed (fields x walks). Arcs are written to the columns
     of `arcs` from `count` on (up to MAX_ARCS per walk); returns the new count. Dead walks
     (inside d0, out of view at any yaw) are skipped early. The scalar reference of
-    `vantage.core.corner_arcs`, which hands it the rare walks that need it.
+    `vantage.core.kernels.view_arcs`, which hands it the rare walks that need it.
     """
     ce = 1.0 / math.sqrt(1.0 + tan_h * tan_h * ct * ct)  # cos(eps), tan(eps) = tan_h ct
     se = tan_h * ct * ce
@@ -422,7 +418,7 @@ def best_yaw(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, bo
     level = (not body) and st == 0.0  # then every C is 0 (see _arcs)
     args = (x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body)
     if level:
-        # The paper's level-camera test (`vantage.core.level_kernel`), camera at any height.
+        # The paper's level-camera test (`vantage.core.kernels.planar`), camera at any height.
         n = cols.shape[1]
         wv = tmp[0]
         for j in range(n):
@@ -464,7 +460,8 @@ def pose_scores(walks, x, y, h, yaw, pitch, aim_h, subj_h, tan_h, tan_v, body):
     """q of every walk for one camera pose: the reference model's pinhole test, compiled.
 
     The optimizer's inner loops need per-walk scores of a pose many times; the numpy reference
-    (`vantage.core.model.pair_terms`) gives the same numbers with more overhead per call.
+    (`vantage.core.model.observability.pair_terms`) gives the same numbers with more overhead per
+    call.
     """
     n = walks.shape[0]
     q = np.zeros(n)

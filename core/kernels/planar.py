@@ -1,11 +1,11 @@
 """The paper's planar model at many positions: a level camera, paths checked end to end.
 
-Same problem as `vantage.core.kernels.best_yaw` with pitch 0 and `view_check` "path", laid out
-for speed because the objective surface solves it at every floor cell: one branch-free pass over
-all walks, vectorised by LLVM (`error_model="numpy"` drops the zero-division branch that would
-stop it), gives each walk's in-view yaw arc (end directions turned by half the field of view,
+Same problem as `vantage.core.kernels.best_yaw.best_yaw` with pitch 0 and `view_check` "path", laid
+out for speed because the objective surface solves it at every floor cell: one branch-free pass over
+all walks, vectorised by LLVM (`error_model="numpy"` drops the zero-division branch that would stop
+it), gives each walk's in-view yaw arc (end directions turned by half the field of view,
 pseudo-angle keys, no trigonometry, one division) and its coefficients `p cos(yaw) + q sin(yaw)`;
-`vantage.core.arc_bnb` then finds the best yaw on those arcs.
+`vantage.core.kernels.arc_search` then finds the best yaw on those arcs.
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ import math
 import numba as nb
 import numpy as np
 
-from vantage.core.arc_bnb import best_on_arcs, make_bnb_work
-from vantage.core.arc_bnb import tight_bounds as _tight_bounds
-from vantage.core.sweep import CX, CY, D0, D0_TOLERANCE, EX, EY, NX, NY, SX, SY
+from vantage.core.kernels.arc_search import best_on_arcs, make_bnb_work
+from vantage.core.kernels.arc_search import tight_bounds as _tight_bounds
+from vantage.core.kernels.walk_layout import CX, CY, D0, D0_TOLERANCE, EX, EY, NX, NY, SX, SY
 
 __all__ = [
     "fits_and_ends",
@@ -29,7 +29,8 @@ __all__ = [
     "make_level_work",
 ]
 
-# Arc rows, the layout of vantage.core.arc_bnb (C is 0 here; KLO < 0 marks a walk never in view).
+# Arc rows, the layout of vantage.core.kernels.arc_search (C is 0 here; KLO < 0 marks a walk never
+# in view).
 _LOX, _LOY, _HIX, _HIY, _P, _Q, _C, _KLO, _KHI = range(9)
 _ROWS = 9
 

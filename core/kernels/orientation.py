@@ -1,11 +1,11 @@
 """The best orientation of one camera at a position, and at many: the search over yaw and pitch.
 
-A level camera needs one exact yaw sweep (`vantage.core.kernels.best_yaw`). A pitched one
-alternates exact yaw and pitch sweeps (coordinate ascent) from a few starts: the fast search,
-used by the map and by the optimizer's probes. The full search (`explore` > 0) with the body
-check is certified by `vantage.core.pitch_bnb` (within `CERTIFY_TOL` of the optimum over yaw
-and pitch); with the path check it scans a dense pitch grid and looks straight at the strongest
-walks, a heuristic (see docs/decisions.md).
+A level camera needs one exact yaw sweep (`vantage.core.kernels.best_yaw.best_yaw`). A pitched one
+alternates exact yaw and pitch sweeps (coordinate ascent) from a few starts: the fast search, used
+by the map and by the optimizer's probes. The full search (`explore` > 0) with the body check is
+certified by `vantage.core.kernels.pitch_search` (within `CERTIFY_TOL` of the optimum over yaw and
+pitch); with the path check it scans a dense pitch grid and looks straight at the strongest walks, a
+heuristic (see docs/decisions.md).
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ import math
 import numba as nb
 import numpy as np
 
-from vantage.core.kernels import best_pitch, best_yaw, make_work
-from vantage.core.pitch_bnb import certified_orientation
-from vantage.core.sweep import CX, CY, D0, D0_TOLERANCE, NX, NY
+from vantage.core.kernels.best_yaw import best_pitch, best_yaw, make_work
+from vantage.core.kernels.pitch_search import certified_orientation
+from vantage.core.kernels.walk_layout import CX, CY, D0, D0_TOLERANCE, NX, NY
 
 __all__ = ["CERTIFY_TOL", "MAP_LOOK", "best_orientation", "points_kernel", "surface_kernel"]
 
@@ -27,7 +27,7 @@ MAP_LOOK = -1  # `explore` of the fast map: ascents plus one look at the stronge
 
 
 @nb.njit(cache=True)
-def _ascend(
+def ascend(
     walks,
     weight,
     vis,
@@ -156,7 +156,7 @@ def best_orientation(
         # Full search, body check: ascents from the typical pitches give a good first pose,
         # the pitch branch and bound proves (or improves) it, an ascent from there polishes.
         for k in range(min(2, pitch_starts.shape[0])):
-            v, a, t = _ascend(walks, weight, vis, x, y, h, pitch_starts[k], 0.0, False, aim_h,
+            v, a, t = ascend(walks, weight, vis, x, y, h, pitch_starts[k], 0.0, False, aim_h,
                               subj_h, tan_h, tan_v, body, rounds, pitch_lim, work)  # fmt: skip
             if v > best:
                 best, best_yaw_, best_pitch = v, a, t
@@ -164,7 +164,7 @@ def best_orientation(
             walks, weight, vis, x, y, h, max(best, 0.0), best_yaw_, best_pitch, aim_h, subj_h,
             tan_h, tan_v, pitch_lim, CERTIFY_TOL, work, body,
         )  # fmt: skip
-        v, a, t = _ascend(walks, weight, vis, x, y, h, best_pitch, best_yaw_, True, aim_h, subj_h,
+        v, a, t = ascend(walks, weight, vis, x, y, h, best_pitch, best_yaw_, True, aim_h, subj_h,
                           tan_h, tan_v, body, rounds, pitch_lim, work)  # fmt: skip
         if v > best:
             best, best_yaw_, best_pitch = v, a, t
@@ -184,7 +184,7 @@ def best_orientation(
                 scan_pitch = pitch_starts[k]
         ascend_from = np.array([scan_pitch])
     for k in range(ascend_from.shape[0]):
-        v, a, t = _ascend(walks, weight, vis, x, y, h, ascend_from[k], 0.0, False, aim_h, subj_h,
+        v, a, t = ascend(walks, weight, vis, x, y, h, ascend_from[k], 0.0, False, aim_h, subj_h,
                           tan_h, tan_v, body, rounds, pitch_lim, work)  # fmt: skip
         if v > best:
             best = v
@@ -204,7 +204,7 @@ def best_orientation(
                 mid = 0.5 * subj_h if body else aim_h
                 look = math.atan2(mid - h, math.hypot(dx, dy))
                 bearing = math.atan2(dy, dx)
-                v, a, t = _ascend(walks, weight, vis, x, y, h, look, bearing, True, aim_h,
+                v, a, t = ascend(walks, weight, vis, x, y, h, look, bearing, True, aim_h,
                                   subj_h, tan_h, tan_v, body, rounds, pitch_lim, work)  # fmt: skip
                 if v > best:
                     best, best_yaw_, best_pitch = v, a, t
@@ -232,7 +232,7 @@ def best_orientation(
                 yaw0 = bearing
                 pitch0 = look + (variant - 4) * LOOK_PITCH_STEP
                 first = False
-            v, a, t = _ascend(
+            v, a, t = ascend(
                 walks,
                 weight,
                 vis,

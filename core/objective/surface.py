@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vantage.core.floorplan import bounding_box, mount_region
-from vantage.core.model import scene_pair_terms
-from vantage.core.problem import Problem, build_problem
-from vantage.core.scene import CameraPose, Scene
+from vantage.core.floorplan.mounting import bounding_box, mount_region
+from vantage.core.kernels.problem import Problem, build_problem
+from vantage.core.model.observability import scene_pair_terms
+from vantage.core.model.scene import CameraPose, Scene
 
 
 @dataclass(frozen=True)

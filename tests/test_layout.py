@@ -1,0 +1,155 @@
+"""The package layout stays the one docs/architecture.md draws (issue 13), checked from the AST.
+
+- Dependencies between core's packages run one way: model <- floorplan <- kernels <- objective
+  <- optimize, with io and video on the model only, and nothing in core imports app.
+- No module imports another module's private name (a leading underscore), at module level or
+  inside functions, and a package's private modules (`io/_checks.py`) serve that package only.
+- Importing the CLI loads none of numba, OpenCV or viser (a warm `vantage --help` stays fast).
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+ROOTS = {"core": "vantage.core", "app": "vantage.app"}
+
+# Which of core's packages each may import (besides itself). Top-level modules of core
+# (`jit_cache`) are infrastructure every package may use.
+ALLOWED: dict[str, set[str]] = {
+    "model": set(),
+    "floorplan": {"model"},
+    "kernels": {"model", "floorplan"},
+    "objective": {"model", "floorplan", "kernels"},
+    "optimize": {"model", "floorplan", "kernels", "objective"},
+    "io": {"model"},
+    "video": {"model"},
+    "robot": {"model", "floorplan", "io"},
+    "exchange": {"model", "floorplan", "io"},
+}
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for folder, dotted in ROOTS.items():
+        for path in sorted((REPO / folder).rglob("*.py")):
+            rel = path.relative_to(REPO / folder).with_suffix("")
+            parts = [p for p in rel.parts if p != "__init__"]
+            out[".".join([dotted, *parts])] = path
+    return out
+
+
+def _imports(path: Path, module: str) -> list[tuple[str, list[str], int]]:
+    """(imported module, names, line) for every import in the file, relative ones resolved."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    package = module if path.name == "__init__.py" else module.rsplit(".", 1)[0]
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                found.append((alias.name, [], node.lineno))
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")
+                up = up[: len(up) - node.level + 1]
+                base = ".".join(up + ([base] if base else []))
+            found.append((base, [a.name for a in node.names], node.lineno))
+    return found
+
+
+def _core_package(module: str) -> str | None:
+    parts = module.split(".")
+    if parts[:2] != ["vantage", "core"] or len(parts) < 3:
+        return None
+    return parts[2]
+
+
+MODULES = _modules()
+
+
+def test_the_layout_has_the_documented_packages() -> None:
+    packages = {p.name for p in (REPO / "core").iterdir() if (p / "__init__.py").exists()}
+    assert {"model", "floorplan", "kernels", "objective", "optimize", "io", "video"} <= packages
+    flat = sorted(p.name for p in (REPO / "core").glob("*.py") if p.name != "__init__.py")
+    assert flat == ["jit_cache.py"], f"core/ should hold packages, not flat modules: {flat}"
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_dependencies_run_one_way(module: str) -> None:
+    path = MODULES[module]
+    mine = _core_package(module)
+    for target, names, line in _imports(path, module):
+        where = f"{path.relative_to(REPO)}:{line}"
+        if module.startswith("vantage.core"):
+            assert not target.startswith("vantage.app"), f"{where}: core imports the app"
+        theirs = _core_package(target)
+        if target == "vantage.core" and names:
+            theirs = names[0] if names[0] in ALLOWED else None
+        if mine is None or theirs is None or theirs == mine or theirs not in ALLOWED:
+            continue
+        assert theirs in ALLOWED.get(mine, set()), (
+            f"{where}: vantage.core.{mine} imports vantage.core.{theirs}, against the one-way "
+            f"order of docs/architecture.md"
+        )
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_no_private_names_cross_modules(module: str) -> None:
+    path = MODULES[module]
+    for target, names, line in _imports(path, module):
+        if not target.startswith("vantage."):
+            continue
+        where = f"{path.relative_to(REPO)}:{line}"
+        private = [i for i, part in enumerate(target.split(".")) if part.startswith("_")]
+        if private:
+            # A private module belongs to its package: only modules inside that package use it.
+            owner = ".".join(target.split(".")[: private[0]])
+            assert module == owner or module.startswith(owner + "."), (
+                f"{where}: imports {target}, a private module of another package"
+            )
+        for name in names:
+            assert not (name.startswith("_") and not name.startswith("__")), (
+                f"{where}: imports the private name {name} from {target}"
+            )
+
+
+def test_the_package_graph_has_no_cycle() -> None:
+    edges: dict[str, set[str]] = {}
+    for module, path in MODULES.items():
+        mine = _core_package(module)
+        if mine is None:
+            continue
+        for target, _, _ in _imports(path, module):
+            theirs = _core_package(target)
+            if theirs and theirs != mine and theirs in ALLOWED:
+                edges.setdefault(mine, set()).add(theirs)
+    seen: dict[str, int] = {}
+
+    def visit(node: str, trail: list[str]) -> None:
+        if seen.get(node) == 1:
+            raise AssertionError(f"package cycle: {' -> '.join([*trail, node])}")
+        if seen.get(node) == 2:
+            return
+        seen[node] = 1
+        for nxt in sorted(edges.get(node, ())):
+            visit(nxt, [*trail, node])
+        seen[node] = 2
+
+    for node in sorted(edges):
+        visit(node, [])
+
+
+def test_importing_the_cli_loads_no_heavy_module() -> None:
+    code = (
+        "import sys, vantage.app.cli\n"
+        "heavy = [m for m in ('numba', 'cv2', 'viser') if m in sys.modules]\n"
+        "print(','.join(heavy))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "", f"importing vantage.app.cli loaded {out.stdout.strip()}"
