@@ -2,11 +2,15 @@
 `vantage.core`, so no kernel ever runs stale machine code.
 
 Numba's own cache checks only the file that defines a cached function. A kernel that calls (or
-inlines) code from another module - `kernels` uses `arc_bnb` and `corner_arcs` - would keep
-running the old machine code after an edit or upgrade that touches only that other module.
+inlines) code from another module - `kernels.best_yaw` uses `arc_search` and `view_arcs` - would
+keep running the old machine code after an edit or upgrade that touches only that other module.
 Keying the cache directory by a hash of every module here makes any change start a fresh cache;
 older directories are removed. `VANTAGE_NUMBA_CACHE` sets the parent directory (default
 `~/.cache/vantage/numba`, or the temporary directory when that is not writable).
+
+numba itself is not imported here: when it is not loaded yet the directory goes to numba through
+`NUMBA_CACHE_DIR`, which it reads on import, so that the model, the file formats and the CLI's
+parser load without numba's half a second.
 """
 
 from __future__ import annotations
@@ -14,10 +18,9 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import sys
 import tempfile
 from pathlib import Path
-
-import numba
 
 __all__ = ["configure", "is_warm", "source_digest"]
 
@@ -53,9 +56,30 @@ def configure() -> Path:
         for old in parent.iterdir():
             if old.is_dir() and old.name != digest and len(old.name) == len(digest):
                 shutil.rmtree(old, ignore_errors=True)  # another source's kernels: stale
-        numba.config.CACHE_DIR = str(target)
+        _use(target)
         return target
-    return Path(numba.config.CACHE_DIR or "")
+    return cache_dir()
+
+
+def _use(target: Path) -> None:
+    global _CACHE_DIR
+    _CACHE_DIR = target
+    numba = sys.modules.get("numba")
+    if numba is not None:
+        numba.config.CACHE_DIR = str(target)
+    else:
+        os.environ["NUMBA_CACHE_DIR"] = str(target)
+
+
+_CACHE_DIR: Path | None = None
+
+
+def cache_dir() -> Path:
+    """The directory numba caches this source's kernels in (numba's own setting once loaded)."""
+    numba = sys.modules.get("numba")
+    if numba is not None and numba.config.CACHE_DIR:
+        return Path(numba.config.CACHE_DIR)
+    return _CACHE_DIR if _CACHE_DIR is not None else Path("")
 
 
 def is_warm() -> bool:
@@ -64,5 +88,5 @@ def is_warm() -> bool:
     False means the next optimisation compiles them (minutes on two cores), which the app and
     the set-up script say so that a first run does not look hung.
     """
-    directory = Path(numba.config.CACHE_DIR or "")
+    directory = cache_dir()
     return directory.is_dir() and any(directory.rglob("*.nbi"))

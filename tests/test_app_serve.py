@@ -6,7 +6,7 @@ import argparse
 import socket
 from dataclasses import replace
 
-from vantage.app.serve_cli import add_parser, choose_scene, run
+from vantage.app.cli.serve import add_parser, choose_scene, run
 from vantage.core.io import save_scene
 from vantage.core.io.demo import demo_scene
 

@@ -268,7 +268,7 @@ def test_real_entry_point_flushes_all_output_before_its_fast_exit(tmp_path):
 
 
 def test_optimize_reports_its_phases_on_long_runs_only(tmp_path, capsys, monkeypatch):
-    import vantage.app.cli as cli
+    import vantage.app.cli.optimize as cli
 
     scene = write(tmp_path / "scene.json", SCENE)
     assert main(["optimize", scene, "-o", str(tmp_path / "quiet.json")]) == 0

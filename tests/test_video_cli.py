@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
-from vantage.app.cli_paths import main
+from vantage.app.cli import main
 from vantage.core.video.synthetic import Walker, make_synthetic_video
 
 

@@ -27,4 +27,11 @@ from vantage.core.kernels.problem import (
     is_planar,
 )
 
-__all__ = ["CERTIFY_TOL", "PITCH_LIMIT_RAD", "PROBE_ROUNDS", "Problem", "build_problem", "is_planar"]
+__all__ = [
+    "CERTIFY_TOL",
+    "PITCH_LIMIT_RAD",
+    "PROBE_ROUNDS",
+    "Problem",
+    "build_problem",
+    "is_planar",
+]

@@ -12,13 +12,14 @@ import os
 import sys
 import threading
 from pathlib import Path
+from typing import Any
 
 DEFAULT_SAVE = "vantage-project.json"
 
 log = logging.getLogger(__name__)
 
 
-def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register `serve` on the main CLI's subparsers."""
     parser = subparsers.add_parser(
         "serve",
@@ -120,15 +121,3 @@ def run(
     finally:
         app.stop()
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry (`python -m vantage.app.serve_cli`), same as `vantage serve`."""
-    parser = argparse.ArgumentParser(prog="vantage")
-    add_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(["serve", *(argv if argv is not None else sys.argv[1:])])
-    return args.func(args)
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

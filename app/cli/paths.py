@@ -15,7 +15,7 @@ import json
 import sys
 from typing import Any
 
-from vantage.app.cli import _bounded_float
+from vantage.app.cli.args import bounded_float
 from vantage.core.video.errors import MAX_VIDEO_BYTES
 from vantage.core.video.tracks import TRACK_FORMATS
 
@@ -34,23 +34,23 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--chessboard", metavar="COLSxROWS",
                    help="calibrate from a chessboard on the floor in the first frame, e.g. 9x6 "
                    "inner corners")  # fmt: skip
-    p.add_argument("--square-m", type=_bounded_float(1e-3, 10.0, "metres"),
+    p.add_argument("--square-m", type=bounded_float(1e-3, 10.0, "metres"),
                    help="chessboard square size in metres")  # fmt: skip
     p.add_argument("--board-origin", default="0,0", metavar="X,Y",
                    help="floor position of the board's origin corner (default 0,0)")  # fmt: skip
-    p.add_argument("--board-yaw-deg", type=_bounded_float(-360.0, 360.0, "degrees"), default=0.0,
+    p.add_argument("--board-yaw-deg", type=bounded_float(-360.0, 360.0, "degrees"), default=0.0,
                    help="board x axis direction")  # fmt: skip
     p.add_argument("--format", choices=TRACK_FORMATS, help="trajectory file format")
-    p.add_argument("--fps", type=_bounded_float(0.01, 1000.0, "Hz"),
+    p.add_argument("--fps", type=bounded_float(0.01, 1000.0, "Hz"),
                    help="frame rate (video: overrides the file's; trajectories: annotation "
                    "rate, default 2.5 Hz eth/ucy, 7 Hz mot)")  # fmt: skip
-    p.add_argument("--min-length-m", type=_bounded_float(0.0, 1000.0, "metres"), default=2.0,
+    p.add_argument("--min-length-m", type=bounded_float(0.0, 1000.0, "metres"), default=2.0,
                    help="shortest walk kept (2 m)")  # fmt: skip
-    p.add_argument("--tolerance-m", type=_bounded_float(0.01, 100.0, "metres"), default=0.3,
+    p.add_argument("--tolerance-m", type=bounded_float(0.01, 100.0, "metres"), default=0.3,
                    help="split a track where it strays this far from straight (0.3 m)")  # fmt: skip
     p.add_argument("--no-merge", action="store_true", help="keep every straight piece")
     p.add_argument("--no-tracks", action="store_true", help="do not keep the raw tracks")
-    p.add_argument("--max-video-mb", type=_bounded_float(1.0, 1e6, "MB"),
+    p.add_argument("--max-video-mb", type=bounded_float(1.0, 1e6, "MB"),
                    default=MAX_VIDEO_BYTES / 1024 / 1024,
                    help="refuse larger videos (default 500)")  # fmt: skip
     p.add_argument("-o", "--output", metavar="PATHS", help="output file (default stdout)")
@@ -72,14 +72,9 @@ def _bad(msg: str) -> int:
 def _write(doc: dict[str, Any], output: str | None) -> None:
     text = json.dumps(doc, indent=1) + "\n"
     if output:
-        # Atomic write via the io package's writer when it is there; plain write otherwise.
-        try:
-            from vantage.core.io._jsonfile import write_json_atomic
+        from vantage.core.io import write_json_atomic
 
-            write_json_atomic(doc, output)
-        except ImportError:
-            with open(output, "w", encoding="utf-8") as f:
-                f.write(text)
+        write_json_atomic(doc, output)
     else:
         sys.stdout.write(text)
 
@@ -236,15 +231,3 @@ def run(args: argparse.Namespace) -> int:
         return _bad(f"{args.input}: (file): OpenCV failed: {str(e).strip().splitlines()[-1]}")
     except OSError as e:
         return _bad(f"{e.filename or args.output}: (file): {e.strerror}")
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Run `paths` alone (for tests and when the dispatcher is absent)."""
-    ap = argparse.ArgumentParser(prog="vantage")
-    add_parser(ap.add_subparsers(dest="command", required=True))
-    args = ap.parse_args(argv)
-    return args.func(args)
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,0 +1,60 @@
+"""Argument types and the parser class every `vantage` command shares.
+
+Options in physical units are checked at the boundary (finite, in range, with the unit named),
+so that a typo fails in one line before any work starts (DESIGN.md section 5).
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+MAX_CAMERAS = 16
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """Usage errors in one line (DESIGN.md section 5), pointing at the command's --help."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def bounded_float(low: float, high: float, unit: str) -> Callable[[str], float]:
+    """A finite number in [low, high] (argparse type), for options in physical units."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number of {unit}, got {text!r}") from None
+        if not low <= value <= high:  # also rejects nan
+            raise argparse.ArgumentTypeError(
+                f"must be between {low:g} and {high:g} {unit}, got {text}"
+            )
+        return value
+
+    return parse
+
+
+def seed(text: str) -> int:
+    """A seed for the optimizer's restarts: a whole number >= 0 (numpy's generators' range)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 0 <= value < 2**63:
+        raise argparse.ArgumentTypeError(f"must be 0 or more, got {value}")
+    return value
+
+
+def camera_count(text: str) -> int:
+    """A camera count, 1 to `MAX_CAMERAS`."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1 or value > MAX_CAMERAS:
+        raise argparse.ArgumentTypeError(f"camera count must be 1..{MAX_CAMERAS}, got {value}")
+    return value

@@ -1,0 +1,44 @@
+"""Where a command's results go: JSON to stdout or to `-o` (atomically), logs to stderr."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+
+
+def log(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+def emit(document: dict, out: str | None) -> None:
+    """Write a JSON document to `out` atomically, or to stdout."""
+    if out:
+        from vantage.core.io import write_json_atomic
+
+        write_json_atomic(document, out)
+        log(f"wrote {out}")
+    else:
+        sys.stdout.write(json.dumps(document, indent=1) + "\n")
+
+
+def check_output(out: str | None) -> None:
+    """Fail before minutes of work when `-o` cannot be written: its folder must exist."""
+    if not out:
+        return
+    folder = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(folder):
+        raise OSError(2, "no such folder", out)
+    if os.path.isdir(out):
+        raise OSError(21, "is a folder, not a file", out)
+
+
+def failed_path(exc: OSError, out: str | None) -> str:
+    """The path to blame for an OSError: `-o`'s, when the error is about writing it (its
+    temporary file, or no file named at all, as for a full disk)."""
+    name = exc.filename
+    if out and (
+        name is None or os.path.basename(str(name)).startswith(f".{os.path.basename(out)}.")
+    ):
+        return out
+    return str(name) if name is not None else "output"
