@@ -268,12 +268,18 @@ def test_real_entry_point_flushes_all_output_before_its_fast_exit(tmp_path):
 
 
 def test_optimize_reports_its_phases_on_long_runs_only(tmp_path, capsys, monkeypatch):
+    # The rule under test is "phases once the run has taken PROGRESS_AFTER_S": an injected
+    # clock decides how long the run took, so the machine's speed cannot flip the outcome.
+    import itertools
+
     import vantage.app.cli.optimize as cli
 
     scene = write(tmp_path / "scene.json", SCENE)
+    monkeypatch.setattr(cli, "clock", lambda: 100.0)  # no time passes: a quick run
     assert main(["optimize", scene, "-o", str(tmp_path / "quiet.json")]) == 0
     assert "..." not in capsys.readouterr().err  # a quick run says only its result
-    monkeypatch.setattr(cli, "PROGRESS_AFTER_S", 0.0)  # as if it had run long
+    ticks = itertools.count(100.0, cli.PROGRESS_AFTER_S)  # each look at the clock: one more step
+    monkeypatch.setattr(cli, "clock", lambda: next(ticks))
     assert main(["optimize", scene, "-o", str(tmp_path / "loud.json")]) == 0
     phases = [line for line in capsys.readouterr().err.splitlines() if line.startswith("... ")]
     assert phases[0].startswith("... placing camera 1 of 2")
