@@ -22,7 +22,7 @@ from vantage.core.model import (
     rotation_to_wxyz,
     yaw_rotation,
 )
-from vantage.core.model.scene import Scene
+from vantage.core.model.scene import Scene, drawn_height
 
 # Distinct, colour-blind-friendly camera colours (Okabe-Ito), cycled past eight cameras.
 CAMERA_COLORS: tuple[tuple[int, int, int], ...] = (
@@ -223,13 +223,13 @@ class SceneView:
             self._scene.add_box(
                 f"/floor/walls/{i}",
                 color=(185, 180, 170),
-                dimensions=(length, 0.12, float(wall.height_m)),
-                position=(float(mid[0]), float(mid[1]), wall.height_m / 2.0),
+                dimensions=(length, 0.12, drawn_height(wall.height_m, scene)),
+                position=(float(mid[0]), float(mid[1]), drawn_height(wall.height_m, scene) / 2.0),
                 wxyz=tuple(rotation_to_wxyz(yaw_rotation(yaw))),
                 opacity=0.85,
             )
         for i, obstacle in enumerate(scene.floor.obstacles):
-            vertices, faces = prism_mesh(obstacle.polygon, obstacle.height_m)
+            vertices, faces = prism_mesh(obstacle.polygon, drawn_height(obstacle.height_m, scene))
             if len(faces):
                 self._scene.add_mesh_simple(
                     f"/floor/obstacles/{i}",

@@ -162,6 +162,27 @@ def test_far_from_origin_polygon_keeps_its_area() -> None:
     assert scene_from_dict(data).cameras.zones[0][2] == (x + 1, y + 0.125)
 
 
+def test_blockers_without_height_are_full_height_and_glazing_round_trips() -> None:
+    doc = {
+        "format": "vantage-scene", "version": 1,
+        "sensor": {"focal_length_mm": 4.0, "sensor_diagonal_mm": 6.0},
+        "floor": {"walls": [{"a": [0, 0], "b": [4, 0]},
+                            {"a": [0, 2], "b": [4, 2], "height_m": 1.1, "transparent": True}],
+                  "obstacles": [{"polygon": [[1, 1], [2, 1], [2, 2]]}]},
+        "paths": [],
+    }  # fmt: skip
+    scene = scene_from_dict(doc)
+    full, glazed = scene.floor.walls
+    assert full.height_m is None and not full.transparent
+    assert glazed.height_m == 1.1 and glazed.transparent
+    assert scene.floor.obstacles[0].height_m is None
+    out = scene_to_dict(scene)
+    # Written as read: no height invented for a full-height blocker, the flag only when set.
+    assert out["floor"]["walls"] == doc["floor"]["walls"]
+    assert out["floor"]["obstacles"] == [{"polygon": [[1, 1], [2, 1], [2, 2]]}]
+    validate_against_schema(out, "vantage-scene")
+
+
 def test_missing_outline_is_not_written() -> None:
     assert "outline" not in scene_to_dict(scene_from_dict(MINIMAL))["floor"]
 
@@ -394,6 +415,8 @@ BAD_CASES = [
     ("floor.outline[2]", [1, 2, 3], "floor.outline[2]", "2 numbers"),
     ("floor.walls[0].height_m", -3.0, "floor.walls[0].height_m", "at least 0"),
     ("floor.walls[0].a", ..., "floor.walls[0].a", "missing"),
+    ("floor.walls[0].transparent", "yes", "floor.walls[0].transparent", "true or false"),
+    ("floor.obstacles[0].transparent", 1, "floor.obstacles[0].transparent", "true or false"),
     ("floor.obstacles[0].height_m", -0.1, "floor.obstacles[0].height_m", "at least 0"),
     ("floor.obstacles[0].polygon", [[0, 0]], "floor.obstacles[0].polygon", "at least 3"),
     ("cameras.count", 0, "cameras.count", "at least 1"),

@@ -137,6 +137,12 @@ def as_int(node: Node, *, minimum: int | None = None, maximum: int | None = None
     return value
 
 
+def as_bool(node: Node) -> bool:
+    if not isinstance(node.value, bool):
+        raise node.error(f"expected true or false, got {describe(node.value)}")
+    return node.value
+
+
 def as_string(node: Node, *, nonempty: bool = False) -> str:
     if not isinstance(node.value, str):
         raise node.error(f"expected a string, got {describe(node.value)}")

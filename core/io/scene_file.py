@@ -13,6 +13,7 @@ from typing import Any
 
 from vantage.core.io._checks import (
     Node,
+    as_bool,
     as_choice,
     as_int,
     as_number,
@@ -72,8 +73,8 @@ _SCENE_FIELDS = frozenset(
      "objective", "paths"}
 )  # fmt: skip
 _FLOOR_FIELDS = frozenset({"outline", "walls", "obstacles"})
-_WALL_FIELDS = frozenset({"a", "b", "height_m"})
-_OBSTACLE_FIELDS = frozenset({"polygon", "height_m"})
+_WALL_FIELDS = frozenset({"a", "b", "height_m", "transparent"})
+_OBSTACLE_FIELDS = frozenset({"polygon", "height_m", "transparent"})
 _CAMERA_FIELDS = frozenset({"count", "mount_height_m", "mount", "zones", "fixed", "tolerance"})
 _SUBJECT_FIELDS = frozenset({"height_m", "aim_height_m"})
 
@@ -183,22 +184,34 @@ def _floor(node: Node) -> Floor:
     )
 
 
+def _blocker_height(node: Node) -> float | None:
+    """A wall's or obstacle's height; absent: full height (None)."""
+    height = optional(node, "height_m")
+    return None if height is None else as_number(height, minimum=0.0)
+
+
+def _transparent(node: Node) -> bool:
+    flag = optional(node, "transparent")
+    return False if flag is None else as_bool(flag)
+
+
 def _wall(node: Node) -> Wall:
     as_object(node)
     return Wall(
         a=as_point2(required(node, "a")),
         b=as_point2(required(node, "b")),
-        height_m=_height(optional(node, "height_m"), Wall.__dataclass_fields__["height_m"].default),
+        height_m=_blocker_height(node),
+        transparent=_transparent(node),
         extra=extras(node, _WALL_FIELDS),
     )
 
 
 def _obstacle(node: Node) -> Obstacle:
     as_object(node)
-    default_height = Obstacle.__dataclass_fields__["height_m"].default
     return Obstacle(
         polygon=as_polygon(required(node, "polygon")),
-        height_m=_height(optional(node, "height_m"), default_height),
+        height_m=_blocker_height(node),
+        transparent=_transparent(node),
         extra=extras(node, _OBSTACLE_FIELDS),
     )
 
@@ -250,11 +263,11 @@ def _floor_to_dict(floor: Floor) -> dict[str, Any]:
     if floor.outline is not None:
         known["outline"] = polygon(floor.outline)
     known["walls"] = [
-        with_extras({"a": point(w.a), "b": point(w.b), "height_m": number(w.height_m)}, w.extra)
+        with_extras(_blocker_dict({"a": point(w.a), "b": point(w.b)}, w), w.extra)
         for w in floor.walls
     ]
     known["obstacles"] = [
-        with_extras({"polygon": polygon(o.polygon), "height_m": number(o.height_m)}, o.extra)
+        with_extras(_blocker_dict({"polygon": polygon(o.polygon)}, o), o.extra)
         for o in floor.obstacles
     ]
     return with_extras(known, floor.extra)
@@ -271,3 +284,13 @@ def _camera_rules_to_dict(rules: CameraRules) -> dict[str, Any]:
     if rules.tolerance.active:  # written only when set: files without one stay as they were
         known["tolerance"] = tolerance_to_dict(rules.tolerance)
     return with_extras(known, rules.extra)
+
+
+def _blocker_dict(known: dict[str, Any], blocker: Wall | Obstacle) -> dict[str, Any]:
+    """A wall's or obstacle's fields: the height only when it has one (absent: full height),
+    `transparent` only when set, so that files written before these fields read the same."""
+    if blocker.height_m is not None:
+        known["height_m"] = number(blocker.height_m)
+    if blocker.transparent:
+        known["transparent"] = True
+    return known

@@ -74,17 +74,33 @@ class Walk:
 
 @dataclass(frozen=True)
 class Wall:
+    """A wall segment a-b. `height_m` None: full height (it blocks every line of sight that
+    crosses it). `transparent` (glazing): it blocks no view but still keeps cameras out."""
+
     a: tuple[float, float]
     b: tuple[float, float]
-    height_m: float = 3.0
+    height_m: float | None = None
+    transparent: bool = False
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
 
 @dataclass(frozen=True)
 class Obstacle:
+    """A prism on the floor (a column, a counter). `height_m` None: full height; `transparent`
+    as for walls."""
+
     polygon: tuple[tuple[float, float], ...]
-    height_m: float = 1.0
+    height_m: float | None = None
+    transparent: bool = False
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
+
+
+def drawn_height(height_m: float | None, scene: Scene) -> float:
+    """How tall to draw a blocker: its height, or for a full-height one (None) a storey that
+    rises above the cameras and the subject."""
+    if height_m is not None:
+        return height_m
+    return max(3.0, scene.cameras.mount_height_m + 0.5, scene.subject.height_m + 0.5)
 
 
 @dataclass(frozen=True)
