@@ -135,10 +135,7 @@ def reference_surface(scene: Scene, resolution: int):
     """The sort-based sweep kernel on the same grid (the exact per-cell yaw optimum, planar)."""
     pb = build_problem(scene)
     xs, ys, _ = surface_grid(scene, resolution)
-    return sweep.yaw_surface_kernel(
-        pb.walks, pb.weight, pb.visibility, xs, ys, pb.height, 0.0, pb.aim_height,
-        pb.subject_height, pb.tan_h, pb.tan_v, pb.body,
-    )  # fmt: skip
+    return sweep.yaw_surface_kernel(pb.walks, pb.base(), pb.sight, xs, ys, 0.0, pb.camera)
 
 
 def paper_baseline(scene: Scene) -> tuple[float, float]:

@@ -39,9 +39,7 @@ def python_refine(scene, problem, start, weight, *, step, tolerance, max_iterati
     while step >= tolerance and iterations < max_iterations:
         iterations += 1
         raw = np.array([x, y]) + step * _DIRS
-        q = kernels.pose_scores(problem.walks, x, y, problem.height, yaw, pitch,
-                                problem.aim_height, problem.subject_height, problem.tan_h,
-                                problem.tan_v, problem.body)  # fmt: skip
+        q = kernels.pose_scores(problem.walks, x, y, yaw, pitch, problem.camera)
         seen = (q > 0.0) & (weight > 0.0)
         if seen.any():
             pushed = kernels.push_out_of_circles(raw, centres[seen], radii[seen])

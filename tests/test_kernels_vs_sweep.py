@@ -46,18 +46,14 @@ def test_best_yaw_equals_the_sorted_sweep(view_check, focal_mm, height):
     pb = build_problem(scene)
     work = kernels.make_work(pb.walks)
     buf = np.empty((2 * pb.count + 1, 5))
-    args = (pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body)
+    wv, cm = pb.base(), pb.camera
     seen = 0
     for _ in range(300):
         x, y = rng.uniform(-5, 35, 2)
         pitch = 0.0 if height == 1.0 else float(rng.uniform(-0.35, 0.1))
-        v, yaw = kernels.best_yaw(pb.walks, pb.weight, pb.visibility, x, y, pb.height, pitch,
-                                  *args, work)  # fmt: skip
-        n = sweep.yaw_terms(pb.walks, pb.weight, pb.visibility, x, y, pb.height, pitch,
-                             *args, buf)  # fmt: skip
-        ref_v, _ = sweep.sweep_intervals(buf[:n, 0], buf[:n, 1], buf[:n, 2], buf[:n, 3], buf[:n, 4],
-        n,
-                                True)  # fmt: skip
+        v, yaw = kernels.best_yaw(pb.walks, wv, x, y, pitch, cm, work)
+        n = sweep.yaw_terms(pb.walks, wv, x, y, pitch, cm, buf)
+        ref_v, _ = sweep.sweep_intervals(*buf[:n].T, n, True)
         # The fast kernel may also count corners seen only when looking past them (two arcs),
         # which the sweep drops: never less, and equal whenever the sweep sees anything simpler.
         assert v >= ref_v * (1 - 1e-12) - 1e-15
@@ -75,18 +71,14 @@ def test_best_pitch_equals_the_sorted_sweep(view_check, focal_mm, height):
     pb = build_problem(scene)
     work = kernels.make_work(pb.walks)
     buf = np.empty((2 * pb.count + 1, 5))
-    args = (pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body)
+    wv, cm = pb.base(), pb.camera
     seen = 0
     for _ in range(300):
         x, y = rng.uniform(-5, 35, 2)
         yaw = float(rng.uniform(-math.pi, math.pi))
-        v, pitch = kernels.best_pitch(pb.walks, pb.weight, pb.visibility, x, y, pb.height, yaw,
-                                      *args, PITCH_LIMIT_RAD, work)  # fmt: skip
-        n = sweep.pitch_terms(pb.walks, pb.weight, pb.visibility, x, y, pb.height, yaw, *args,
-                               PITCH_LIMIT_RAD, buf)  # fmt: skip
-        ref_v, _ = sweep.sweep_intervals(buf[:n, 0], buf[:n, 1], buf[:n, 2], buf[:n, 3], buf[:n, 4],
-        n,
-                                False)  # fmt: skip
+        v, pitch = kernels.best_pitch(pb.walks, wv, x, y, yaw, cm, PITCH_LIMIT_RAD, work)
+        n = sweep.pitch_terms(pb.walks, wv, x, y, yaw, cm, PITCH_LIMIT_RAD, buf)
+        ref_v, _ = sweep.sweep_intervals(*buf[:n].T, n, False)
         assert v == pytest.approx(ref_v, rel=1e-9, abs=1e-12)
         q = scene_pair_terms(scene, np.array([[x, y, pb.height]]), np.array([yaw]),
                              np.array([pitch])).q[0]  # fmt: skip
@@ -105,17 +97,15 @@ def test_vectorised_corner_pass_equals_the_scalar_arcs(view_check, focal_mm, hei
     pb = build_problem(scene)
     work = kernels.make_work(pb.walks)
     arcs, _, cols, bnb = kernels.make_work(pb.walks)
-    args = (pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body)
+    wv, cm = pb.base(), pb.camera
     tight = kernels.lens_is_tight(pb.tan_h, pb.tan_v)
     seen = 0
     for _ in range(300):
         x, y = rng.uniform(-5, 35, 2)
         pitch = float(rng.uniform(-1.5, 0.3))
-        v, _ = kernels.best_yaw(pb.walks, pb.weight, pb.visibility, x, y, pb.height, pitch,
-                                *args, work)  # fmt: skip
+        v, _ = kernels.best_yaw(pb.walks, wv, x, y, pitch, cm, work)
         ct, st = math.cos(pitch), math.sin(pitch)
-        n = kernels._arcs(pb.walks, cols, pb.weight, pb.visibility, x, y, pb.height, ct, st,
-                          *args, arcs, 0, pb.count, 0)  # fmt: skip
+        n = kernels._arcs(pb.walks, cols, wv, x, y, cm, ct, st, arcs, 0, pb.count, 0)
         ref, _, _ = arc_bnb.best_on_arcs(arcs, n, False, tight, 0.0, bnb)
         assert v == pytest.approx(ref, rel=1e-9, abs=1e-12)
         seen += v > 0

@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from vantage.core.kernels import orientation
 from vantage.core.kernels import planar as level_kernel
 from vantage.core.kernels import reference_sweep as sweep
+from vantage.core.kernels.camera_model import ASCENT, SearchPlan
 from vantage.core.kernels.problem import build_problem
 from vantage.core.model.observability import scene_pair_terms
 
@@ -38,8 +39,7 @@ def _walks(rng, count, span=30.0, shared=False):
 
 
 def _exact(pb, x, y, buf):
-    args = (pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body)
-    n = sweep.yaw_terms(pb.walks, pb.weight, pb.visibility, x, y, pb.height, 0.0, *args, buf)
+    n = sweep.yaw_terms(pb.walks, pb.base(), x, y, 0.0, pb.camera, buf)
     value, _ = sweep.sweep_intervals(
         buf[:n, 0], buf[:n, 1], buf[:n, 2], buf[:n, 3], buf[:n, 4], n, True
     )
@@ -47,7 +47,7 @@ def _exact(pb, x, y, buf):
 
 
 def _constants(pb):
-    return (np.ascontiguousarray(pb.walks.T), *level_kernel.lens_terms(pb.tan_h))
+    return np.ascontiguousarray(pb.walks.T), level_kernel.lens_terms(pb.tan_h)
 
 
 def _rescored(scene, x, y, yaw, weight):
@@ -67,7 +67,7 @@ def test_level_kernel_equals_the_sorted_sweep(seed, focal, count, shared):
     scene = scenes.planar_scene(_walks(rng, count, shared=shared), s=scenes.sensor(f=focal))
     pb = build_problem(scene)
     assert pb.level
-    cols, ce, se, cos_h = _constants(pb)
+    cols, (ce, se, cos_h) = _constants(pb)
     work = level_kernel.make_level_work(pb.count)
     buf = np.empty((2 * pb.count + 1, 5))
     tight = level_kernel.tight_bounds(pb.tan_h)
@@ -76,12 +76,12 @@ def test_level_kernel_equals_the_sorted_sweep(seed, focal, count, shared):
         exact = _exact(pb, x, y, buf)
         for use_tight in {tight, False}:
             v, yaw = level_kernel.level_best_yaw(
-                cols, pb.weight, x, y, 0.0, ce, se, cos_h, use_tight, 0.0, work
+                cols, pb.weight, x, y, 0.0, (ce, se, cos_h, use_tight), 0.0, work
             )
             assert v == pytest.approx(exact, rel=1e-9, abs=1e-12)
             assert _rescored(scene, x, y, yaw, pb.weight) == pytest.approx(v, rel=1e-9, abs=1e-12)
         v, yaw = level_kernel.level_best_yaw(
-            cols, pb.weight, x, y, 0.0, ce, se, cos_h, tight, 1e-3, work
+            cols, pb.weight, x, y, 0.0, (ce, se, cos_h, tight), 1e-3, work
         )
         assert exact / (1.0 + 1e-3) - 1e-12 <= v <= exact * (1 + 1e-12) + 1e-12
         assert _rescored(scene, x, y, yaw, pb.weight) >= v * (1 - 1e-9) - 1e-12
@@ -113,10 +113,10 @@ def test_surface_equals_the_general_kernel_with_weights_and_visibility():
     mask = rng.random((ys.size, xs.size)) > 0.2
     weight = rng.uniform(0.0, 2.0, pb.count)
     value, yaw, pitch = pb.surface(xs, ys, mask, weight)
+    plan = SearchPlan(fit_pitch=False, rounds=1, pitch_lim=1.5, mode=ASCENT, looks=0)
     ref, _, _ = orientation.surface_kernel(
-        pb.walks, weight, pb.visibility, xs, ys, mask, pb.height, pb.pitch_starts,
-        pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body, False, 1, 1.5, 0,
-    )  # fmt: skip
+        pb.walks, pb.base(weight), pb.sight, xs, ys, mask, pb.pitch_starts, pb.camera, plan
+    )
     np.testing.assert_allclose(value, ref, rtol=1e-9, atol=1e-12)
     assert np.all(value[~mask] == 0.0)
     assert np.count_nonzero(value) > 100  # the cells do see walks: not a vacuous comparison

@@ -45,10 +45,7 @@ def test_relaxed_bound_is_above_every_pose_of_its_interval(seed, height, centre_
     grid = GridSearch(scene, 0.5, pitches)
     xs, ys = scenes.random_positions(rng, scene, 6)
     for x, y in zip(xs, ys, strict=True):
-        bound, _ = relaxed_bound(
-            pb.walks, pb.weight, pb.visibility, x, y, pb.height, tc, half, pb.aim_height,
-            pb.subject_height, pb.tan_h, pb.tan_v, work, True,
-        )  # fmt: skip
+        bound, _ = relaxed_bound(pb.walks, pb.base(), x, y, tc, half, pb.camera, work)
         brute, yaw, pitch = grid.best(x, y)
         assert bound >= brute * (1.0 - 1e-9) - 1e-12, (
             f"seed {seed} at ({x:.4f}, {y:.4f}), pitch {centre_deg:.3f} +- {half_deg}: bound "
@@ -81,10 +78,8 @@ def test_certified_search_is_within_its_tolerance_of_a_fine_grid():
         xs, ys = scenes.random_positions(rng, scene, 12)
         for x, y in zip(xs, ys, strict=True):
             value, yaw, pitch, gap = certified_orientation(
-                pb.walks, pb.weight, pb.visibility, x, y, pb.height, 0.0, 0.0, 0.0,
-                pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, PITCH_LIMIT_RAD, tol, work,
-                True,
-            )  # fmt: skip
+                pb.walks, pb.base(), x, y, 0.0, 0.0, 0.0, pb.camera, PITCH_LIMIT_RAD, tol, work
+            )
             assert gap <= tol
             claimed = scenes.reference_value(scene, x, y, yaw, pitch)[0]
             assert math.isclose(value, claimed, rel_tol=1e-9, abs_tol=1e-12)
@@ -112,10 +107,10 @@ def test_steep_views_keep_corners_seen_only_past_their_side(seed, pitch_deg, nea
     xs, ys = scenes.random_positions(rng, scene, 6)
     k = int(np.argmin(np.hypot(xs - near[0], ys - near[1])))
     x, y = xs[k], ys[k]
+    assert pb.body
     value, yaw = kernels.best_yaw(
-        pb.walks, pb.weight, pb.visibility, x, y, pb.height, math.radians(pitch_deg),
-        pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, True, kernels.make_work(pb.walks),
-    )  # fmt: skip
+        pb.walks, pb.base(), x, y, math.radians(pitch_deg), pb.camera, kernels.make_work(pb.walks)
+    )
     brute, _, _ = GridSearch(scene, 0.5, [pitch_deg]).best(x, y)
     assert brute > 0.0
     assert value >= brute * (1.0 - 1e-9)

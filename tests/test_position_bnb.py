@@ -39,10 +39,9 @@ def _scene(seed: int, planar: bool, height: float = 2.7):
 
 
 def _bound(pb, x, y, half, tc=0.0, dt=0.0):
-    consts = (pb.height, pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body, pb.level)
     ub, _ = node_bounds(
-        pb.walks, pb.weight, pb.visibility, np.array([x]), np.array([y]),
-        np.array([half * math.sqrt(2.0)]), np.array([tc]), np.array([dt]), *consts,
+        pb.walks, pb.base(), pb.sight, np.array([x]), np.array([y]),
+        np.array([half * math.sqrt(2.0)]), np.array([tc]), np.array([dt]), pb.camera, pb.level,
     )  # fmt: skip
     return float(ub[0])
 

@@ -45,18 +45,17 @@ def _family(x, y, half):
 def _children(pb, x, y, half, reach, floor=0.0):
     cx, cy, cr = _family(x, y, half)
     return children_bounds(
-        pb.walks, pb.weight * pb.visibility, np.array([x]), np.array([y]),
+        pb.walks, pb.base(), pb.sight, np.array([x]), np.array([y]),
         np.array([half * math.sqrt(2.0)]), np.array([reach]), cx, cy, np.full(4, cr),
-        np.array([0, 4], dtype=np.int64), pb.aim_height - pb.height, pb.tan_h, floor,
+        np.array([0, 4], dtype=np.int64), pb.camera, floor,
     )  # fmt: skip
 
 
 def _plain(pb, xs, ys, r, floor=0.0):
-    consts = (pb.height, pb.aim_height, pb.subject_height, pb.tan_h, pb.tan_v, pb.body, pb.level)
     m = len(xs)
-    ub, _ = node_bounds(pb.walks, pb.weight, pb.visibility, np.asarray(xs, float),
-                        np.asarray(ys, float), np.full(m, r), np.zeros(m), np.zeros(m), *consts,
-                        floor)  # fmt: skip
+    ub, _ = node_bounds(pb.walks, pb.base(), pb.sight, np.asarray(xs, float),
+                        np.asarray(ys, float), np.full(m, r), np.zeros(m), np.zeros(m), pb.camera,
+                        pb.level, floor)  # fmt: skip
     return ub
 
 
@@ -103,7 +102,7 @@ def test_children_bounds_equal_one_sweep_of_the_mixed_relaxation(seed):
     # in one arcs array, swept from scratch.
     pb, rng = _problem(seed)
     cols = np.ascontiguousarray(pb.walks.T)
-    w = pb.weight * pb.visibility
+    w = pb.base()
     hh = math.atan(pb.tan_h)
     d_cap = level_delta_cap(hh)
     tight = tight_bounds(hh + d_cap)

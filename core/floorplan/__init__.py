@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from vantage.core.floorplan.mounting import (
     BOUNDARY_TOLERANCE_M,
+    MountArrays,
     MountRegion,
     NoMountPosition,
     allowed_positions,
@@ -21,6 +22,7 @@ from vantage.core.floorplan.mounting import (
 
 __all__ = [
     "BOUNDARY_TOLERANCE_M",
+    "MountArrays",
     "MountRegion",
     "NoMountPosition",
     "allowed_positions",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -42,20 +43,37 @@ def _inside(px, py, poly, tol):
     return 1 if inside else 0
 
 
+class MountArrays(NamedTuple):
+    """The legal region as the compiled tests take it: the outline (K, 2), the obstacles' and
+    zones' vertices stacked (with `*_starts`, each polygon's first row and one past the last;
+    zone_starts of length 1: no zones) and the mount segments (M, 4) when cameras mount on
+    walls (M = 0: anywhere)."""
+
+    outline: np.ndarray
+    obstacles: np.ndarray
+    obstacle_starts: np.ndarray
+    zones: np.ndarray
+    zone_starts: np.ndarray
+    lines: np.ndarray
+
+
 @nb.njit(cache=True)
-def allowed_one(px, py, outline, obstacles, obstacle_starts, zones, zone_starts, tol):
+def allowed_one(px, py, mount, tol):
     """Inside the outline, out of every obstacle's interior, in a zone when zones exist; all
-    within `tol` (a point that close to a boundary counts as on it)."""
-    if _inside(px, py, outline, tol) == 0:
+    within `tol` (a point that close to a boundary counts as on it). `mount`: `MountArrays`
+    (its mount lines are tested by the callers, which project onto them)."""
+    if _inside(px, py, mount.outline, tol) == 0:
         return False
-    for o in range(obstacle_starts.shape[0] - 1):
+    starts = mount.obstacle_starts
+    for o in range(starts.shape[0] - 1):
         # An obstacle's edge is a legal mount (a camera on a pillar), its interior is not.
-        poly = obstacles[obstacle_starts[o] : obstacle_starts[o + 1]]
+        poly = mount.obstacles[starts[o] : starts[o + 1]]
         if _inside(px, py, poly, tol) == 1:
             return False
+    zone_starts = mount.zone_starts
     if zone_starts.shape[0] > 1:
         for z in range(zone_starts.shape[0] - 1):
-            poly = zones[zone_starts[z] : zone_starts[z + 1]]
+            poly = mount.zones[zone_starts[z] : zone_starts[z + 1]]
             if _inside(px, py, poly, tol) != 0:
                 return True
         return False
@@ -63,31 +81,28 @@ def allowed_one(px, py, outline, obstacles, obstacle_starts, zones, zone_starts,
 
 
 @nb.njit(cache=True)
-def _discs_may_be_allowed(points, radii, outline, obstacles, obstacle_starts, zones, zone_starts):
+def _discs_may_be_allowed(points, radii, mount):
     """`allowed_one` per point with its own tolerance (a disc's radius)."""
     m = points.shape[0]
     ok = np.zeros(m, dtype=np.bool_)
     for k in range(m):
-        ok[k] = allowed_one(points[k, 0], points[k, 1], outline, obstacles, obstacle_starts,
-                             zones, zone_starts, radii[k])  # fmt: skip
+        ok[k] = allowed_one(points[k, 0], points[k, 1], mount, radii[k])
     return ok
 
 
 @nb.njit(cache=True)
-def _allowed(points, outline, obstacles, obstacle_starts, zones, zone_starts, tol):
+def _allowed(points, mount, tol):
     radii = np.full(points.shape[0], tol)
-    return _discs_may_be_allowed(points, radii, outline, obstacles, obstacle_starts, zones,
-                                 zone_starts)  # fmt: skip
+    return _discs_may_be_allowed(points, radii, mount)
 
 
 @nb.njit(cache=True, parallel=True)
-def _allowed_many(points, outline, obstacles, obstacle_starts, zones, zone_starts, tol):
+def _allowed_many(points, mount, tol):
     """`_allowed` over both cores, for big point sets (a surface's cells)."""
     m = points.shape[0]
     ok = np.zeros(m, dtype=np.bool_)
     for k in nb.prange(m):
-        ok[k] = allowed_one(points[k, 0], points[k, 1], outline, obstacles, obstacle_starts,
-                             zones, zone_starts, tol)  # fmt: skip
+        ok[k] = allowed_one(points[k, 0], points[k, 1], mount, tol)
     return ok
 
 
@@ -146,6 +161,14 @@ class MountRegion:
     zone_starts: np.ndarray
     lines: np.ndarray | None = None  # (M, 4) mount segments when mounting on walls
 
+    @property
+    def arrays(self) -> MountArrays:
+        """The region as the compiled tests take it."""
+        lines = self.lines if self.lines is not None else np.zeros((0, 4))
+        lines = np.ascontiguousarray(lines, dtype=np.float64)
+        return MountArrays(self.outline, self.obstacles, self.obstacle_starts, self.zones,
+                           self.zone_starts, lines)  # fmt: skip
+
     def project(self, points: np.ndarray) -> np.ndarray:
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
         if self.lines is None:
@@ -162,10 +185,7 @@ class MountRegion:
     def contains(self, points: np.ndarray) -> np.ndarray:
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
         test = _allowed_many if len(pts) >= PARALLEL_POINTS else _allowed
-        ok = test(
-            pts, self.outline, self.obstacles, self.obstacle_starts, self.zones, self.zone_starts,
-            BOUNDARY_TOLERANCE_M,
-        )  # fmt: skip
+        ok = test(pts, self.arrays, BOUNDARY_TOLERANCE_M)
         if self.lines is not None:
             ok &= project_to_lines(pts, self.lines)[1] <= 1e-6  # on the outline or a wall
         return ok
@@ -194,10 +214,7 @@ def boxes_may_be_allowed(
     branch and bound over positions only drops what it may."""
     pts = np.ascontiguousarray(np.stack([xs, ys], axis=1), dtype=np.float64)
     r = np.ascontiguousarray(radii, dtype=np.float64)
-    ok = _discs_may_be_allowed(
-        pts, r, region.outline, region.obstacles, region.obstacle_starts, region.zones,
-        region.zone_starts,
-    )  # fmt: skip
+    ok = _discs_may_be_allowed(pts, r, region.arrays)
     if region.lines is not None:
         ok &= project_to_lines(pts, region.lines)[1] <= r
     return ok
@@ -214,7 +231,8 @@ def points_in_polygon(points: np.ndarray, polygon) -> np.ndarray:
     poly = np.ascontiguousarray(np.asarray(polygon, dtype=np.float64).reshape(-1, 2))
     empty = np.zeros((0, 2))
     none = np.zeros(1, dtype=np.int64)
-    return _allowed(pts, poly, empty, none, empty, none, BOUNDARY_TOLERANCE_M)
+    only = MountArrays(poly, empty, none, empty, none, np.zeros((0, 4)))
+    return _allowed(pts, only, BOUNDARY_TOLERANCE_M)
 
 
 def bounding_box(scene: Scene) -> tuple[float, float, float, float]:

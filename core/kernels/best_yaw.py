@@ -25,6 +25,7 @@ import numba as nb
 import numpy as np
 
 from vantage.core.kernels.arc_search import best_on_arcs, make_bnb_work, tight_bounds
+from vantage.core.kernels.camera_model import CameraModel
 from vantage.core.kernels.planar import lens_terms, level_rows
 from vantage.core.kernels.view_arcs import REDO, corner_pass, lens_at, pitch_pass
 from vantage.core.kernels.walk_layout import (
@@ -190,15 +191,16 @@ def _wide_walk_set(walks, j, x, y, h, st, eps, mh, a1, a2, b1f, b2f, tan_h, aim_
 
 
 @nb.njit(cache=True)
-def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs,
-          j0, j1, count):  # fmt: skip
+def _arcs(walks, cols, wv, x, y, cm, ct, st, arcs, j0, j1, count):
     """The yaw arcs (end directions, pseudo-angle keys) and coefficients of walks j0 .. j1-1.
 
-    `cols` is the packed walk array transposed (fields x walks). Arcs are written to the columns
-    of `arcs` from `count` on (up to MAX_ARCS per walk); returns the new count. Dead walks
-    (inside d0, out of view at any yaw) are skipped early. The scalar reference of
+    `cols` is the packed walk array transposed (fields x walks), `wv` the pair factor at (x, y),
+    `cm` the camera model with one lens (numbers). Arcs are written to the columns of `arcs`
+    from `count` on (up to MAX_ARCS per walk); returns the new count. Dead walks (inside d0,
+    out of view at any yaw) are skipped early. The scalar reference of
     `vantage.core.kernels.view_arcs`, which hands it the rare walks that need it.
     """
+    h, aim_h, subj_h, tan_h, tan_v, body = cm
     ce = 1.0 / math.sqrt(1.0 + tan_h * tan_h * ct * ct)  # cos(eps), tan(eps) = tan_h ct
     se = tan_h * ct * ce
     eps = math.atan(tan_h * ct)
@@ -216,7 +218,7 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
     pieces_a = np.empty((MAX_PIECES, 2))
     pieces_b = np.empty((MAX_PIECES, 2))
     for j in range(j0, j1):
-        wj = weight[j] * vis[j]
+        wj = wv[j]
         if wj <= 0.0:
             continue
         vx = cols[CX, j] - x
@@ -383,22 +385,18 @@ def _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v
 
 
 @nb.njit(cache=True)
-def pitched_arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body,
-                 arcs, tmp):  # fmt: skip
-    """All walks' yaw arcs for a pitched camera: `corner_arcs.corner_pass` (vectorised) in
+def pitched_arcs(walks, cols, wv, x, y, cm, ct, st, arcs):
+    """All walks' yaw arcs for a pitched camera: `view_arcs.corner_pass` (vectorised) in
     columns 0 .. n-1, then `_arcs` for the few walks it hands back, from column n on. The lens
-    (`tan_h`, `tan_v`) is one for all walks or one per walk (see `corner_pass`)."""
+    of `cm` is one for all walks or one per walk (see `corner_pass`)."""
     n = cols.shape[1]
-    wv = tmp[0]
-    for j in range(n):
-        wv[j] = weight[j] * vis[j]
-    corner_pass(cols, wv, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs)
+    corner_pass(cols, wv, x, y, cm, ct, st, arcs)
     count = n
     for j in range(n):
         if arcs[KHI, j] == REDO:
-            count = _arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h,
-                          lens_at(tan_h, j), lens_at(tan_v, j), body, arcs, j, j + 1,
-                          count)  # fmt: skip
+            walk_lens = CameraModel(cm.h, cm.aim_h, cm.subj_h, lens_at(cm.tan_h, j),
+                                    lens_at(cm.tan_v, j), cm.body)  # fmt: skip
+            count = _arcs(walks, cols, wv, x, y, walk_lens, ct, st, arcs, j, j + 1, count)
     return count
 
 
@@ -410,36 +408,31 @@ def lens_is_tight(tan_h, tan_v):
 
 
 @nb.njit(cache=True)
-def best_yaw(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, work):
-    """Exact best (value, yaw) at a position for a fixed pitch. `work` from `make_work`."""
-    arcs, tmp, cols, bnb = work
+def best_yaw(walks, wv, x, y, pitch, cm, work):
+    """Exact best (value, yaw) at (x, y) for a fixed pitch: the pair factor `wv` at (x, y), the
+    camera model `cm` (one lens), `work` from `make_work`."""
+    arcs, _, cols, bnb = work
     ct = math.cos(pitch)
     st = math.sin(pitch)
-    level = (not body) and st == 0.0  # then every C is 0 (see _arcs)
-    args = (x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body)
+    level = (not cm.body) and st == 0.0  # then every C is 0 (see _arcs)
     if level:
         # The paper's level-camera test (`vantage.core.kernels.planar`), camera at any height.
         n = cols.shape[1]
-        wv = tmp[0]
-        for j in range(n):
-            wv[j] = weight[j] * vis[j]
-        ce, se, cos_h = lens_terms(tan_h)
-        level_rows(cols, wv, x, y, aim_h - h, ce, se, cos_h, arcs)
+        ce, se, cos_h = lens_terms(cm.tan_h)
+        level_rows(cols, wv, x, y, cm.aim_h - cm.h, ce, se, cos_h, arcs)
     else:
-        n = pitched_arcs(walks, cols, weight, vis, *args, arcs, tmp)
-    value, dx, dy = best_on_arcs(arcs, n, level, lens_is_tight(tan_h, tan_v), 0.0, bnb)
+        n = pitched_arcs(walks, cols, wv, x, y, cm, ct, st, arcs)
+    value, dx, dy = best_on_arcs(arcs, n, level, lens_is_tight(cm.tan_h, cm.tan_v), 0.0, bnb)
     return value, math.atan2(dy, dx)
 
 
 @nb.njit(cache=True)
-def best_pitch(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, work):
-    """Exact best (value, pitch) in [-lim, lim] at a position for a fixed yaw."""
-    arcs, tmp, cols, bnb = work
-    wv = tmp[0]
-    for j in range(cols.shape[1]):
-        wv[j] = weight[j] * vis[j]
-    pitch_pass(cols, wv, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, arcs)
-    value, dx, dy = best_on_arcs(arcs, cols.shape[1], True, lens_is_tight(tan_h, tan_v), 0.0, bnb)
+def best_pitch(walks, wv, x, y, yaw, cm, lim, work):
+    """Exact best (value, pitch) in [-lim, lim] at (x, y) for a fixed yaw."""
+    arcs, _, cols, bnb = work
+    pitch_pass(cols, wv, x, y, cm, yaw, lim, arcs)
+    tight = lens_is_tight(cm.tan_h, cm.tan_v)
+    value, dx, dy = best_on_arcs(arcs, cols.shape[1], True, tight, 0.0, bnb)
     return value, math.atan2(dy, dx)
 
 
@@ -456,13 +449,14 @@ def make_work(walks):
 
 
 @nb.njit(cache=True)
-def pose_scores(walks, x, y, h, yaw, pitch, aim_h, subj_h, tan_h, tan_v, body):
+def pose_scores(walks, x, y, yaw, pitch, cm):
     """q of every walk for one camera pose: the reference model's pinhole test, compiled.
 
     The optimizer's inner loops need per-walk scores of a pose many times; the numpy reference
     (`vantage.core.model.observability.pair_terms`) gives the same numbers with more overhead per
     call.
     """
+    h, aim_h, subj_h, tan_h, tan_v, body = cm
     n = walks.shape[0]
     q = np.zeros(n)
     cy = math.cos(yaw)

@@ -47,9 +47,9 @@ def range_bound(w, d0, rho, r, vz2, lim_f):
 # error_model="numpy" and selects, no min/max builtins, no transcendental calls: LLVM vectorises
 # this loop.
 @nb.njit(cache=True, error_model="numpy")
-def body_box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v, half, cols2, w2, th, tv,
-               kc, spare):  # fmt: skip
-    """Body check: fill `cols2` (d0, normal) and `w2` so that the kernels' sweep at c scores
+def body_box_walks(cols, wv, x, y, r, cm, half, cols2, w2, th, tv, kc, spare):
+    """Body check, camera model `cm`, `wv` an upper bound of each walk's pair factor over the
+    box: fill `cols2` (d0, normal) and `w2` so that the kernels' sweep at c scores
     each walk's bound (module doc, 2.), and each walk's lens (th, tv, kc): widened by its own
     delta (1.), then relaxed for the pitch interval (`pitch_bnb.relaxed_lens`). Returns (the
     constant of the walks counted as constants (3.), the largest delta: the split hint).
@@ -57,6 +57,7 @@ def body_box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v, half, 
     The widening is bounded algebraically, in tangents (each step an upper bound): delta <=
     s (1 + s^2 / 5) for s = sin(delta) <= 1/2, cos(delta) >= 1 - s^2, tan(x) <= x / (1 - x^2 / 2)
     for x < sqrt(2), and tan(A + x) = (tan A + tan x) / (1 - tan A tan x)."""
+    h, aim_h, subj_h, tan_h, tan_v, _ = cm
     n = cols.shape[1]
     vz = aim_h - h
     lim_f = (1.0 - D0_TOLERANCE) ** 2
@@ -80,7 +81,7 @@ def body_box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v, half, 
         rho2 = vx * vx + vy * vy
         rho = math.sqrt(rho2)
         d0 = cols[D0, j]
-        in_range, de2 = range_bound(weight[j], d0, rho, r, vz * vz, lim_f)
+        in_range, de2 = range_bound(wv[j], d0, rho, r, vz * vz, lim_f)
         d_c2 = rho2 + vz * vz
         d_c = math.sqrt(d_c2)
         inv_dc = 1.0 / d_c
@@ -89,7 +90,7 @@ def body_box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v, half, 
         s_c = s_c if s_c < 1.0 else 1.0
         fore = abs(cols[NX, j] * vx + cols[NY, j] * vy) * inv_dc + s_c
         fore = fore if fore < 1.0 else 1.0
-        amp = weight[j] * d0 * d0 / de2 * fore
+        amp = wv[j] * d0 * d0 / de2 * fore
         amp = amp if in_range else 0.0
         # The nearest point that must be in view: the corners, and the centre (for T below).
         ux = cols[SX, j] - x
@@ -149,8 +150,9 @@ def body_box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v, half, 
 
 # error_model="numpy": no zero-division branch, so LLVM vectorises the loop.
 @nb.njit(cache=True, error_model="numpy")
-def level_box_rows(cols, weight, n, x, y, r, vz, hh, d_cap, rows):
-    """`level_kernel.level_rows` for a box (planar model): each walk's arc for the lens widened
+def level_box_rows(cols, wv, n, x, y, r, vz, hh, d_cap, rows):
+    """`planar.level_rows` for a box (planar model), `wv` an upper bound of each walk's pair
+    factor over the box: each walk's arc for the lens widened
     by its own delta = asin(r / R), R its nearest point, and its score bound (module doc, 2.).
     Returns the constant of the walks too near for a widening up to `d_cap` (3.). Walks: the
     first n columns of `cols` (a subset: `vantage.core.kernels.box_children`)."""
@@ -179,7 +181,7 @@ def level_box_rows(cols, weight, n, x, y, r, vz, hh, d_cap, rows):
         # One division for 1 / rho and 1 / near (the divider limits this loop).
         inv = 1.0 / (rho * near)
         inv_rho = near * inv
-        in_range, de2 = range_bound(weight[j], d0, rho, r, vz2, lim_f)
+        in_range, de2 = range_bound(wv[j], d0, rho, r, vz2, lim_f)
         # Resolution over the box; the foreshortening |n . v / d| turned by the centre's delta
         # (sin = r / rho) at most. (rho = 0 or near = 0 make NaNs here that the selects turn
         # into the caps, and the walk a constant.)
@@ -205,7 +207,7 @@ def level_box_rows(cols, weight, n, x, y, r, vz, hh, d_cap, rows):
         den = ce * de2 * d_cs
         inv2 = 1.0 / (den * al * ah)
         c_c = math.sqrt(1.0 - s_c * s_c)
-        amp = weight[j] * d0 * d0 * fore * (ce * c_c + se * s_c) * al * ah * inv2
+        amp = wv[j] * d0 * d0 * fore * (ce * c_c + se * s_c) * al * ah * inv2
         amp = amp if in_range else 0.0
         # A constant walk: amp d_c, at least its score whatever the orientation (summed below:
         # a reduction here would stop LLVM vectorising).

@@ -26,6 +26,7 @@ import numpy as np
 from vantage.core.kernels.arc_search import clear_bins, file_arcs, finish_arcs, tight_bounds
 from vantage.core.kernels.best_yaw import make_work
 from vantage.core.kernels.box_bounds import level_box_rows, level_delta_cap
+from vantage.core.kernels.pair_factor import pair_factor_bound
 from vantage.core.kernels.walk_layout import CX, CY, D0, EX, EY, SX, SY
 
 __all__ = ["REACH_D0", "REACH_RATIO", "children_bounds", "reach_floor", "reach_of"]
@@ -64,14 +65,16 @@ def reach_of(radius: np.ndarray, floor: float) -> np.ndarray:
 
 
 @nb.njit(cache=True, parallel=True)
-def children_bounds(walks, weight, px, py, pr, reach, cx, cy, cr, first, vz, tan_h, floor):
+def children_bounds(walks, base, sight, px, py, pr, reach, cx, cy, cr, first, cm, floor):
     """Upper bounds of boxes (cx, cy, circumradius cr); boxes first[k]..first[k+1]-1 lie in
     parent k (px, py, circumradius pr). A bound at most `floor` may come out as `floor` (the
-    caller prunes there; the sweep stops refining)."""
+    caller prunes there; the sweep stops refining). The far walks' pair factor is bounded over
+    the parent, the near walks' over each child (`pair_factor.pair_factor_bound`)."""
     n_par = px.shape[0]
     n = walks.shape[0]
     ub = np.empty(cx.shape[0])
-    hh = math.atan(tan_h)
+    vz = cm.aim_h - cm.h
+    hh = math.atan(cm.tan_h)
     d_cap = level_delta_cap(hh)
     tight = tight_bounds(hh + d_cap)
     chunks = min(n_par, 8)
@@ -81,8 +84,11 @@ def children_bounds(walks, weight, px, py, pr, reach, cx, cy, cr, first, vz, tan
         bins = bnb[0]
         head = bnb[3]
         near_cols = np.empty_like(cols)
+        near_idx = np.empty(n, dtype=np.int64)
         near_w = np.empty(n)
         far_w = np.empty(n)
+        parent_scratch = np.empty(n)
+        child_scratch = np.empty(n)
         near_rows = np.empty((arcs.shape[0], n))
         saved_bins = np.empty_like(bins)
         saved_head = np.empty_like(head)
@@ -90,6 +96,7 @@ def children_bounds(walks, weight, px, py, pr, reach, cx, cy, cr, first, vz, tan
             x = px[k]
             y = py[k]
             reach2 = reach[k] * reach[k]
+            wv_parent = pair_factor_bound(base, sight, cols, x, y, pr[k], cm, parent_scratch)
             far = 0
             for j in range(n):
                 far += _nearest2(cols, j, x, y) > reach2
@@ -104,11 +111,11 @@ def children_bounds(walks, weight, px, py, pr, reach, cx, cy, cr, first, vz, tan
                 # 0, relaxed over the parent in one vectorised pass and filed.
                 for j in range(n):
                     near = _nearest2(cols, j, x, y) <= reach2
-                    far_w[j] = 0.0 if near else weight[j]
+                    far_w[j] = 0.0 if near else wv_parent[j]
                     if near:
                         for row in range(cols.shape[0]):
                             near_cols[row, a] = cols[row, j]
-                        near_w[a] = weight[j]
+                        near_idx[a] = j
                         a += 1
                 far_const = level_box_rows(cols, far_w, n, x, y, pr[k], vz, hh, d_cap, arcs)
                 clear_bins(bnb)
@@ -116,7 +123,11 @@ def children_bounds(walks, weight, px, py, pr, reach, cx, cy, cr, first, vz, tan
                 saved_bins[:] = bins
                 saved_head[:] = head
             for i in range(first[k], first[k + 1]):
+                wv_child = pair_factor_bound(base, sight, cols, cx[i], cy[i], cr[i], cm,
+                                             child_scratch)  # fmt: skip
                 if shared:
+                    for b in range(a):
+                        near_w[b] = wv_child[near_idx[b]]
                     if i > first[k]:
                         bins[:] = saved_bins
                         head[:] = saved_head
@@ -127,7 +138,7 @@ def children_bounds(walks, weight, px, py, pr, reach, cx, cy, cr, first, vz, tan
                             arcs[row, n + j] = near_rows[row, j]
                     nx, ny, nc, near_first = file_arcs(arcs, n, n + a, True, tight, bnb)
                 else:
-                    const = level_box_rows(cols, weight, n, cx[i], cy[i], cr[i], vz, hh, d_cap,
+                    const = level_box_rows(cols, wv_child, n, cx[i], cy[i], cr[i], vz, hh, d_cap,
                                            arcs)  # fmt: skip
                     clear_bins(bnb)
                     nx, ny, nc, near_first = file_arcs(arcs, 0, n, True, tight, bnb)

@@ -2,10 +2,10 @@
 
 A level camera needs one exact yaw sweep (`vantage.core.kernels.best_yaw.best_yaw`). A pitched one
 alternates exact yaw and pitch sweeps (coordinate ascent) from a few starts: the fast search, used
-by the map and by the optimizer's probes. The full search (`explore` > 0) with the body check is
-certified by `vantage.core.kernels.pitch_search` (within `CERTIFY_TOL` of the optimum over yaw and
-pitch); with the path check it scans a dense pitch grid and looks straight at the strongest walks, a
-heuristic (see docs/decisions.md).
+by the map and by the optimizer's probes. The full search (`SearchPlan.mode` FULL) with the body
+check is certified by `vantage.core.kernels.pitch_search` (within `CERTIFY_TOL` of the optimum over
+yaw and pitch); with the path check it scans a dense pitch grid and looks straight at the strongest
+walks, a heuristic (see docs/decisions.md).
 """
 
 from __future__ import annotations
@@ -16,37 +16,20 @@ import numba as nb
 import numpy as np
 
 from vantage.core.kernels.best_yaw import best_pitch, best_yaw, make_work
+from vantage.core.kernels.camera_model import FULL, MAP
+from vantage.core.kernels.pair_factor import pair_factor
 from vantage.core.kernels.pitch_search import certified_orientation
 from vantage.core.kernels.walk_layout import CX, CY, D0, D0_TOLERANCE, NX, NY
 
-__all__ = ["CERTIFY_TOL", "MAP_LOOK", "best_orientation", "points_kernel", "surface_kernel"]
+__all__ = ["CERTIFY_TOL", "ascend", "best_orientation", "points_kernel", "surface_kernel"]
 
 CERTIFY_TOL = 1e-3  # the full search's proven distance to the optimum (relative)
 LOOK_PITCH_STEP = math.radians(4.0)  # pitch offsets of the look-at-a-walk starts
-MAP_LOOK = -1  # `explore` of the fast map: ascents plus one look at the strongest walk
 
 
 @nb.njit(cache=True)
-def ascend(
-    walks,
-    weight,
-    vis,
-    x,
-    y,
-    h,
-    pitch0,
-    yaw0,
-    pitch_first,
-    aim_h,
-    subj_h,
-    tan_h,
-    tan_v,
-    body,
-    rounds,
-    pitch_lim,
-    work,
-):
-    """Coordinate ascent: exact yaw for the pitch, exact pitch for the yaw, alternating.
+def ascend(walks, wv, x, y, pitch0, yaw0, pitch_first, cm, rounds, pitch_lim, work):
+    """Coordinate ascent at (x, y): exact yaw for the pitch, exact pitch for the yaw, alternating.
 
     Starts with the yaw sweep at `pitch0`, or with `pitch_first` with the pitch sweep at `yaw0`.
     Each step keeps its value or raises it.
@@ -57,17 +40,13 @@ def ascend(
     do_pitch = pitch_first
     for _ in range(2 * rounds + 1):
         if do_pitch:
-            v, a = best_pitch(
-                walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, pitch_lim, work
-            )
+            v, a = best_pitch(walks, wv, x, y, yaw, cm, pitch_lim, work)
             if v <= best * (1.0 + 1e-12) and best >= 0.0:
                 break
             best = v
             pitch = a
         else:
-            v, a = best_yaw(
-                walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, work
-            )
+            v, a = best_yaw(walks, wv, x, y, pitch, cm, work)
             if v <= best * (1.0 + 1e-12) and best >= 0.0:
                 break
             best = v
@@ -77,7 +56,7 @@ def ascend(
 
 
 @nb.njit(cache=True)
-def _strongest_walks(walks, weight, vis, x, y, h, aim_h, out):
+def _strongest_walks(walks, wv, x, y, cm, out):
     """Indices of the (up to len(out)) walks with the largest amplitude w (d0/d)^2 cos(theta).
 
     Their bearings seed pitch-first ascents: whatever the best pose is, it usually looks at one
@@ -86,7 +65,7 @@ def _strongest_walks(walks, weight, vis, x, y, h, aim_h, out):
     m = out.shape[0]
     best = np.full(m, -1.0)
     count = 0
-    vz = aim_h - h
+    vz = cm.aim_h - cm.h
     for j in range(walks.shape[0]):
         vx = walks[j, CX] - x
         vy = walks[j, CY] - y
@@ -94,14 +73,7 @@ def _strongest_walks(walks, weight, vis, x, y, h, aim_h, out):
         d0 = walks[j, D0]
         if d2 < d0 * d0 * (1.0 - D0_TOLERANCE) ** 2 or d2 <= 0.0:
             continue
-        amp = (
-            weight[j]
-            * vis[j]
-            * d0
-            * d0
-            * abs(walks[j, NX] * vx + walks[j, NY] * vy)
-            / (d2 * math.sqrt(d2))
-        )
+        amp = wv[j] * d0 * d0 * abs(walks[j, NX] * vx + walks[j, NY] * vy) / (d2 * math.sqrt(d2))
         if amp <= best[m - 1]:
             continue
         k = m - 1
@@ -116,67 +88,48 @@ def _strongest_walks(walks, weight, vis, x, y, h, aim_h, out):
 
 
 @nb.njit(cache=True)
-def best_orientation(
-    walks,
-    weight,
-    vis,
-    x,
-    y,
-    h,
-    pitch_starts,
-    aim_h,
-    subj_h,
-    tan_h,
-    tan_v,
-    body,
-    fit_pitch,
-    rounds,
-    pitch_lim,
-    work,
-    explore=2,
-):
-    """Best (value, yaw, pitch) at (x, y, h).
+def best_orientation(walks, wv, x, y, pitch_starts, cm, plan, work):
+    """Best (value, yaw, pitch) at (x, y) for the pair factor `wv` there.
 
-    Without `fit_pitch` the pitch is `pitch_starts[0]` and the yaw exact. With it, `explore`
-    picks the search: > 0 the full search (body check: certified within `CERTIFY_TOL`; path
-    check: a dense pitch scan, then looks at the `explore` strongest walks); 0 coordinate
-    ascents from the pitch starts (the optimizer's probes); < 0 those plus one look at the
-    strongest walk (the map, `MAP_LOOK`).
+    Without `plan.fit_pitch` the pitch is `pitch_starts[0]` and the yaw exact. With it,
+    `plan.mode` picks the search: `FULL` (body check: certified within `CERTIFY_TOL`; path
+    check: a dense pitch scan, then looks at the `plan.looks` strongest walks), `ASCENT`
+    (coordinate ascents from the pitch starts: the optimizer's probes) or `MAP` (those plus
+    one look at the strongest walk: the fast map).
     """
-    if not fit_pitch:
-        v, a = best_yaw(
-            walks, weight, vis, x, y, h, pitch_starts[0], aim_h, subj_h, tan_h, tan_v, body, work
-        )
+    rounds = plan.rounds
+    pitch_lim = plan.pitch_lim
+    if not plan.fit_pitch:
+        v, a = best_yaw(walks, wv, x, y, pitch_starts[0], cm, work)
         return v, a, pitch_starts[0]
     best = -1.0
     best_yaw_ = 0.0
     best_pitch = pitch_starts[0]
     ascend_from = pitch_starts
-    if explore > 0 and body:
+    full = plan.mode == FULL
+    if full and cm.body:
         # Full search, body check: ascents from the typical pitches give a good first pose,
         # the pitch branch and bound proves (or improves) it, an ascent from there polishes.
         for k in range(min(2, pitch_starts.shape[0])):
-            v, a, t = ascend(walks, weight, vis, x, y, h, pitch_starts[k], 0.0, False, aim_h,
-                              subj_h, tan_h, tan_v, body, rounds, pitch_lim, work)  # fmt: skip
+            v, a, t = ascend(walks, wv, x, y, pitch_starts[k], 0.0, False, cm, rounds, pitch_lim,
+                             work)  # fmt: skip
             if v > best:
                 best, best_yaw_, best_pitch = v, a, t
         best, best_yaw_, best_pitch, _ = certified_orientation(
-            walks, weight, vis, x, y, h, max(best, 0.0), best_yaw_, best_pitch, aim_h, subj_h,
-            tan_h, tan_v, pitch_lim, CERTIFY_TOL, work, body,
+            walks, wv, x, y, max(best, 0.0), best_yaw_, best_pitch, cm, pitch_lim, CERTIFY_TOL,
+            work,
         )  # fmt: skip
-        v, a, t = ascend(walks, weight, vis, x, y, h, best_pitch, best_yaw_, True, aim_h, subj_h,
-                          tan_h, tan_v, body, rounds, pitch_lim, work)  # fmt: skip
+        v, a, t = ascend(walks, wv, x, y, best_pitch, best_yaw_, True, cm, rounds, pitch_lim, work)
         if v > best:
             best, best_yaw_, best_pitch = v, a, t
         return best, best_yaw_, best_pitch
-    if explore > 0:
+    if full:
         # Full search: scan the pitch starts (a dense grid) with exact yaw sweeps, then ascend
         # from the best of them. A pose that keeps several walks in view at once may exist only
         # in a pitch window a degree wide; the scan finds the window, the ascent its optimum.
         scan_pitch = pitch_starts[0]
         for k in range(pitch_starts.shape[0]):
-            v, a = best_yaw(walks, weight, vis, x, y, h, pitch_starts[k], aim_h, subj_h, tan_h,
-                            tan_v, body, work)  # fmt: skip
+            v, a = best_yaw(walks, wv, x, y, pitch_starts[k], cm, work)
             if v > best:
                 best = v
                 best_yaw_ = a
@@ -184,28 +137,26 @@ def best_orientation(
                 scan_pitch = pitch_starts[k]
         ascend_from = np.array([scan_pitch])
     for k in range(ascend_from.shape[0]):
-        v, a, t = ascend(walks, weight, vis, x, y, h, ascend_from[k], 0.0, False, aim_h, subj_h,
-                          tan_h, tan_v, body, rounds, pitch_lim, work)  # fmt: skip
+        v, a, t = ascend(walks, wv, x, y, ascend_from[k], 0.0, False, cm, rounds, pitch_lim, work)
         if v > best:
             best = v
             best_yaw_ = a
             best_pitch = t
-    if explore <= 0:
-        if explore < 0:
+    if not full:
+        if plan.mode == MAP:
             # The map's look: straight at the strongest walk, pitch first, so that its pitch
             # window (often narrow) is found exactly. Where a near walk dominates, the best pose
             # looks down at it, which ascents from the typical pitches miss (on the benchmark's
             # map this cut the 99th-percentile shortfall from 26 % to 12 %).
             strongest = np.empty(1, dtype=np.int64)
-            if _strongest_walks(walks, weight, vis, x, y, h, aim_h, strongest) > 0:
+            if _strongest_walks(walks, wv, x, y, cm, strongest) > 0:
                 j = strongest[0]
                 dx = walks[j, CX] - x
                 dy = walks[j, CY] - y
-                mid = 0.5 * subj_h if body else aim_h
-                look = math.atan2(mid - h, math.hypot(dx, dy))
+                mid = 0.5 * cm.subj_h if cm.body else cm.aim_h
+                look = math.atan2(mid - cm.h, math.hypot(dx, dy))
                 bearing = math.atan2(dy, dx)
-                v, a, t = ascend(walks, weight, vis, x, y, h, look, bearing, True, aim_h,
-                                  subj_h, tan_h, tan_v, body, rounds, pitch_lim, work)  # fmt: skip
+                v, a, t = ascend(walks, wv, x, y, look, bearing, True, cm, rounds, pitch_lim, work)
                 if v > best:
                     best, best_yaw_, best_pitch = v, a, t
         return best, best_yaw_, best_pitch
@@ -213,16 +164,16 @@ def best_orientation(
     # that coordinate ascent from elsewhere does not reach: look at the strongest walks
     # directly, from a few yaws around their bearing (pitch first) and a few pitches around
     # the one that centres their body (yaw first).
-    strongest = np.empty(explore, dtype=np.int64)
-    m = _strongest_walks(walks, weight, vis, x, y, h, aim_h, strongest)
-    mid = 0.5 * subj_h if body else aim_h
-    quarter = 0.5 * math.atan(tan_h)
+    strongest = np.empty(plan.looks, dtype=np.int64)
+    m = _strongest_walks(walks, wv, x, y, cm, strongest)
+    mid = 0.5 * cm.subj_h if cm.body else cm.aim_h
+    quarter = 0.5 * math.atan(cm.tan_h)
     for k in range(m):
         j = strongest[k]
         dx = walks[j, CX] - x
         dy = walks[j, CY] - y
         bearing = math.atan2(dy, dx)
-        look = math.atan2(mid - h, math.hypot(dx, dy))
+        look = math.atan2(mid - cm.h, math.hypot(dx, dy))
         for variant in range(6):
             if variant < 3:
                 yaw0 = bearing + (variant - 1) * quarter
@@ -232,25 +183,7 @@ def best_orientation(
                 yaw0 = bearing
                 pitch0 = look + (variant - 4) * LOOK_PITCH_STEP
                 first = False
-            v, a, t = ascend(
-                walks,
-                weight,
-                vis,
-                x,
-                y,
-                h,
-                pitch0,
-                yaw0,
-                first,
-                aim_h,
-                subj_h,
-                tan_h,
-                tan_v,
-                body,
-                rounds,
-                pitch_lim,
-                work,
-            )
+            v, a, t = ascend(walks, wv, x, y, pitch0, yaw0, first, cm, rounds, pitch_lim, work)
             if v > best:
                 best = v
                 best_yaw_ = a
@@ -259,25 +192,7 @@ def best_orientation(
 
 
 @nb.njit(cache=True, parallel=True)
-def surface_kernel(
-    walks,
-    weight,
-    vis,
-    xs,
-    ys,
-    mask,
-    h,
-    pitch_starts,
-    aim_h,
-    subj_h,
-    tan_h,
-    tan_v,
-    body,
-    fit_pitch,
-    rounds,
-    pitch_lim,
-    explore,
-):
+def surface_kernel(walks, base, sight, xs, ys, mask, pitch_starts, cm, plan):
     """Best single-camera objective and orientation at every unmasked cell (ny, nx).
 
     With pitch fitted, each cell also starts from its left neighbour's best pitch: the best
@@ -291,6 +206,7 @@ def surface_kernel(
     ns = pitch_starts.shape[0]
     for iy in nb.prange(nyc):
         work = make_work(walks)
+        factor = np.empty(walks.shape[0])
         starts = np.empty(ns + 1)
         starts[1:] = pitch_starts
         have_prev = False
@@ -301,26 +217,9 @@ def surface_kernel(
             warm = have_prev and mask[iy, ix - 1]
             starts[0] = pitch[iy, ix - 1] if warm else pitch_starts[0]
             # The fast map trusts the neighbour's pitch and the typical one once it has one.
-            s = starts[:2] if (warm and explore <= 0) else starts
-            v, a, t = best_orientation(
-                walks,
-                weight,
-                vis,
-                xs[ix],
-                ys[iy],
-                h,
-                s,
-                aim_h,
-                subj_h,
-                tan_h,
-                tan_v,
-                body,
-                fit_pitch,
-                rounds,
-                pitch_lim,
-                work,
-                explore,
-            )
+            s = starts[:2] if (warm and plan.mode != FULL) else starts
+            wv = pair_factor(base, sight, work[2], xs[ix], ys[iy], cm, factor)
+            v, a, t = best_orientation(walks, wv, xs[ix], ys[iy], s, cm, plan, work)
             value[iy, ix] = v
             yaw[iy, ix] = a
             pitch[iy, ix] = t
@@ -329,24 +228,7 @@ def surface_kernel(
 
 
 @nb.njit(cache=True, parallel=True)
-def points_kernel(
-    walks,
-    weight,
-    vis,
-    px,
-    py,
-    h,
-    pitch_starts,
-    aim_h,
-    subj_h,
-    tan_h,
-    tan_v,
-    body,
-    fit_pitch,
-    rounds,
-    pitch_lim,
-    explore,
-):
+def points_kernel(walks, base, sight, px, py, pitch_starts, cm, plan):
     """`best_orientation` at a list of positions (the optimizer's pattern-search probes)."""
     m = px.shape[0]
     value = np.zeros(m)
@@ -354,25 +236,9 @@ def points_kernel(
     pitch = np.zeros(m)
     for i in nb.prange(m):
         work = make_work(walks)
-        v, a, t = best_orientation(
-            walks,
-            weight,
-            vis,
-            px[i],
-            py[i],
-            h,
-            pitch_starts,
-            aim_h,
-            subj_h,
-            tan_h,
-            tan_v,
-            body,
-            fit_pitch,
-            rounds,
-            pitch_lim,
-            work,
-            explore,
-        )
+        factor = np.empty(walks.shape[0])
+        wv = pair_factor(base, sight, work[2], px[i], py[i], cm, factor)
+        v, a, t = best_orientation(walks, wv, px[i], py[i], pitch_starts, cm, plan, work)
         value[i] = v
         yaw[i] = a
         pitch[i] = t

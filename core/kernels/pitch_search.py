@@ -36,6 +36,7 @@ from vantage.core.kernels.best_yaw import HIX, HIY, LOX, LOY, best_yaw, lens_is_
 from vantage.core.kernels.best_yaw import C as _C
 from vantage.core.kernels.best_yaw import P as _P
 from vantage.core.kernels.best_yaw import Q as _Q
+from vantage.core.kernels.camera_model import CameraModel
 from vantage.core.kernels.view_arcs import lens_at, lens_max
 from vantage.core.kernels.walk_layout import CX, CY
 
@@ -90,29 +91,30 @@ def _walk_factors(cols, arcs, x, y, vz, ct, st, half, tan_cap, k_cap):
 
 
 @nb.njit(cache=True)
-def relaxed_bound(walks, weight, vis, x, y, h, tc, half, aim_h, subj_h, tan_h, tan_v, work, body):
-    """(bound, yaw): no pose with pitch in tc +- half scores more than `bound` (body check;
-    `body` must be True, see `relaxed_sweep`)."""
-    th, tv, k_cap = relaxed_lens(tan_h, tan_v, half)
-    return relaxed_sweep(walks, weight, vis, x, y, h, tc, half, aim_h, subj_h, th, tv, k_cap,
-                         work, body)  # fmt: skip
+def relaxed_bound(walks, wv, x, y, tc, half, cm, work):
+    """(bound, yaw): no pose at (x, y) with pitch in tc +- half scores more than `bound` (body
+    check: `cm.body` must be True, see `relaxed_sweep`)."""
+    th, tv, k_cap = relaxed_lens(cm.tan_h, cm.tan_v, half)
+    relaxed = CameraModel(cm.h, cm.aim_h, cm.subj_h, th, tv, cm.body)
+    return relaxed_sweep(walks, wv, x, y, tc, half, relaxed, k_cap, work)
 
 
 @nb.njit(cache=True)
-def relaxed_sweep(walks, weight, vis, x, y, h, tc, half, aim_h, subj_h, th, tv, k_cap, work,
-                  body):  # fmt: skip
-    """`relaxed_bound` for a relaxed lens given as (th, tv, k_cap): numbers, or one per walk
-    (the position search widens each walk's lens by its own angle).
+def relaxed_sweep(walks, wv, x, y, tc, half, relaxed, k_cap, work):
+    """`relaxed_bound` for a camera model whose lens is already relaxed (`relaxed.tan_h`,
+    `relaxed.tan_v` and `k_cap`: numbers, or one per walk: the position search widens each
+    walk's lens by its own angle).
 
-    `body` is always True (the body check) but comes in as a runtime value: passed as the
-    literal True, numba compiles the corner pass a second time specialised on it, 40 of the
-    demo's 150 s of cold compile, for no measurable speed."""
-    arcs, tmp, cols, bnb = work
+    `relaxed.body` is always True (the body check) but comes in as a runtime value: passed as
+    the literal True, numba compiles the corner pass a second time specialised on it, 40 of
+    the demo's 150 s of cold compile, for no measurable speed."""
+    arcs, _, cols, bnb = work
     ct = math.cos(tc)
     st = math.sin(tc)
-    n = pitched_arcs(walks, cols, weight, vis, x, y, h, ct, st, aim_h, subj_h, th, tv, body,
-                      arcs, tmp)  # fmt: skip
-    _walk_factors(cols, arcs, x, y, aim_h - h, ct, st, half, tv, k_cap)
+    n = pitched_arcs(walks, cols, wv, x, y, relaxed, ct, st, arcs)
+    th = relaxed.tan_h
+    tv = relaxed.tan_v
+    _walk_factors(cols, arcs, x, y, relaxed.aim_h - relaxed.h, ct, st, half, tv, k_cap)
     top = lens_max(k_cap)
     for j in range(cols.shape[1], n):  # walks the vectorised pass handed back: the cap
         arcs[_P, j] *= top
@@ -124,14 +126,13 @@ def relaxed_sweep(walks, weight, vis, x, y, h, tc, half, aim_h, subj_h, th, tv, 
 
 
 @nb.njit(cache=True)
-def certified_orientation(walks, weight, vis, x, y, h, value, yaw, pitch, aim_h, subj_h, tan_h,
-                          tan_v, lim, tol, work, body):  # fmt: skip
-    """(value, yaw, pitch, gap): the best pose at (x, y, h) with pitch in [-lim, lim], starting
+def certified_orientation(walks, wv, x, y, value, yaw, pitch, cm, lim, tol, work):
+    """(value, yaw, pitch, gap): the best pose at (x, y) with pitch in [-lim, lim], starting
     from a known pose (value, yaw, pitch). `gap` is proven: no pose scores more than
     value * (1 + gap). It is at most `tol` unless an interval reached `MIN_WIDTH` or the node
-    store filled up. Body check only: `body` must be True (a runtime value, see
+    store filled up. Body check only: `cm.body` must be True (a runtime value, see
     `relaxed_sweep`)."""
-    beta = math.atan(tan_v)
+    beta = math.atan(cm.tan_v)
     if beta >= MAX_DILATED:
         return value, yaw, pitch, np.inf  # a lens this tall: no useful relaxation
     width = min(INITIAL_WIDTH, 2.0 * (MAX_DILATED - beta))
@@ -144,8 +145,7 @@ def certified_orientation(walks, weight, vis, x, y, h, value, yaw, pitch, aim_h,
     dropped = 0.0  # the highest bound of an interval discarded (pruned or given up on)
     for i in range(count):
         t0 = -lim + i * width
-        b, _ = relaxed_bound(walks, weight, vis, x, y, h, t0 + 0.5 * width, 0.5 * width, aim_h,
-                             subj_h, tan_h, tan_v, work, body)  # fmt: skip
+        b, _ = relaxed_bound(walks, wv, x, y, t0 + 0.5 * width, 0.5 * width, cm, work)
         if b > value * (1.0 + tol):
             lo[n] = t0
             hi[n] = t0 + width
@@ -168,7 +168,7 @@ def certified_orientation(walks, weight, vis, x, y, h, value, yaw, pitch, aim_h,
         hi[m] = hi[n]
         ub[m] = ub[n]
         tc = 0.5 * (t0 + t1)
-        v, a = best_yaw(walks, weight, vis, x, y, h, tc, aim_h, subj_h, tan_h, tan_v, body, work)
+        v, a = best_yaw(walks, wv, x, y, tc, cm, work)
         if v > value:
             value, yaw, pitch = v, a, tc
         if t1 - t0 <= MIN_WIDTH or n + 2 > MAX_NODES:
@@ -177,8 +177,7 @@ def certified_orientation(walks, weight, vis, x, y, h, value, yaw, pitch, aim_h,
         for side in range(2):
             c0 = t0 if side == 0 else tc
             c1 = tc if side == 0 else t1
-            b, _ = relaxed_bound(walks, weight, vis, x, y, h, 0.5 * (c0 + c1), 0.5 * (c1 - c0),
-                                 aim_h, subj_h, tan_h, tan_v, work, body)  # fmt: skip
+            b, _ = relaxed_bound(walks, wv, x, y, 0.5 * (c0 + c1), 0.5 * (c1 - c0), cm, work)
             if b > value * (1.0 + tol):
                 lo[n] = c0
                 hi[n] = c1

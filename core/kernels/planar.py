@@ -17,11 +17,13 @@ import numpy as np
 
 from vantage.core.kernels.arc_search import best_on_arcs, make_bnb_work
 from vantage.core.kernels.arc_search import tight_bounds as _tight_bounds
+from vantage.core.kernels.pair_factor import pair_factor
 from vantage.core.kernels.walk_layout import CX, CY, D0, D0_TOLERANCE, EX, EY, NX, NY, SX, SY
 
 __all__ = [
     "fits_and_ends",
     "level_best_yaw",
+    "level_lens",
     "level_points_kernel",
     "level_rows",
     "level_surface_kernel",
@@ -48,6 +50,14 @@ def lens_terms(tan_h):
     tan_h = tan(hfov / 2): the constants `level_rows` takes."""
     ce = 1.0 / math.sqrt(1.0 + tan_h * tan_h)
     return ce, tan_h * ce, (1.0 - tan_h * tan_h) / (1.0 + tan_h * tan_h)
+
+
+@nb.njit(cache=True)
+def level_lens(tan_h):
+    """The lens as `level_best_yaw` takes it: (cos, sin) of half the horizontal field of view,
+    the cosine of the whole, and `tight_bounds`."""
+    ce, se, cos_h = lens_terms(tan_h)
+    return ce, se, cos_h, tight_bounds(tan_h)
 
 
 @nb.njit(cache=True)
@@ -137,53 +147,54 @@ def level_rows(cols, weight, x, y, vz, ce, se, cos_h, rows):
 
 
 @nb.njit(cache=True)
-def level_best_yaw(cols, weight, x, y, vz, ce, se, cos_h, tight, tol, work):
+def level_best_yaw(cols, wv, x, y, vz, lens, tol, work):
     """(value, yaw) of the best level camera at (x, y), within `tol` (relative) of the optimum.
 
-    `cols` is the packed walk array transposed; ce, se = cos, sin of half the horizontal field
-    of view and cos_h the cosine of the whole; vz = aim height - camera height; `tight` from
-    `tight_bounds`.
+    `cols` is the packed walk array transposed, `wv` the pair factor at (x, y); `lens` from
+    `level_lens`; vz = aim height - camera height.
     """
     rows, bnb = work
-    level_rows(cols, weight, x, y, vz, ce, se, cos_h, rows)
+    ce, se, cos_h, tight = lens
+    level_rows(cols, wv, x, y, vz, ce, se, cos_h, rows)
     value, dx, dy = best_on_arcs(rows, cols.shape[1], True, tight, tol, bnb)
     return value, math.atan2(dy, dx)
 
 
 @nb.njit(cache=True, parallel=True)
-def level_surface_kernel(walks, weight, xs, ys, mask, vz, tan_h, tol):
-    """Best level-camera value and yaw at every unmasked cell (ny, nx), within `tol`."""
+def level_surface_kernel(walks, base, sight, xs, ys, mask, cm, tol):
+    """Best level-camera value and yaw at every unmasked cell (ny, nx), within `tol`: `base`
+    and `sight` give the pair factor at each cell (`vantage.core.kernels.pair_factor`)."""
     cols = np.ascontiguousarray(walks.T)
-    tight = tight_bounds(tan_h)
-    ce, se, cos_h = lens_terms(tan_h)
+    lens = level_lens(cm.tan_h)
+    vz = cm.aim_h - cm.h
     nyc = ys.shape[0]
     nxc = xs.shape[0]
     value = np.zeros((nyc, nxc))
     yaw = np.zeros((nyc, nxc))
     for iy in nb.prange(nyc):
         work = make_level_work(cols.shape[1])
+        factor = np.empty(cols.shape[1])
         for ix in range(nxc):
             if mask[iy, ix]:
-                v, a = level_best_yaw(
-                    cols, weight, xs[ix], ys[iy], vz, ce, se, cos_h, tight, tol, work
-                )
+                wv = pair_factor(base, sight, cols, xs[ix], ys[iy], cm, factor)
+                v, a = level_best_yaw(cols, wv, xs[ix], ys[iy], vz, lens, tol, work)
                 value[iy, ix] = v
                 yaw[iy, ix] = a
     return value, yaw
 
 
 @nb.njit(cache=True, parallel=True)
-def level_points_kernel(walks, weight, px, py, vz, tan_h):
+def level_points_kernel(walks, base, sight, px, py, cm):
     """Exact best level-camera value and yaw at each position (px[i], py[i])."""
     cols = np.ascontiguousarray(walks.T)
-    tight = tight_bounds(tan_h)
-    ce, se, cos_h = lens_terms(tan_h)
+    lens = level_lens(cm.tan_h)
+    vz = cm.aim_h - cm.h
     m = px.shape[0]
     value = np.zeros(m)
     yaw = np.zeros(m)
     for i in nb.prange(m):
         work = make_level_work(cols.shape[1])
-        value[i], yaw[i] = level_best_yaw(
-            cols, weight, px[i], py[i], vz, ce, se, cos_h, tight, 0.0, work
-        )
+        factor = np.empty(cols.shape[1])
+        wv = pair_factor(base, sight, cols, px[i], py[i], cm, factor)
+        value[i], yaw[i] = level_best_yaw(cols, wv, px[i], py[i], vz, lens, 0.0, work)
     return value, yaw

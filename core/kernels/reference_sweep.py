@@ -21,6 +21,7 @@ import math
 import numba as nb
 import numpy as np
 
+from vantage.core.kernels.pair_factor import pair_factor
 from vantage.core.kernels.walk_layout import (
     CX,
     CY,
@@ -167,11 +168,13 @@ def walk_yaw_interval(walks, j, x, y, h, st, eps, mh, a1, a2, b1f, b2f, tan_h, a
 
 
 @nb.njit(cache=True)
-def yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, body, out):
-    """Fill `out` (N, 5: lo, hi, p, q, c) with each walk's yaw arc and cosine coefficients.
+def yaw_terms(walks, wv, x, y, pitch, cm, out):
+    """Fill `out` (N, 5: lo, hi, p, q, c) with each walk's yaw arc and cosine coefficients, for
+    the pair factor `wv` at (x, y) and the camera model `cm`.
 
     Returns the number of arcs written (a walk may give two arcs when it straddles yaw = pi).
     """
+    h, aim_h, subj_h, tan_h, tan_v, body = cm
     n = walks.shape[0]
     ct = math.cos(pitch)
     st = math.sin(pitch)
@@ -185,7 +188,7 @@ def yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, b
     vz = aim_h - h
     count = 0
     for j in range(n):
-        if weight[j] <= 0.0 or vis[j] <= 0.0:
+        if wv[j] <= 0.0:
             continue
         vx = walks[j, CX] - x
         vy = walks[j, CY] - y
@@ -203,7 +206,7 @@ def yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, b
             continue
         cos_theta = abs(walks[j, NX] * vx + walks[j, NY] * vy) / d
         ratio = min(1.0, d0 / d)
-        amp = weight[j] * vis[j] * ratio * ratio * cos_theta
+        amp = wv[j] * ratio * ratio * cos_theta
         p = amp * ct * vx / d
         q = amp * ct * vy / d
         cc = amp * st * vz / d
@@ -234,15 +237,16 @@ def yaw_terms(walks, weight, vis, x, y, h, pitch, aim_h, subj_h, tan_h, tan_v, b
 
 
 @nb.njit(cache=True)
-def pitch_terms(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, out):
+def pitch_terms(walks, wv, x, y, yaw, cm, lim, out):
     """Fill `out` with each walk's pitch interval (within [-lim, lim]) and cosine coefficients."""
+    h, aim_h, subj_h, tan_h, tan_v, body = cm
     n = walks.shape[0]
     cy = math.cos(yaw)
     sy = math.sin(yaw)
     vz = aim_h - h
     count = 0
     for j in range(n):
-        if weight[j] <= 0.0 or vis[j] <= 0.0:
+        if wv[j] <= 0.0:
             continue
         vx = walks[j, CX] - x
         vy = walks[j, CY] - y
@@ -298,7 +302,7 @@ def pitch_terms(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, b
             continue
         cos_theta = abs(walks[j, NX] * vx + walks[j, NY] * vy) / d
         ratio = min(1.0, d0 / d)
-        amp = weight[j] * vis[j] * ratio * ratio * cos_theta
+        amp = wv[j] * ratio * ratio * cos_theta
         out[count, 0] = lo
         out[count, 1] = hi
         out[count, 2] = amp * (cy * vx + sy * vy) / d
@@ -309,18 +313,20 @@ def pitch_terms(walks, weight, vis, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, b
 
 
 @nb.njit(cache=True, parallel=True)
-def yaw_surface_kernel(walks, weight, vis, xs, ys, h, pitch, aim_h, subj_h, tan_h, tan_v, body):
+def yaw_surface_kernel(walks, base, sight, xs, ys, pitch, cm):
     """Best single-camera value at every cell for a fixed pitch: the benchmark's baseline.
 
     Exact per cell (the planar model keeps pitch 0); one sort of all arc end points per cell.
     """
     value = np.zeros((ys.shape[0], xs.shape[0]))
     n = walks.shape[0]
+    cols = np.ascontiguousarray(walks.T)
     for iy in nb.prange(ys.shape[0]):
         buf = np.empty((2 * n + 1, 5))
+        factor = np.empty(n)
         for ix in range(xs.shape[0]):
-            cnt = yaw_terms(walks, weight, vis, xs[ix], ys[iy], h, pitch, aim_h, subj_h, tan_h,
-                             tan_v, body, buf)  # fmt: skip
+            wv = pair_factor(base, sight, cols, xs[ix], ys[iy], cm, factor)
+            cnt = yaw_terms(walks, wv, xs[ix], ys[iy], pitch, cm, buf)
             value[iy, ix] = sweep_intervals(buf[:cnt, 0], buf[:cnt, 1], buf[:cnt, 2], buf[:cnt, 3],
                                    buf[:cnt, 4], cnt, True)[0]  # fmt: skip
     return value

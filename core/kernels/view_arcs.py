@@ -183,14 +183,15 @@ def _corner(cr, sr, rho, inv_r, uz, k, state):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def corner_pass(cols, weight, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body, arcs):
+def corner_pass(cols, wv, x, y, cm, ct, st, arcs):
     """Walk j's arc in column j (KLO < 0: none), or KHI = `REDO`: hand walk j back.
 
-    `tan_h`, `tan_v`: the lens, as numbers or per walk (arrays: the position search widens
-    each walk's lens by its own angle).
-    `weight` includes any visibility factor. No min/max builtins: numba's versions, like more
-    than about ten arrays streamed per iteration, stop LLVM vectorising this loop.
+    `cm`: the camera model (`vantage.core.kernels.camera_model`), its lens as numbers or per
+    walk (arrays: the position search widens each walk's lens by its own angle); `wv` the pair
+    factor at (x, y). No min/max builtins: numba's versions, like more than about ten arrays
+    streamed per iteration, stop LLVM vectorising this loop.
     """
+    h, aim_h, subj_h, tan_h, tan_v, body = cm
     n = cols.shape[1]
     vz = aim_h - h
     lim_f = (1.0 - D0_TOLERANCE) ** 2
@@ -209,7 +210,7 @@ def corner_pass(cols, weight, x, y, h, ct, st, aim_h, subj_h, tan_h, tan_v, body
         inv_a1 = 1.0 / a1 if a1 != 0.0 else 0.0
         inv_a2 = 1.0 / a2 if a2 != 0.0 else 0.0
         k_s = th * st * ce
-        wj = weight[j]
+        wj = wv[j]
         vx = cols[CX, j] - x
         vy = cols[CY, j] - y
         rho2 = vx * vx + vy * vy
@@ -357,10 +358,10 @@ def _pitch_corner(along, across, uz, tan_v, body, state):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def pitch_pass(cols, weight, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, lim, arcs):
-    """Every walk's pitch arc (within [-lim, lim]) at a fixed yaw in column j (KLO < 0: none):
-    the vectorised counterpart of `vantage.core.kernels.best_yaw._pitch_arcs`. `weight` includes any
-    visibility factor."""
+def pitch_pass(cols, wv, x, y, cm, yaw, lim, arcs):
+    """Every walk's pitch arc (within [-lim, lim]) at a fixed yaw in column j (KLO < 0: none),
+    for the pair factor `wv` at (x, y) and the camera model `cm` (one lens for all walks)."""
+    h, aim_h, subj_h, tan_h, tan_v, body = cm
     n = cols.shape[1]
     cyaw = math.cos(yaw)
     syaw = math.sin(yaw)
@@ -373,7 +374,7 @@ def pitch_pass(cols, weight, x, y, h, yaw, aim_h, subj_h, tan_h, tan_v, body, li
     z_foot = (0.0 if body else aim_h) - h
     z_head = (subj_h if body else aim_h) - h
     for j in range(n):
-        wj = weight[j]
+        wj = wv[j]
         vx = cols[CX, j] - x
         vy = cols[CY, j] - y
         d2 = vx * vx + vy * vy + vz * vz

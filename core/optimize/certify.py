@@ -50,7 +50,9 @@ from vantage.core.kernels.arc_search import best_on_arcs, tight_bounds
 from vantage.core.kernels.best_yaw import best_yaw, make_work
 from vantage.core.kernels.box_bounds import body_box_walks, level_box_rows, level_delta_cap
 from vantage.core.kernels.box_children import children_bounds, reach_floor, reach_of
+from vantage.core.kernels.camera_model import CameraModel
 from vantage.core.kernels.orientation import ascend
+from vantage.core.kernels.pair_factor import pair_factor, pair_factor_bound
 from vantage.core.kernels.pitch_search import relaxed_sweep
 
 __all__ = [
@@ -99,30 +101,28 @@ MIN_PITCH_HALF = math.radians(0.005)
 
 
 @nb.njit(cache=True)
-def _node_bound(walks, cols, weight, x, y, r, tc, half, h, aim_h, subj_h, tan_h, tan_v, body,
-                level, floor, work, cols2, w2, lens, ones):  # fmt: skip
-    """(bound, delta): no pose in the node scores more; delta, the position relaxation's
-    angle, tells the caller which way to split. Planar: a bound at most `floor` may be
-    `floor` itself (the sweep stops refining there)."""
+def _node_bound(walks, cols, wv, x, y, r, tc, half, cm, level, floor, work, cols2, w2, lens):
+    """(bound, delta): no pose in the node scores more (`wv`: an upper bound of the pair
+    factor over the box); delta, the position relaxation's angle, tells the caller which way
+    to split. Planar: a bound at most `floor` may be `floor` itself (the sweep stops refining
+    there)."""
     arcs, tmp, _, bnb = work
     if level:
-        hh = math.atan(tan_h)
+        hh = math.atan(cm.tan_h)
         d_cap = level_delta_cap(hh)
         n = cols.shape[1]
-        constant = level_box_rows(cols, weight, n, x, y, r, aim_h - h, hh, d_cap, arcs)
+        constant = level_box_rows(cols, wv, n, x, y, r, cm.aim_h - cm.h, hh, d_cap, arcs)
         v, _, _ = best_on_arcs(arcs, n, True, tight_bounds(hh + d_cap), 0.0, bnb, floor - constant)
         return max(v + constant, floor), r
     th, tv, kc = lens
-    constant, delta = body_box_walks(cols, weight, x, y, r, h, aim_h, subj_h, tan_h, tan_v, half,
-                                     cols2, w2, th, tv, kc, tmp)  # fmt: skip
-    v, _ = relaxed_sweep(walks, w2, ones, x, y, h, tc, half, aim_h, subj_h, th, tv, kc,
-                         (arcs, tmp, cols2, bnb), body)  # fmt: skip
+    constant, delta = body_box_walks(cols, wv, x, y, r, cm, half, cols2, w2, th, tv, kc, tmp)
+    relaxed = CameraModel(cm.h, cm.aim_h, cm.subj_h, th, tv, cm.body)
+    v, _ = relaxed_sweep(walks, w2, x, y, tc, half, relaxed, kc, (arcs, tmp, cols2, bnb))
     return v + constant, delta
 
 
 @nb.njit(cache=True, parallel=True)
-def node_bounds(walks, weight, vis, xs, ys, rs, tcs, halves, h, aim_h, subj_h, tan_h, tan_v,
-                body, level, floor=0.0):  # fmt: skip
+def node_bounds(walks, base, sight, xs, ys, rs, tcs, halves, cm, level, floor=0.0):
     """Upper bounds (and split hints) of nodes: boxes (xs, ys, circumradius rs) times pitch
     intervals tcs +- halves (ignored when `level`). Planar, a caller pruning at `floor` may
     pass it: bounds at most `floor` then come out as `floor`, sooner."""
@@ -131,23 +131,22 @@ def node_bounds(walks, weight, vis, xs, ys, rs, tcs, halves, h, aim_h, subj_h, t
     delta = np.empty(m)
     chunks = min(m, 8)
     n = walks.shape[0]
-    wv = weight * vis
     for c in nb.prange(chunks):
         work = make_work(walks)
         cols2 = work[2].copy()
         w2 = np.empty(n)
         lens = (np.empty(n), np.empty(n), np.empty(n))
-        ones = np.ones(n)
+        factor = np.empty(n)
         for i in range(c * m // chunks, (c + 1) * m // chunks):
+            wv = pair_factor_bound(base, sight, work[2], xs[i], ys[i], rs[i], cm, factor)
             ub[i], delta[i] = _node_bound(walks, work[2], wv, xs[i], ys[i], rs[i], tcs[i],
-                                          halves[i], h, aim_h, subj_h, tan_h, tan_v, body,
-                                          level, floor, work, cols2, w2, lens, ones)  # fmt: skip
+                                          halves[i], cm, level, floor, work, cols2, w2,
+                                          lens)  # fmt: skip
     return ub, delta
 
 
 @nb.njit(cache=True, parallel=True)
-def node_values(walks, weight, vis, xs, ys, tcs, ok, h, aim_h, subj_h, tan_h, tan_v, body, level,
-                pitch_lim):  # fmt: skip
+def node_values(walks, base, sight, xs, ys, tcs, ok, cm, level, pitch_lim):
     """A pose's exact score at each node centre (lower bounds): level, the best yaw; pitched,
     one yaw-pitch-yaw ascent from the interval's centre. 0 where not `ok` (not allowed)."""
     m = xs.shape[0]
@@ -157,17 +156,17 @@ def node_values(walks, weight, vis, xs, ys, tcs, ok, h, aim_h, subj_h, tan_h, ta
     chunks = min(m, 8)
     for c in nb.prange(chunks):
         work = make_work(walks)
+        factor = np.empty(walks.shape[0])
         for i in range(c * m // chunks, (c + 1) * m // chunks):
             if not ok[i]:
                 continue
+            wv = pair_factor(base, sight, work[2], xs[i], ys[i], cm, factor)
             if level:
-                value[i], yaw[i] = best_yaw(walks, weight, vis, xs[i], ys[i], h, 0.0, aim_h,
-                                            subj_h, tan_h, tan_v, body, work)  # fmt: skip
+                value[i], yaw[i] = best_yaw(walks, wv, xs[i], ys[i], 0.0, cm, work)
                 pitch[i] = 0.0
             else:
-                value[i], yaw[i], pitch[i] = ascend(walks, weight, vis, xs[i], ys[i], h, tcs[i],
-                                                     0.0, False, aim_h, subj_h, tan_h, tan_v,
-                                                     body, 1, pitch_lim, work)  # fmt: skip
+                value[i], yaw[i], pitch[i] = ascend(walks, wv, xs[i], ys[i], tcs[i], 0.0, False,
+                                                     cm, 1, pitch_lim, work)  # fmt: skip
     return value, yaw, pitch
 
 
@@ -307,20 +306,19 @@ def certify_single_camera(
     best = [float(v) for v in start]
     v_start = best[4]
     w = np.ascontiguousarray(weight, dtype=np.float64)
-    vis = np.ascontiguousarray(problem.visibility, dtype=np.float64)
-    consts = (problem.height, problem.aim_height, problem.subject_height, problem.tan_h,
-              problem.tan_v, problem.body, level)  # fmt: skip
+    base = problem.base(w)
+    sight = problem.sight
+    cm = problem.camera
     seen_pts: list[np.ndarray] = []
     seen_val: list[np.ndarray] = []
-
-    wv = w * vis  # planar children: weights times visibility, and the least far-walk reach
     least_reach = reach_floor(problem.walks, w) if level else 0.0
 
     def bound(nodes: np.ndarray, floor: float = 0.0) -> None:
         """Bound nodes; a bound at most `floor` (the caller prunes there) may be `floor`."""
         c = np.ascontiguousarray(nodes.T)
-        ub, delta = node_bounds(problem.walks, w, vis, c[_X], c[_Y], c[_HALF] * math.sqrt(2.0),
-                                c[_TC], c[_DT], *consts, floor)  # fmt: skip
+        ub, delta = node_bounds(problem.walks, base, sight, c[_X], c[_Y],
+                                c[_HALF] * math.sqrt(2.0), c[_TC], c[_DT], cm, level,
+                                floor)  # fmt: skip
         nodes[:, _UB] = np.minimum(nodes[:, _UB], ub)  # a child is inside its parent
         nodes[:, _DELTA] = delta
 
@@ -335,9 +333,9 @@ def certify_single_camera(
         p = np.ascontiguousarray(parents[rows].T)
         pr = p[_HALF] * math.sqrt(2.0)
         c = np.ascontiguousarray(children.T)
-        ub = children_bounds(problem.walks, wv, p[_X], p[_Y], pr, reach_of(pr, least_reach), c[_X],
-                             c[_Y], c[_HALF] * math.sqrt(2.0), first,
-                             problem.aim_height - problem.height, problem.tan_h, floor)  # fmt: skip
+        ub = children_bounds(problem.walks, base, sight, p[_X], p[_Y], pr,
+                             reach_of(pr, least_reach), c[_X], c[_Y], c[_HALF] * math.sqrt(2.0),
+                             first, cm, floor)  # fmt: skip
         children[:, _UB] = np.minimum(children[:, _UB], ub)
         children[:, _DELTA] = c[_HALF] * math.sqrt(2.0)
         return children
@@ -346,7 +344,7 @@ def certify_single_camera(
         pts = np.ascontiguousarray(region.project(nodes[:, _X : _Y + 1]))
         ok = region.contains(pts)
         px, py, tcs = (np.ascontiguousarray(a) for a in (pts[:, 0], pts[:, 1], nodes[:, _TC]))
-        v, a, t = node_values(problem.walks, w, vis, px, py, tcs, ok, *consts, pitch_lim)
+        v, a, t = node_values(problem.walks, base, sight, px, py, tcs, ok, cm, level, pitch_lim)
         k = int(np.argmax(v))
         if v[k] > best[4]:
             best[:] = [float(pts[k, 0]), float(pts[k, 1]), float(a[k]), float(t[k]), float(v[k])]

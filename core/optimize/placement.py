@@ -31,6 +31,7 @@ from vantage.core.floorplan.mounting import (
     no_mount_position_message,
 )
 from vantage.core.kernels import compass
+from vantage.core.kernels.camera_model import ASCENT
 from vantage.core.kernels.orientation import CERTIFY_TOL
 from vantage.core.kernels.problem import PITCH_LIMIT_RAD, PROBE_ROUNDS, Problem, build_problem
 from vantage.core.kernels.walk_layout import CX, CY, D0
@@ -86,16 +87,13 @@ def refine(
     value, yaw, pitch = (
         float(v[0]) for v in problem.best_at(np.array([x]), np.array([y]), weight, polish=True)
     )
-    centres, radii = _d0_circles(problem)
-    lines = region.lines if region.lines is not None else np.zeros((0, 4))
+    circles = _d0_circles(problem)
+    plan = problem.plan(ASCENT, PROBE_ROUNDS)
     x, y, value, yaw, pitch = compass.compass_search(
-        problem.walks, np.ascontiguousarray(weight, dtype=np.float64), problem.visibility, x, y,
-        value, yaw, pitch, float(step), float(tolerance), int(max_iterations), centres, radii,
-        region.outline, region.obstacles, region.obstacle_starts, region.zones,
-        region.zone_starts, np.ascontiguousarray(lines, dtype=np.float64), problem.height,
-        problem.pitch_starts, problem.aim_height, problem.subject_height, problem.tan_h,
-        problem.tan_v, problem.body, problem.fit_pitch, problem.level, PROBE_ROUNDS,
-        PITCH_LIMIT_RAD, problem.count >= compass.PARALLEL_WALKS,
+        problem.walks, problem.base(weight), problem.sight, (x, y, value, yaw, pitch),
+        float(step), float(tolerance), int(max_iterations), circles, region.arrays,
+        problem.pitch_starts, problem.camera, plan, problem.level,
+        problem.count >= compass.PARALLEL_WALKS,
     )  # fmt: skip
     if problem.fit_pitch:
         # Probes start their pitch search near the current one; a last dense search makes sure
