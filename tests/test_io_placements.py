@@ -54,6 +54,8 @@ DESIGN_EXAMPLE = {
             "in_view": True,
             "pixels_per_m": 320.0,
             "dori": "identify",
+            # Issue 16 adds it to DESIGN.md's example: the share of the walk seen past walls.
+            "visible_share": 1.0,
         }
     ],
 }
@@ -104,6 +106,7 @@ def test_unseen_walk_writes_null_figures_and_validates(tmp_path: Path) -> None:
         "in_view": False,
         "pixels_per_m": 0.0,
         "dori": "none",
+        "visible_share": 1.0,
     }
     validate_against_schema(written, "vantage-placements")
     target = tmp_path / "out.json"

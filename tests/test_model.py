@@ -29,7 +29,7 @@ def one_pair(scene, x, y, z, yaw_deg, pitch_deg=0.0):
         np.radians([yaw_deg]),
         np.radians([pitch_deg]),
     )
-    return {k: getattr(t, k)[0] for k in t.__dataclass_fields__}
+    return {k: getattr(t, k)[0] for k in t.__dataclass_fields__ if getattr(t, k) is not None}
 
 
 # --- sensor geometry ---------------------------------------------------------------------------

@@ -173,8 +173,9 @@ def test_sum_objective_piles_all_cameras_onto_one_spot():
 
 
 def test_wall_mounting_puts_cameras_on_the_outline_or_a_wall():
-    """cameras.mount = "walls": every optimised position lies on an outline edge or a wall."""
-    from vantage.core.floorplan.mounting import mount_region
+    """cameras.mount = "walls": every optimised position sits WALL_CLEARANCE_M off an outline
+    edge or a wall (so that its own wall hides what is behind it)."""
+    from vantage.core.floorplan.mounting import WALL_CLEARANCE_M, mount_region
     from vantage.core.io.demo import demo_scene
 
     demo = demo_scene()
@@ -189,7 +190,7 @@ def test_wall_mounting_puts_cameras_on_the_outline_or_a_wall():
         a, b = segments[:, :2], segments[:, 2:]
         t = np.clip(((p - a) * (b - a)).sum(1) / ((b - a) ** 2).sum(1), 0, 1)
         gap = np.linalg.norm(a + t[:, None] * (b - a) - p, axis=1).min()
-        assert gap < 1e-6, f"{cam.pose.id} is {gap:.3g} m off every wall"
+        assert gap == pytest.approx(WALL_CLEARANCE_M, abs=1e-6), f"{cam.pose.id}: {gap:.3g} m"
         assert region.contains(p[None])[0]
     assert result.normalized > 0.2  # the walls of the concourse see its walks well
 

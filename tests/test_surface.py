@@ -12,8 +12,9 @@ import scenes
 from vantage.core.floorplan.mounting import PARALLEL_POINTS, allowed_positions, mount_region
 from vantage.core.kernels.orientation import CERTIFY_TOL
 from vantage.core.kernels.problem import build_problem
-from vantage.core.model.observability import scene_pair_terms, walk_arrays
+from vantage.core.model.observability import walk_arrays
 from vantage.core.model.scene import CameraPose
+from vantage.core.objective.scores import scene_scores
 from vantage.core.objective.surface import objective_surface
 
 ROOM = scenes.box(0.0, 0.0, 16.0, 16.0)
@@ -68,10 +69,11 @@ def test_surface_matches_point_kernel_and_reference(planar):
         full = objective_surface(scene, resolution=40, full=True).value.ravel()[m]
         within = np.mean(full >= value[m] * (1 - 1e-3) - 1e-15)
         assert within >= 0.95, f"only {within:.1%} of cells within 0.1% of best_at"
-    # Every cell's value is what the reference model gives at the cell's own orientation.
+    # Every cell's value is what the reference model gives at the cell's own orientation (the
+    # obstacle, 1.2 m, hides walks behind it from the planar camera at 1.0 m).
     pos = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, scene.cameras.mount_height_m)], 1)
-    q = scene_pair_terms(scene, pos[m], np.radians(surf.yaw_deg.ravel()[m]),
-                         np.radians(surf.pitch_deg.ravel()[m])).q  # fmt: skip
+    q = scene_scores(scene, pos[m], np.radians(surf.yaw_deg.ravel()[m]),
+                     np.radians(surf.pitch_deg.ravel()[m])).q  # fmt: skip
     ref = q @ walk_arrays(scene).weight
     np.testing.assert_allclose(surf.value.ravel()[m], ref, rtol=1e-9, atol=1e-12)
     total = sum(w.weight for w in scene.walks)

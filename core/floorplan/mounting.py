@@ -1,8 +1,15 @@
-"""Where a camera may stand: inside the outline, out of obstacles, in a zone when zones exist."""
+"""Where a camera may stand: inside the outline, out of obstacles and at least `WALL_CLEARANCE_M`
+from every wall, in a zone when zones exist; mounted on walls, 0.1 m off a wall (either side)
+or inside the outline's edge.
+
+The clearance keeps a camera out of the wall itself: a camera on a wall's line would see along
+it, past it on both sides, as if the wall were not there. A wall-mounted camera sits
+`WALL_CLEARANCE_M` off the wall, so its own wall hides what is behind it (docs/occlusion.md).
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numba as nb
@@ -11,6 +18,7 @@ import numpy as np
 from vantage.core.model.scene import Scene
 
 BOUNDARY_TOLERANCE_M = 1e-9
+WALL_CLEARANCE_M = 0.1  # a camera's least distance from a wall; a wall mount's offset
 PARALLEL_POINTS = 4096  # point sets this big are tested on both cores (a surface's cells)
 
 
@@ -55,15 +63,38 @@ class MountArrays(NamedTuple):
     zones: np.ndarray
     zone_starts: np.ndarray
     lines: np.ndarray
+    walls: np.ndarray  # (W, 4) every wall, glazing too: cameras keep WALL_CLEARANCE_M from them
+
+
+@nb.njit(cache=True, inline="always")
+def _distance2(px, py, ax, ay, bx, by):
+    ex = bx - ax
+    ey = by - ay
+    den = ex * ex + ey * ey
+    t = ((px - ax) * ex + (py - ay) * ey) / den if den > 0 else 0.0
+    t = min(1.0, max(0.0, t))
+    dx = px - (ax + t * ex)
+    dy = py - (ay + t * ey)
+    return dx * dx + dy * dy
 
 
 @nb.njit(cache=True)
 def allowed_one(px, py, mount, tol):
-    """Inside the outline, out of every obstacle's interior, in a zone when zones exist; all
-    within `tol` (a point that close to a boundary counts as on it). `mount`: `MountArrays`
-    (its mount lines are tested by the callers, which project onto them)."""
+    """Inside the outline, out of every obstacle's interior, `WALL_CLEARANCE_M` from every wall,
+    in a zone when zones exist; all within `tol` (a point that close to a boundary counts as on
+    it). `mount`: `MountArrays` (its mount lines are tested by the callers, which project onto
+    them)."""
     if _inside(px, py, mount.outline, tol) == 0:
         return False
+    walls = mount.walls
+    reach = WALL_CLEARANCE_M - 1e-6 - tol  # a wall mount's offset line is legal, to rounding
+    if reach > 0.0:
+        for w in range(walls.shape[0]):
+            if (
+                _distance2(px, py, walls[w, 0], walls[w, 1], walls[w, 2], walls[w, 3])
+                < reach * reach
+            ):
+                return False
     starts = mount.obstacle_starts
     for o in range(starts.shape[0] - 1):
         # An obstacle's edge is a legal mount (a camera on a pillar), its interior is not.
@@ -160,6 +191,7 @@ class MountRegion:
     zones: np.ndarray
     zone_starts: np.ndarray
     lines: np.ndarray | None = None  # (M, 4) mount segments when mounting on walls
+    walls: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # (W, 4) every wall
 
     @property
     def arrays(self) -> MountArrays:
@@ -167,7 +199,7 @@ class MountRegion:
         lines = self.lines if self.lines is not None else np.zeros((0, 4))
         lines = np.ascontiguousarray(lines, dtype=np.float64)
         return MountArrays(self.outline, self.obstacles, self.obstacle_starts, self.zones,
-                           self.zone_starts, lines)  # fmt: skip
+                           self.zone_starts, lines, self.walls)  # fmt: skip
 
     def project(self, points: np.ndarray) -> np.ndarray:
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
@@ -197,12 +229,40 @@ def mount_region(scene: Scene) -> MountRegion:
     if not scene.cameras.zones:
         zone_starts = np.zeros(1, dtype=np.int64)
     outline = np.ascontiguousarray(np.asarray(scene.outline(), dtype=np.float64))
+    walls = np.ascontiguousarray(
+        np.array([(*w.a, *w.b) for w in scene.floor.walls], dtype=np.float64).reshape(-1, 4)
+    )
     lines = None
     if scene.cameras.mount == "walls":
-        edges = [(*outline[i], *outline[(i + 1) % len(outline)]) for i in range(len(outline))]
-        edges += [(*w.a, *w.b) for w in scene.floor.walls]
-        lines = np.ascontiguousarray(np.array(edges, dtype=np.float64).reshape(-1, 4))
-    return MountRegion(outline, obstacles, obstacle_starts, zones, zone_starts, lines)
+        lines = mount_lines(outline, walls)
+    return MountRegion(outline, obstacles, obstacle_starts, zones, zone_starts, lines, walls)
+
+
+def mount_lines(outline: np.ndarray, walls: np.ndarray) -> np.ndarray:
+    """Where wall-mounted cameras sit: each outline edge moved `WALL_CLEARANCE_M` inwards, and
+    each wall's two sides, `WALL_CLEARANCE_M` off it (M, 4)."""
+    area2 = float(np.sum(outline[:, 0] * np.roll(outline[:, 1], -1)
+                         - outline[:, 1] * np.roll(outline[:, 0], -1)))  # fmt: skip
+    inward = 1.0 if area2 > 0 else -1.0  # counter-clockwise: the interior is on the left
+    rows = []
+    for i in range(len(outline)):
+        a, b = outline[i], outline[(i + 1) % len(outline)]
+        rows.append(_offset(a, b, inward * WALL_CLEARANCE_M))
+    for ax, ay, bx, by in walls:
+        for side in (1.0, -1.0):
+            rows.append(_offset(np.array([ax, ay]), np.array([bx, by]), side * WALL_CLEARANCE_M))
+    rows = [r for r in rows if r is not None]
+    return np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, 4))
+
+
+def _offset(a: np.ndarray, b: np.ndarray, distance: float):
+    """Segment a-b moved `distance` to its left (negative: right); None if it has no length."""
+    d = b - a
+    length = float(np.hypot(d[0], d[1]))
+    if length <= 0.0:
+        return None
+    left = np.array([-d[1], d[0]]) / length * distance
+    return (*(a + left), *(b + left))
 
 
 def boxes_may_be_allowed(
@@ -231,7 +291,7 @@ def points_in_polygon(points: np.ndarray, polygon) -> np.ndarray:
     poly = np.ascontiguousarray(np.asarray(polygon, dtype=np.float64).reshape(-1, 2))
     empty = np.zeros((0, 2))
     none = np.zeros(1, dtype=np.int64)
-    only = MountArrays(poly, empty, none, empty, none, np.zeros((0, 4)))
+    only = MountArrays(poly, empty, none, empty, none, np.zeros((0, 4)), np.zeros((0, 4)))
     return _allowed(pts, only, BOUNDARY_TOLERANCE_M)
 
 

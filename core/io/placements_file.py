@@ -151,4 +151,5 @@ def _walk_report_to_dict(report: WalkReport) -> dict[str, Any]:
         "in_view": bool(report.in_view),
         "pixels_per_m": _finite_or_null(report.pixels_per_m),
         "dori": report.dori,
+        "visible_share": _finite_or_null(report.visible_share),
     }

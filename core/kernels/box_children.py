@@ -26,7 +26,7 @@ import numpy as np
 from vantage.core.kernels.arc_search import clear_bins, file_arcs, finish_arcs, tight_bounds
 from vantage.core.kernels.best_yaw import make_work
 from vantage.core.kernels.box_bounds import level_box_rows, level_delta_cap
-from vantage.core.kernels.pair_factor import pair_factor_bound
+from vantage.core.kernels.pair_factor import pair_factor_bound, pair_work
 from vantage.core.kernels.walk_layout import CX, CY, D0, EX, EY, SX, SY
 
 __all__ = ["REACH_D0", "REACH_RATIO", "children_bounds", "reach_floor", "reach_of"]
@@ -87,8 +87,8 @@ def children_bounds(walks, base, sight, px, py, pr, reach, cx, cy, cr, first, cm
         near_idx = np.empty(n, dtype=np.int64)
         near_w = np.empty(n)
         far_w = np.empty(n)
-        parent_scratch = np.empty(n)
-        child_scratch = np.empty(n)
+        parent_scratch = pair_work(sight, n)
+        child_scratch = pair_work(sight, n)
         near_rows = np.empty((arcs.shape[0], n))
         saved_bins = np.empty_like(bins)
         saved_head = np.empty_like(head)

@@ -19,7 +19,7 @@ import numpy as np
 from vantage.core.floorplan.mounting import BOUNDARY_TOLERANCE_M, allowed_one, project_to_lines
 from vantage.core.kernels.best_yaw import make_work, pose_scores, push_out_of_circles
 from vantage.core.kernels.orientation import best_orientation
-from vantage.core.kernels.pair_factor import pair_factor
+from vantage.core.kernels.pair_factor import pair_factor, pair_work
 from vantage.core.kernels.planar import level_best_yaw, level_lens, make_level_work
 
 _R = 1.0 / math.sqrt(2.0)
@@ -47,7 +47,7 @@ def _probe_one(walks, base, sight, px, py, starts, cm, plan, level, lens, work, 
 def _probe_range(lo, hi, walks, base, sight, probes, ok, starts, cm, plan, level, lens, work,
                  level_work, out):  # fmt: skip
     """Probes lo .. hi-1 into `out` rows (value, yaw, pitch); -inf where not `ok`."""
-    factor = np.empty(walks.shape[0])
+    factor = pair_work(sight, walks.shape[0])
     for i in range(lo, hi):
         if ok[i]:
             out[i, 0], out[i, 1], out[i, 2] = _probe_one(
@@ -92,7 +92,7 @@ def compass_search(walks, base, sight, start, step, tolerance, max_iterations, c
     lens = level_lens(cm.tan_h)
     work = make_work(walks)
     level_work = make_level_work(n)
-    factor = np.empty(n)
+    factor = pair_work(sight, n)
     starts = np.empty(1) if plan.fit_pitch else pitch_starts
     lines = mount.lines
     on_lines = lines.shape[0] > 0

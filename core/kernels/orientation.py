@@ -17,7 +17,7 @@ import numpy as np
 
 from vantage.core.kernels.best_yaw import best_pitch, best_yaw, make_work
 from vantage.core.kernels.camera_model import FULL, MAP
-from vantage.core.kernels.pair_factor import pair_factor
+from vantage.core.kernels.pair_factor import pair_factor, pair_work
 from vantage.core.kernels.pitch_search import certified_orientation
 from vantage.core.kernels.walk_layout import CX, CY, D0, D0_TOLERANCE, NX, NY
 
@@ -206,7 +206,7 @@ def surface_kernel(walks, base, sight, xs, ys, mask, pitch_starts, cm, plan):
     ns = pitch_starts.shape[0]
     for iy in nb.prange(nyc):
         work = make_work(walks)
-        factor = np.empty(walks.shape[0])
+        factor = pair_work(sight, walks.shape[0])
         starts = np.empty(ns + 1)
         starts[1:] = pitch_starts
         have_prev = False
@@ -236,7 +236,7 @@ def points_kernel(walks, base, sight, px, py, pitch_starts, cm, plan):
     pitch = np.zeros(m)
     for i in nb.prange(m):
         work = make_work(walks)
-        factor = np.empty(walks.shape[0])
+        factor = pair_work(sight, walks.shape[0])
         wv = pair_factor(base, sight, work[2], px[i], py[i], cm, factor)
         v, a, t = best_orientation(walks, wv, px[i], py[i], pitch_starts, cm, plan, work)
         value[i] = v

@@ -17,7 +17,7 @@ import numpy as np
 
 from vantage.core.kernels.arc_search import best_on_arcs, make_bnb_work
 from vantage.core.kernels.arc_search import tight_bounds as _tight_bounds
-from vantage.core.kernels.pair_factor import pair_factor
+from vantage.core.kernels.pair_factor import pair_factor, pair_work
 from vantage.core.kernels.walk_layout import CX, CY, D0, D0_TOLERANCE, EX, EY, NX, NY, SX, SY
 
 __all__ = [
@@ -173,7 +173,7 @@ def level_surface_kernel(walks, base, sight, xs, ys, mask, cm, tol):
     yaw = np.zeros((nyc, nxc))
     for iy in nb.prange(nyc):
         work = make_level_work(cols.shape[1])
-        factor = np.empty(cols.shape[1])
+        factor = pair_work(sight, cols.shape[1])
         for ix in range(nxc):
             if mask[iy, ix]:
                 wv = pair_factor(base, sight, cols, xs[ix], ys[iy], cm, factor)
@@ -194,7 +194,7 @@ def level_points_kernel(walks, base, sight, px, py, cm):
     yaw = np.zeros(m)
     for i in nb.prange(m):
         work = make_level_work(cols.shape[1])
-        factor = np.empty(cols.shape[1])
+        factor = pair_work(sight, cols.shape[1])
         wv = pair_factor(base, sight, cols, px[i], py[i], cm, factor)
         value[i], yaw[i] = level_best_yaw(cols, wv, px[i], py[i], vz, lens, 0.0, work)
     return value, yaw

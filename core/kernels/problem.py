@@ -12,9 +12,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from vantage.core.floorplan.line_of_sight import Sight, sight_of
 from vantage.core.kernels.camera_model import ASCENT, FULL, MAP, CameraModel, SearchPlan
 from vantage.core.kernels.orientation import points_kernel, surface_kernel
-from vantage.core.kernels.pair_factor import Sight, no_sight
 from vantage.core.kernels.planar import level_points_kernel, level_surface_kernel
 from vantage.core.kernels.walk_layout import pack_walks
 from vantage.core.model.margins import narrowed_tangents, scene_margins
@@ -191,7 +191,7 @@ def build_problem(scene: Scene) -> Problem:
         walks=pack_walks(walks),
         weight=np.ascontiguousarray(walks.weight, dtype=np.float64),
         gain=np.ascontiguousarray(gain, dtype=np.float64),
-        sight=no_sight(),
+        sight=sight_of(scene),
         height=float(height),
         aim_height=float(scene.subject.aim_height_m),
         subject_height=float(scene.subject.height_m),

@@ -21,7 +21,7 @@ import math
 import numba as nb
 import numpy as np
 
-from vantage.core.kernels.pair_factor import pair_factor
+from vantage.core.kernels.pair_factor import pair_factor, pair_work
 from vantage.core.kernels.walk_layout import (
     CX,
     CY,
@@ -323,7 +323,7 @@ def yaw_surface_kernel(walks, base, sight, xs, ys, pitch, cm):
     cols = np.ascontiguousarray(walks.T)
     for iy in nb.prange(ys.shape[0]):
         buf = np.empty((2 * n + 1, 5))
-        factor = np.empty(n)
+        factor = pair_work(sight, n)
         for ix in range(xs.shape[0]):
             wv = pair_factor(base, sight, cols, xs[ix], ys[iy], cm, factor)
             cnt = yaw_terms(walks, wv, xs[ix], ys[iy], pitch, cm, buf)

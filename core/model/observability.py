@@ -80,6 +80,9 @@ class PairTerms:
     in_view: np.ndarray
     beyond_d0: np.ndarray
     pixels_per_m: np.ndarray
+    # The walks' visible shares past walls (vantage.core.objective.scores); None: not computed,
+    # the paper's score without occlusion.
+    visible_share: np.ndarray | None = None
 
 
 def pair_terms(

@@ -33,6 +33,8 @@ class WalkReport:
     in_view: bool
     pixels_per_m: float
     dori: str  # EN 62676-4 class: identify/recognise/observe/detect/monitor/none
+    # The share of the walk's length that camera sees past the walls (1: nothing in the way).
+    visible_share: float = 1.0
 
 
 @dataclass(frozen=True)

@@ -7,14 +7,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from vantage.core.model.observability import (
-    dori_class,
-    scene_objective,
-    scene_pair_terms,
-    walk_arrays,
-)
+from vantage.core.model.observability import dori_class, scene_objective, walk_arrays
 from vantage.core.model.placements import CameraReport, Placements, WalkReport
 from vantage.core.model.scene import CameraPose, Scene
+from vantage.core.objective.scores import scene_scores
 
 
 def evaluate(
@@ -27,14 +23,17 @@ def evaluate(
     lens = [p.sensor or scene.sensor for p in poses]
     if not poses:
         reports = tuple(
-            WalkReport(w.id, None, 0.0, math.nan, math.nan, math.nan, False, math.nan, "none")
+            WalkReport(
+                w.id, None, 0.0, math.nan, math.nan, math.nan, False, math.nan, "none", math.nan
+            )
             for w in scene.walks
         )
         return Placements(scene.name, kind, 0.0, 0.0, (), reports)
     positions = np.array([p.position for p in poses], dtype=np.float64)
     yaw = np.radians([p.yaw_deg for p in poses])
     pitch = np.radians([p.pitch_deg for p in poses])
-    terms = scene_pair_terms(scene, positions, yaw, pitch, sensors=[p.sensor for p in poses])
+    terms = scene_scores(scene, positions, yaw, pitch, sensors=[p.sensor for p in poses])
+    assert terms.visible_share is not None
     value, normalized = scene_objective(terms.q, walks.weight, kind)
     total_weight = float(walks.weight.sum())
 
@@ -58,6 +57,7 @@ def evaluate(
                 in_view=bool(terms.in_view[i, j]),
                 pixels_per_m=float(terms.pixels_per_m[i, j]),
                 dori=dori_class(float(terms.pixels_per_m[i, j])) if seen else "none",
+                visible_share=float(terms.visible_share[i, j]),
             )
         )
 

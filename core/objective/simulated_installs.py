@@ -14,10 +14,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from vantage.core.floorplan.line_of_sight import sight_of
 from vantage.core.model.margins import with_tolerance
-from vantage.core.model.observability import scene_objective, scene_pair_terms, walk_arrays
+from vantage.core.model.observability import scene_objective, walk_arrays
 from vantage.core.model.placements import Placements
 from vantage.core.model.scene import CameraPose, InstallTolerance, Scene
+from vantage.core.objective.scores import scene_scores
 
 __all__ = ["INSTALL_TRIALS", "InstallCheck", "installation_check", "with_tolerance_report"]
 
@@ -60,8 +62,9 @@ def installation_check(
     yaw = np.radians([p.yaw_deg for p in poses])
     pitch = np.radians([p.pitch_deg for p in poses])
     sensors = [p.sensor for p in poses]
+    sight = sight_of(scene)
     planned = scene_objective(
-        scene_pair_terms(nominal, position, yaw, pitch, sensors=sensors).q, weight, kind
+        scene_scores(nominal, position, yaw, pitch, sensors=sensors, sight=sight).q, weight, kind
     )[1]
 
     rng = np.random.default_rng(seed)
@@ -78,9 +81,10 @@ def installation_check(
     for t0 in range(0, trials, per_chunk):
         t1 = min(trials, t0 + per_chunk)
         rows = slice(t0 * k, t1 * k)
-        q = scene_pair_terms(
-            nominal, moved[rows], moved_yaw[rows], moved_pitch[rows], sensors=sensors * (t1 - t0)
-        ).q.reshape(t1 - t0, k, -1)
+        q = scene_scores(
+            nominal, moved[rows], moved_yaw[rows], moved_pitch[rows], sensors=sensors * (t1 - t0),
+            sight=sight,
+        ).q.reshape(t1 - t0, k, -1)  # fmt: skip
         values[t0:t1] = q.max(axis=1) @ weight if kind == "best" else (q @ weight).sum(axis=1)
     total = float(weight.sum())
     scale = total if kind == "best" else k * total

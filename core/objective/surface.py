@@ -15,8 +15,8 @@ import numpy as np
 
 from vantage.core.floorplan.mounting import bounding_box, mount_region
 from vantage.core.kernels.problem import Problem, build_problem
-from vantage.core.model.observability import scene_pair_terms
 from vantage.core.model.scene import CameraPose, Scene
+from vantage.core.objective.scores import pose_scores
 
 
 @dataclass(frozen=True)
@@ -52,14 +52,8 @@ def residual_weight(scene: Scene, problem: Problem, fixed: Sequence[CameraPose])
     """Walk weights scaled by what the `fixed` cameras leave to gain: w_j (1 - max_i q_ij)."""
     if not fixed:
         return problem.weight
-    terms = scene_pair_terms(
-        scene,
-        np.array([p.position for p in fixed], dtype=np.float64),
-        np.radians([p.yaw_deg for p in fixed]),
-        np.radians([p.pitch_deg for p in fixed]),
-        sensors=[p.sensor for p in fixed],
-    )
-    return problem.weight * (1.0 - terms.q.max(axis=0))
+    q = pose_scores(scene, fixed, problem.sight)
+    return problem.weight * (1.0 - q.max(axis=0))
 
 
 def objective_surface(

@@ -52,7 +52,7 @@ from vantage.core.kernels.box_bounds import body_box_walks, level_box_rows, leve
 from vantage.core.kernels.box_children import children_bounds, reach_floor, reach_of
 from vantage.core.kernels.camera_model import CameraModel
 from vantage.core.kernels.orientation import ascend
-from vantage.core.kernels.pair_factor import pair_factor, pair_factor_bound
+from vantage.core.kernels.pair_factor import pair_factor, pair_factor_bound, pair_work
 from vantage.core.kernels.pitch_search import relaxed_sweep
 
 __all__ = [
@@ -136,7 +136,7 @@ def node_bounds(walks, base, sight, xs, ys, rs, tcs, halves, cm, level, floor=0.
         cols2 = work[2].copy()
         w2 = np.empty(n)
         lens = (np.empty(n), np.empty(n), np.empty(n))
-        factor = np.empty(n)
+        factor = pair_work(sight, n)
         for i in range(c * m // chunks, (c + 1) * m // chunks):
             wv = pair_factor_bound(base, sight, work[2], xs[i], ys[i], rs[i], cm, factor)
             ub[i], delta[i] = _node_bound(walks, work[2], wv, xs[i], ys[i], rs[i], tcs[i],
@@ -156,7 +156,7 @@ def node_values(walks, base, sight, xs, ys, tcs, ok, cm, level, pitch_lim):
     chunks = min(m, 8)
     for c in nb.prange(chunks):
         work = make_work(walks)
-        factor = np.empty(walks.shape[0])
+        factor = pair_work(sight, walks.shape[0])
         for i in range(c * m // chunks, (c + 1) * m // chunks):
             if not ok[i]:
                 continue

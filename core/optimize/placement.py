@@ -35,10 +35,10 @@ from vantage.core.kernels.camera_model import ASCENT
 from vantage.core.kernels.orientation import CERTIFY_TOL
 from vantage.core.kernels.problem import PITCH_LIMIT_RAD, PROBE_ROUNDS, Problem, build_problem
 from vantage.core.kernels.walk_layout import CX, CY, D0
-from vantage.core.model.observability import scene_pair_terms
 from vantage.core.model.placements import Placements
 from vantage.core.model.scene import CameraPose, Scene
 from vantage.core.objective.evaluate import evaluate
+from vantage.core.objective.scores import pose_scores
 from vantage.core.objective.surface import Surface, objective_surface
 from vantage.core.optimize.certify import certify_single_camera
 
@@ -210,14 +210,7 @@ def _pose(cam_id: str, cand: Candidate, height: float) -> CameraPose:
 def _q_rows(scene: Scene, poses: Sequence[CameraPose]) -> np.ndarray:
     if not poses:
         return np.zeros((0, len(scene.walks)))
-    terms = scene_pair_terms(
-        scene,
-        np.array([p.position for p in poses], dtype=np.float64),
-        np.radians([p.yaw_deg for p in poses]),
-        np.radians([p.pitch_deg for p in poses]),
-        sensors=[p.sensor for p in poses],
-    )
-    return terms.q
+    return pose_scores(scene, poses)
 
 
 def _best_value(q: np.ndarray, weight: np.ndarray) -> float:
