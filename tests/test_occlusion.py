@@ -230,3 +230,64 @@ def test_visibility_polygon_shares_equal_the_wall_by_wall_reference(seed):
             ref = visible_share(pb.sight, *walk.start, *walk.end, j, cam[0], cam[1], cam[2],
                                 pb.aim_height, buf)  # fmt: skip
             assert got[j] == pytest.approx(base[j] * ref, rel=1e-9, abs=1e-12), (seed, cam, j)
+
+
+def _reference_weights(scene, x, y, h):
+    """Walk weights times their sampled shares from (x, y, h): the reference's pair factor."""
+    return np.array([w.weight * sampled_share(scene, (x, y, h), w, samples=801)
+                     for w in scene.walks])  # fmt: skip
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 100_000), planar=st.booleans(),
+       half=st.sampled_from([0.05, 0.3, 1.0, 3.0]), many=st.booleans())  # fmt: skip
+def test_box_bounds_stay_above_every_position_on_walled_floors(seed, planar, half, many):
+    # The proofs' bound over a box of positions, walls and all (both share paths: few walls,
+    # wall by wall; many, the visibility polygon's candidate walls).
+    from vantage.core.optimize.certify import node_bounds
+
+    sc, rng = walled_scene(seed, walls=30 if many else 6, walks=8, height=1.0 if planar else 2.7)
+    if planar:
+        sc = replace(sc, view_check="path")
+    pb = build_problem(sc)
+    x, y = rng.uniform(half, ROOM - half, 2)
+    ub, _ = node_bounds(pb.walks, pb.base(), pb.sight, np.array([x]), np.array([y]),
+                        np.array([half * math.sqrt(2.0)]), np.zeros(1),
+                        np.array([math.radians(89.0)]), pb.camera, pb.level)  # fmt: skip
+    pts = rng.uniform([x - half, y - half], [x + half, y + half], (24, 2))
+    rim = np.array([(x + sx * half, y + sy * half) for sx in (-1, 0, 1) for sy in (-1, 0, 1)])
+    pts = np.vstack([pts, rim])
+    values, _, _ = pb.best_at(pts[:, 0], pts[:, 1])
+    assert ub[0] >= values.max() * (1.0 - 1e-9) - 1e-12, (seed, x, y, half)
+
+
+@pytest.mark.parametrize("seed", [11, 12, 13])
+def test_one_camera_on_a_walled_floor_is_within_its_proof_of_an_exhaustive_search(seed):
+    # Small walled rooms: the optimizer's single camera against a 0.25 m grid of positions,
+    # each scored with the sampled reference shares (planar: exact yaw on a 1-degree grid).
+    from vantage.core.optimize import optimize
+
+    sc, rng = walled_scene(seed, walls=8, obstacles=2, walks=5, transparent=0.1, height=1.0)
+    sc = replace(sc, view_check="path", floor=replace(
+        sc.floor, outline=scenes.box(0.0, 0.0, 12.0, 12.0)))  # fmt: skip
+    sc = replace(sc, walks=tuple(
+        replace(w, start=tuple(np.clip(w.start, 0.5, 11.5)), end=tuple(np.clip(w.end, 0.5, 11.5)))
+        for w in sc.walks))  # fmt: skip
+    result = optimize(sc, cameras=1)
+    proof = result.extra["optimality"]
+    grid = scenes.GridSearch(sc, 1.0, [0.0])
+    region_ok = __import__("vantage.core.floorplan", fromlist=["mount_region"]).mount_region(sc)
+    best = 0.0
+    for gx in np.arange(0.125, 12.0, 0.25):
+        for gy in np.arange(0.125, 12.0, 0.25):
+            if not region_ok.contains(np.array([[gx, gy]]))[0]:
+                continue
+            w = _reference_weights(sc, gx, gy, 1.0)
+            if w.sum() <= best:
+                continue  # even cos = 1 everywhere cannot beat the best so far
+            best = max(best, grid.best(gx, gy, w)[0])
+    assert best > 0.0
+    # The optimizer is at least as good as the grid (to the sampling's accuracy) ...
+    assert result.objective_value >= best * (1.0 - 2e-3)
+    # ... and its proof holds: no grid pose beats the proven bound.
+    assert proof["bound"] >= best * (1.0 - 2e-3)

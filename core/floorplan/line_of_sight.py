@@ -132,8 +132,24 @@ def _bins_of_segment(ax, ay, bx, by, x0, y0, cell, nx, ny):
     return out
 
 
+_CACHE: dict[int, tuple[Scene, Sight]] = {}
+_CACHE_SIZE = 8
+
+
 def sight_of(scene: Scene) -> Sight:
-    """The scene's opaque walls and obstacles in `Sight`'s layout."""
+    """The scene's opaque walls and obstacles in `Sight`'s layout (cached per scene object:
+    scenes are immutable, and one optimisation asks for the same scene's many times)."""
+    hit = _CACHE.get(id(scene))
+    if hit is not None and hit[0] is scene:
+        return hit[1]
+    sight = _build_sight(scene)
+    if len(_CACHE) >= _CACHE_SIZE:
+        _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[id(scene)] = (scene, sight)
+    return sight
+
+
+def _build_sight(scene: Scene) -> Sight:
     rows: list[tuple[float, float, float, float, float]] = []
     for wall in scene.floor.walls:
         if wall.transparent or wall.a == wall.b:
@@ -155,9 +171,13 @@ def sight_of(scene: Scene) -> Sight:
     walls = np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, 5))
     starts = [0]
     inside: list[tuple[float, float]] = []
+    boxes = [(poly.min(axis=0), poly.max(axis=0)) for poly in tall]
     for walk in scene.walks:
-        for poly in tall:
-            inside.extend(_inside_intervals(walk.start, walk.end, poly))
+        lo = np.minimum(walk.start, walk.end)
+        hi = np.maximum(walk.start, walk.end)
+        for poly, (p_lo, p_hi) in zip(tall, boxes, strict=True):
+            if np.all(lo <= p_hi) and np.all(p_lo <= hi):  # only where the boxes meet
+                inside.extend(_inside_intervals(walk.start, walk.end, poly))
         starts.append(len(inside))
     ends = np.array([p for w in scene.walks for p in (w.start, w.end)], dtype=np.float64)
     reach = np.concatenate([ends.min(axis=0), ends.max(axis=0)]) if len(ends) else np.zeros(4)

@@ -466,3 +466,90 @@ def horizon_shares(sight, work, m, n_partial, base, sxs, sys_, exs, eys, x, y, h
             hidden = union_length(buf, count)
         out[j] = base[j] * (1.0 - hidden) if hidden < 1.0 else 0.0
     return out
+
+
+@nb.njit(cache=True)
+def horizon_box_bounds(sight, work, m, n_partial, base, sxs, sys_, exs, eys, x, y, half, h,
+                       aim_h, out):  # fmt: skip
+    """out[j] = base[j] times an upper bound of walk j's visible share over the square
+    (x, y) +- half, from the horizon (m intervals) built at its centre.
+
+    As `line_of_sight.box_share_bound`, a point counts as hidden only when one wall hides it
+    from the square's four corners; the walls tried are the ones bounding the centre's horizon
+    in the walk's directions, and the partial walls in front of it (a subset of all walls:
+    the bound can only be looser, never wrong). Small squares see what their centre sees, so
+    the bound still tends to the exact share."""
+    hk, hw = work[0], work[1]
+    partial, buf = work[8], work[10]
+    walls = sight.walls
+    for j in range(base.shape[0]):
+        if base[j] <= 0.0:
+            out[j] = base[j]
+            continue
+        dx = exs[j] - sxs[j]
+        dy = eys[j] - sys_[j]
+        px = sxs[j] - x
+        py = sys_[j] - y
+        qx = exs[j] - x
+        qy = eys[j] - y
+        cross = px * qy - py * qx
+        count = 0
+        for k in range(sight.inside_starts[j], sight.inside_starts[j + 1]):
+            buf[count, 0] = sight.inside[k, 0]
+            buf[count, 1] = sight.inside[k, 1]
+            count += 1
+        if cross > 0.0:
+            ka, kb = key_of(px, py), key_of(qx, qy)
+        else:
+            ka, kb = key_of(qx, qy), key_of(px, py)
+        last = -2
+        for piece in range(2):
+            if ka <= kb:
+                lo_k, hi_k = (ka, kb) if piece == 0 else (1.0, 0.0)
+            else:
+                lo_k, hi_k = (ka, KEY_TURN) if piece == 0 else (0.0, kb)
+            if hi_k < lo_k:
+                continue
+            i = _first_at(hk, m, lo_k)
+            while i < m and hk[i] <= hi_k:
+                w = hw[i]
+                i += 1
+                if w < 0 or w == last:
+                    continue
+                last = w
+                count = _box_clip(walls, w, x, y, half, h, aim_h, sxs[j], sys_[j], dx, dy, buf,
+                                  count)  # fmt: skip
+        for p in range(n_partial):
+            count = _box_clip(walls, partial[p], x, y, half, h, aim_h, sxs[j], sys_[j], dx, dy,
+                              buf, count)  # fmt: skip
+        if count == 0:
+            out[j] = base[j]
+            continue
+        hidden = union_length(buf, count)
+        out[j] = base[j] * (1.0 - hidden) if hidden < 1.0 else 0.0
+    return out
+
+
+@nb.njit(cache=True, inline="always")
+def _box_clip(walls, w, x, y, half, h, aim_h, sx, sy, dx, dy, buf, count):
+    """Append the part of the walk S + t D that wall w hides from all four corners of the
+    square (x, y) +- half (hidden from the corners: from the whole square, module doc of
+    `line_of_sight.box_share_bound`)."""
+    s_lo, s_hi = blocking_range(walls[w, TOP], h, aim_h)
+    if s_lo > s_hi:
+        return count
+    lo = 0.0
+    hi = 1.0
+    for corner in range(4):
+        cx = x + (half if corner & 1 else -half)
+        cy = y + (half if corner & 2 else -half)
+        c_lo, c_hi = wall_hidden_interval(walls[w, AX] - cx, walls[w, AY] - cy,
+                                          walls[w, BX] - cx, walls[w, BY] - cy, s_lo, s_hi,
+                                          sx - cx, sy - cy, dx, dy)  # fmt: skip
+        lo = c_lo if c_lo > lo else lo
+        hi = c_hi if c_hi < hi else hi
+        if hi <= lo:
+            return count
+    buf[count, 0] = lo
+    buf[count, 1] = hi
+    return count + 1

@@ -89,6 +89,7 @@ def children_bounds(walks, base, sight, px, py, pr, reach, cx, cy, cr, first, cm
         far_w = np.empty(n)
         parent_scratch = pair_work(sight, n)
         child_scratch = pair_work(sight, n)
+        masked = np.empty(n)
         near_rows = np.empty((arcs.shape[0], n))
         saved_bins = np.empty_like(bins)
         saved_head = np.empty_like(head)
@@ -97,6 +98,9 @@ def children_bounds(walks, base, sight, px, py, pr, reach, cx, cy, cr, first, cm
             y = py[k]
             reach2 = reach[k] * reach[k]
             wv_parent = pair_factor_bound(base, sight, cols, x, y, pr[k], cm, parent_scratch)
+            # A walk hidden from the whole parent is hidden from each child inside it.
+            for j in range(n):
+                masked[j] = base[j] if wv_parent[j] > 0.0 else 0.0
             far = 0
             for j in range(n):
                 far += _nearest2(cols, j, x, y) > reach2
@@ -123,7 +127,7 @@ def children_bounds(walks, base, sight, px, py, pr, reach, cx, cy, cr, first, cm
                 saved_bins[:] = bins
                 saved_head[:] = head
             for i in range(first[k], first[k + 1]):
-                wv_child = pair_factor_bound(base, sight, cols, cx[i], cy[i], cr[i], cm,
+                wv_child = pair_factor_bound(masked, sight, cols, cx[i], cy[i], cr[i], cm,
                                              child_scratch)  # fmt: skip
                 if shared:
                     for b in range(a):

@@ -19,7 +19,12 @@ import numba as nb
 import numpy as np
 
 from vantage.core.floorplan.line_of_sight import Sight, box_share_bound, no_sight, visible_share
-from vantage.core.floorplan.visibility import build_horizon, horizon_shares, visibility_work
+from vantage.core.floorplan.visibility import (
+    build_horizon,
+    horizon_box_bounds,
+    horizon_shares,
+    visibility_work,
+)
 from vantage.core.kernels.walk_layout import EX, EY, SX, SY
 
 __all__ = ["FEW_WALLS", "Sight", "no_sight", "pair_factor", "pair_factor_bound", "pair_work"]
@@ -73,8 +78,14 @@ def _shares_into(base, sight, cols, x, y, cm, work):
 
 @nb.njit(cache=True)
 def _bounds_into(base, sight, cols, x, y, r, cm, work):
-    out, buf, _ = work
+    out, buf, horizon = work
     half = r / np.sqrt(2.0)  # the square whose circumradius is r
+    if sight.walls.shape[0] > FEW_WALLS:
+        m, n_partial = build_horizon(sight, horizon, x, y, cm.h, cm.aim_h, _reach(sight, x, y) + r)
+        if m > 0:
+            return horizon_box_bounds(sight, horizon, m, n_partial, base, cols[SX], cols[SY],
+                                      cols[EX], cols[EY], x, y, half, cm.h, cm.aim_h,
+                                      out)  # fmt: skip
     for j in range(base.shape[0]):
         if base[j] > 0.0:
             share = box_share_bound(sight, cols[SX, j], cols[SY, j], cols[EX, j], cols[EY, j],
