@@ -11,7 +11,7 @@ import threading
 import numba
 import pytest
 
-from vantage.app.panels import COMPILING_NOTE
+from vantage.app.panels.design import COMPILING_NOTE
 from vantage.app.state import Engine
 from vantage.core import jit_cache
 from vantage.core.model.placements import CameraReport, Placements

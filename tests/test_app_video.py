@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from vantage.app.state import DesignState, Engine
-from vantage.app.video_panel import (
+from vantage.app.video_session import (
     FramePlane,
     Outcome,
     VideoPanelError,
@@ -392,15 +392,21 @@ def _run_in_fresh_loop(coro) -> None:
 
 
 def test_oversize_upload_refused_as_it_starts(app) -> None:
-    """The size announced at the start of an upload is checked before any part is kept."""
+    """The size announced at the start of an upload is checked before any part is kept.
+
+    This drives viser's own message handlers, as a browser would: the check sits on them
+    (`vantage.app.viser_workarounds`).
+    """
     from viser import _messages
+
+    from vantage.app.viser_workarounds import upload_button_id
 
     session = app.ctx.handles["video"]
     session.max_bytes = 1000
     button = app.ctx.handles["Upload video"]
     gui = app.server.gui
     message = _messages.FileTransferStartUpload(
-        source_component_uuid=button._impl.uuid,
+        source_component_uuid=upload_button_id(button),
         transfer_uuid="t-1",
         filename="huge.mp4",
         mime_type="video/mp4",
@@ -410,7 +416,7 @@ def test_oversize_upload_refused_as_it_starts(app) -> None:
     _run_in_fresh_loop(gui._websock_interface._handle_incoming_message(0, message))
     assert "t-1" not in gui._current_file_upload_states
     small = _messages.FileTransferStartUpload(
-        source_component_uuid=button._impl.uuid,
+        source_component_uuid=upload_button_id(button),
         transfer_uuid="t-2",
         filename="small.mp4",
         mime_type="video/mp4",
@@ -422,7 +428,7 @@ def test_oversize_upload_refused_as_it_starts(app) -> None:
 
 
 def test_limit_from_environment(monkeypatch) -> None:
-    from vantage.app.video_panel import max_video_bytes_from_env
+    from vantage.app.video_session import max_video_bytes_from_env
 
     monkeypatch.setenv("VANTAGE_MAX_VIDEO_MB", "2")
     assert max_video_bytes_from_env() == 2 * 1024 * 1024

@@ -5,6 +5,9 @@
 - No module imports another module's private name (a leading underscore), at module level or
   inside functions, and a package's private modules (`io/_checks.py`) serve that package only.
 - Importing the CLI loads none of numba, OpenCV or viser (a warm `vantage --help` stays fast).
+- app's modules import one another one way (no cycle, not even through a function-level import),
+  the video session loads no viser, and only `app/viser_workarounds.py` reaches into viser's
+  internals.
 """
 
 from __future__ import annotations
@@ -153,3 +156,59 @@ def test_importing_the_cli_loads_no_heavy_module() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", f"importing vantage.app.cli loaded {out.stdout.strip()}"
+
+
+def _app_edges() -> dict[str, set[str]]:
+    """Which app modules each app module imports (at module level or inside functions)."""
+    edges: dict[str, set[str]] = {}
+    for module, path in MODULES.items():
+        if not module.startswith("vantage.app"):
+            continue
+        for target, names, _ in _imports(path, module):
+            found = {f"{target}.{n}" for n in names if f"{target}.{n}" in MODULES}
+            if not found and target in MODULES:
+                found = {target}
+            # A package importing its own modules is how its public face is built, not a cycle.
+            found = {t for t in found if t != module and not t.startswith(module + ".")}
+            edges.setdefault(module, set()).update(found)
+    return edges
+
+
+def test_app_modules_import_one_way() -> None:
+    edges = _app_edges()
+    seen: dict[str, int] = {}
+
+    def visit(node: str, trail: list[str]) -> None:
+        if seen.get(node) == 1:
+            raise AssertionError(f"import cycle in app: {' -> '.join([*trail, node])}")
+        if seen.get(node) == 2:
+            return
+        seen[node] = 1
+        for nxt in sorted(edges.get(node, ())):
+            visit(nxt, [*trail, node])
+        seen[node] = 2
+
+    for node in sorted(edges):
+        visit(node, [])
+
+
+def test_only_the_workarounds_module_reaches_into_viser() -> None:
+    allowed = "vantage.app.viser_workarounds"
+    for module, path in MODULES.items():
+        if not module.startswith("vantage.app") or module == allowed:
+            continue
+        tree = ast.parse(path.read_text(), filename=str(path))
+        for node in ast.walk(tree):
+            where = f"{path.relative_to(REPO)}:{getattr(node, 'lineno', '?')}"
+            if isinstance(node, ast.Attribute):
+                assert node.attr != "_impl", f"{where}: reaches into a viser handle's _impl"
+        for target, _, line in _imports(path, module):
+            assert not target.startswith("viser._"), (
+                f"{path.relative_to(REPO)}:{line}: imports {target}; use {allowed}"
+            )
+
+
+def test_the_video_session_loads_no_viser() -> None:
+    code = "import sys, vantage.app.video_session\nprint('viser' in sys.modules)\n"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False", "importing vantage.app.video_session loaded viser"

@@ -222,7 +222,7 @@ def test_a_team_below_the_best_single_camera_is_restarted_from_it():
 
 
 def test_app_summary_shows_the_proof_only_when_there_is_one():
-    from vantage.app.panels import summary_markdown
+    from vantage.app.panels.results import summary_markdown
     from vantage.app.state import Snapshot
 
     scene, _ = _scene(3, planar=True)

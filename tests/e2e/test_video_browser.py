@@ -11,6 +11,7 @@ import cv2
 import pytest
 
 from e2e.helpers import ARTIFACTS, click_button, settled_screenshot, wait_for
+from vantage.app.viser_workarounds import upload_button_id
 from vantage.core.io.demo import demo_scene
 from vantage.core.model.scene import Scene
 from vantage.core.video.synthetic import Walker, make_synthetic_video
@@ -46,7 +47,7 @@ def clip(tmp_path_factory) -> tuple[bytes, bytes]:
 
 def _file_input(page, design, label: str):
     """The hidden file input behind an upload button (viser names it after the button's id)."""
-    uuid = design.ctx.handles[label]._impl.uuid
+    uuid = upload_button_id(design.ctx.handles[label])
     return page.locator(f"input[id='file_upload_{uuid}']")
 
 

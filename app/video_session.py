@@ -1,19 +1,19 @@
-"""The Video panel: a video of people walking (or a trajectory file) -> walks in the design.
+"""The Video panel's state and work, without viser: a video of people walking -> walks.
 
 `VideoSession` holds the panel's state and does its work without viser, so tests drive it
 directly: the uploaded video (kept in a temporary file for OpenCV) and its first frame, the floor
 calibration (a file, points clicked on the frame, a chessboard or ArUco markers), and one analysis
 at a time on its own thread (`vantage.core.video.analyze_video`, with progress and cancel). The
 result's walks (source "video") go into the design through `DesignState.edit`, which re-runs the
-optimizer when Live is on; its raw tracks are drawn on the floor.
+optimizer when Live is on; its raw tracks are drawn on the floor. A trajectory file (ETH, UCY,
+MOT) becomes walks the same way, without the analysis.
 
 Why a thread of its own and not the design's latest-wins worker: an analysis takes seconds to
 minutes and must not be cancelled by the next slider move, while the optimizer runs that follow
 its result must stay cancellable by one.
 
-`build_video_panel(ctx)` adds the controls (one shared set for every browser) and the first
-frame as an image lying on the floor beside the floor plan: a click on it is a pick ray that
-meets the image's plane at a known place, so it gives the pixel without any browser-side code.
+`FramePlane` is where the first frame lies in the 3D scene, so that a floor click gives a pixel.
+The controls that drive all this are `vantage.app.panels.video`.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Concatenate, Literal, ParamSpec, Protocol, TypeVar
 
 import numpy as np
 
@@ -45,7 +45,9 @@ from vantage.core.video import (
     CalibrationError,
     Track,
     TrackFileError,
+    VideoAnalysis,
     VideoError,
+    analyze_video,
     calibrate_from_aruco,
     calibrate_from_chessboard,
     calibration_from_dict,
@@ -61,12 +63,30 @@ log = logging.getLogger(__name__)
 MAX_VIDEO_MB_ENV = "VANTAGE_MAX_VIDEO_MB"  # overrides the upload limit of `vantage serve` (MiB)
 MAX_TRACK_FILE_BYTES = 50 * 1024 * 1024
 MAX_CALIBRATION_BYTES = 1024 * 1024
-FRAME_DISPLAY_WIDTH = 1280  # the first frame is sent to browsers at most this wide
 PROGRESS_INTERVAL_S = 0.25  # GUI updates while analysing (the browser shows ~4 a second)
+
+
+P = ParamSpec("P")
+R = TypeVar("R")
 
 
 class VideoPanelError(ValueError):
     """Something the user asked for cannot be done yet (no video, no calibration, busy)."""
+
+
+class Analysis(Protocol):
+    """How a video is analysed: `vantage.core.video.analyze_video`, or a test's stand-in."""
+
+    def __call__(
+        self,
+        path: Path,
+        calibration: Calibration,
+        *,
+        fps: float | None,
+        max_bytes: int,
+        progress: Callable[[int, int], None],
+        should_cancel: Callable[[], bool],
+    ) -> VideoAnalysis: ...
 
 
 @dataclass(frozen=True)
@@ -221,8 +241,8 @@ class VideoSession:
         state: DesignState,
         *,
         max_bytes: int = MAX_VIDEO_BYTES,
-        analyze: Callable[..., Any] | None = None,
-    ):
+        analyze: Analysis | None = None,
+    ) -> None:
         self.state = state
         self.max_bytes = int(max_bytes)
         self.replace_video_walks = True  # results replace earlier video walks (else add to them)
@@ -535,9 +555,7 @@ class VideoSession:
                 self._changed()
 
         try:
-            analyze = self._analyze
-            if analyze is None:
-                from vantage.core.video import analyze_video as analyze
+            analyze = self._analyze or analyze_video
             result = analyze(
                 video.path,
                 cal,
@@ -665,7 +683,13 @@ def parse_markers(text: str) -> dict[int, tuple[float, ...]]:
     return markers
 
 
-def _located(func: Callable[..., Any], path: Path, name: str, *args: Any, **kwargs: Any) -> Any:
+def _located(
+    func: Callable[Concatenate[Path, P], R],
+    path: Path,
+    name: str,
+    *args: P.args,
+    **kwargs: P.kwargs,
+) -> R:
     """Call a core reader on the temporary file; its errors name the upload, not the temp path."""
     try:
         return func(path, *args, **kwargs)
@@ -722,501 +746,8 @@ def max_video_bytes_from_env(default: int = MAX_VIDEO_BYTES) -> int:
     return max(1, int(mb * 1024 * 1024))
 
 
-# --- the panel (viser) -------------------------------------------------------------------------
-
-FRAME_POINT_COLOR = (255, 40, 160)
-PENDING_POINT_COLOR = (255, 220, 0)
-
-
-def build_video_panel(ctx: Any, *, max_bytes: int | None = None) -> VideoSession:
-    """Add the "Video" folder and the first-frame image; returns the panel's `VideoSession`.
-
-    Args:
-        ctx: the app's `AppContext`.
-        max_bytes: the upload limit (default: `VANTAGE_MAX_VIDEO_MB` or 500 MB); the session's
-            `max_bytes` may be changed later (tests do).
-    """
-    import viser
-
-    from vantage.app.panels import user_event
-    from vantage.app.render import draw_tracks
-    from vantage.core.model import floor_point
-
-    server, state = ctx.server, ctx.state
-    gui = server.gui
-    limit = max_video_bytes_from_env() if max_bytes is None else max_bytes
-    session = VideoSession(state, max_bytes=limit)
-    # What the scene shows now (drawn again only when it changes), and the pixel last clicked.
-    shown: dict[str, Any] = {"video": None, "plane": None, "pending": None}
-    draw_lock = threading.RLock()
-
-    with gui.add_folder("Video", expand_by_default=False):
-        video_status = gui.add_markdown("")
-        upload = gui.add_upload_button("Upload video", icon=viser.Icon.UPLOAD, mime_type="video/*")
-        fps = gui.add_number("Frame rate (fps, 0 = file's)", 0.0, min=0.0, max=240.0, step=0.1)
-        with gui.add_folder("Calibration"):
-            cal_status = gui.add_markdown("Not calibrated")
-            cal_upload = gui.add_upload_button(
-                "Open calibration", icon=viser.Icon.UPLOAD, mime_type="application/json"
-            )
-            with gui.add_folder("Points on the frame", expand_by_default=False):
-                gui.add_markdown(
-                    "Click a point on the first frame (beside the floor plan), enter where it "
-                    "lies on the floor, then *Add point*. Four or more spread-out points."
-                )
-                view_frame = gui.add_button("View frame", icon=viser.Icon.PHOTO)
-                image_pt = gui.add_vector2("Image point (px)", (0.0, 0.0), step=0.1)
-                floor_pt = gui.add_vector2("Floor point (m)", (0.0, 0.0), step=0.01)
-                add_point = gui.add_button("Add point", icon=viser.Icon.PLUS)
-                points_table = gui.add_markdown("")
-                chosen_point = gui.add_dropdown("Point", ["(none)"], initial_value="(none)")
-                remove_point = gui.add_button("Remove point", icon=viser.Icon.TRASH)
-                clear_points = gui.add_button("Clear points")
-            with gui.add_folder("Chessboard", expand_by_default=False):
-                board_cols = gui.add_number("Inner corners across", 9, min=3, max=40, step=1)
-                board_rows = gui.add_number("Inner corners down", 6, min=3, max=40, step=1)
-                board_square = gui.add_number("Square (m)", 0.3, min=0.005, max=5.0, step=0.005)
-                board_origin = gui.add_vector2("Board origin (m)", (0.0, 0.0), step=0.01)
-                board_yaw = gui.add_number("Board yaw (°)", 0.0, min=-360.0, max=360.0, step=1.0)
-                find_board = gui.add_button("Find chessboard", icon=viser.Icon.SEARCH)
-            with gui.add_folder("ArUco markers", expand_by_default=False):
-                markers_text = gui.add_text("Markers (id: x, y[, yaw]; …)", "")
-                marker_size = gui.add_number("Marker size (m)", 0.5, min=0.01, max=5.0, step=0.01)
-                find_markers = gui.add_button("Find markers", icon=viser.Icon.SEARCH)
-            download_cal = gui.add_button("Download calibration", icon=viser.Icon.DOWNLOAD)
-        replace_walks = gui.add_checkbox("Replace earlier video walks", True)
-        analyze = gui.add_button("Analyze video", icon=viser.Icon.PLAYER_PLAY)
-        progress_bar = gui.add_progress_bar(0.0, visible=False)
-        progress_text = gui.add_markdown("")
-        cancel = gui.add_button("Cancel", color="red", icon=viser.Icon.X, visible=False)
-        show_tracks = gui.add_checkbox("Show tracks", True)
-        show_frame = gui.add_checkbox("Show frame", True)
-        with gui.add_folder("Trajectory file", expand_by_default=False):
-            track_format = gui.add_dropdown(
-                "Track format", list(TRACK_FORMATS), initial_value="eth"
-            )
-            track_fps = gui.add_number("Track rate (Hz, 0 = format's)", 0.0, min=0.0, max=240.0)
-            track_upload = gui.add_upload_button("Import tracks", icon=viser.Icon.UPLOAD)
-
-    def tell(client: Any, title: str, body: str, *, error: bool = False) -> None:
-        if client is None:
-            return
-        try:
-            client.add_notification(
-                title,
-                body,
-                auto_close_seconds=None if error else 6.0,
-                color="red" if error else None,
-            )
-        except Exception:  # the browser may have gone away meanwhile
-            log.debug("notification to a closed client dropped", exc_info=True)
-
-    # --- uploads ---------------------------------------------------------------------------------
-
-    def refuse(client: Any, name: str, size: int) -> None:
-        try:
-            session.check_size(name, size)
-        except VideoError as e:
-            tell(client, "Video not loaded", f"{e} (nothing was kept)", error=True)
-
-    _refuse_oversize_uploads(server, upload, lambda: session.max_bytes, refuse)
-
-    @upload.on_upload
-    @user_event
-    def _(event: Any) -> None:
-        uploaded = upload.value
-        _release_upload(upload)
-        try:
-            info = session.load_video(uploaded.name, uploaded.content)
-        except ValueError as e:
-            tell(event.client, "Video not loaded", str(e), error=True)
-            return
-        tell(
-            event.client,
-            "Video loaded",
-            f"{info.describe()}. Calibrate it, then press Analyze video.",
-        )
-
-    @cal_upload.on_upload
-    @user_event
-    def _(event: Any) -> None:
-        uploaded = cal_upload.value
-        _release_upload(cal_upload)
-        try:
-            session.load_calibration(uploaded.name, uploaded.content)
-        except ValueError as e:
-            tell(event.client, "Calibration not loaded", str(e), error=True)
-            return
-        tell(event.client, "Calibration loaded", session.calibration_text())
-
-    @track_upload.on_upload
-    @user_event
-    def _(event: Any) -> None:
-        uploaded = track_upload.value
-        _release_upload(track_upload)
-        rate = float(track_fps.value) or None
-        session.replace_video_walks = bool(replace_walks.value)
-        try:
-            outcome = session.import_tracks(
-                uploaded.name, uploaded.content, str(track_format.value), fps=rate
-            )
-        except ValueError as e:
-            tell(event.client, "Tracks not imported", str(e), error=True)
-            return
-        tell(event.client, "Tracks imported", outcome.message)
-
-    # --- calibration -----------------------------------------------------------------------------
-
-    def calibrate(event: Any, action: Callable[[], Any]) -> None:
-        try:
-            action()
-        except ValueError as e:
-            tell(event.client, "Not calibrated", str(e), error=True)
-            return
-        tell(event.client, "Calibrated", session.calibration_text())
-
-    @view_frame.on_click
-    @user_event
-    def _(event: Any) -> None:
-        plane = shown["plane"]
-        if plane is None:
-            tell(event.client, "No frame", "Upload a video first.", error=True)
-            return
-        show_frame.value = True
-        set_frame_visible(True)
-        camera = event.client.camera
-        position, look_at = plane.camera_view(float(camera.fov), float(camera.aspect))
-        # Position first: viser moves look_at along with it (keeping the view direction).
-        camera.position = position
-        camera.look_at = look_at
-
-    @server.scene.on_click()
-    def _(event: Any) -> None:
-        try:
-            plane = shown["plane"]
-            if plane is None or not show_frame.value:
-                return
-            hit = floor_point(event.ray_origin, event.ray_direction)
-            pixel = plane.pixel(*hit) if hit is not None else None
-            if pixel is None:
-                return
-            u, v = round(pixel[0], 1), round(pixel[1], 1)
-            image_pt.value = (u, v)
-            shown["pending"] = (u, v)
-            safe_refresh()
-            tell(
-                event.client,
-                "Point on the frame",
-                f"Pixel ({u:.0f}, {v:.0f}): enter where it lies on the floor, then Add point.",
-            )
-        except Exception:
-            log.exception("frame click failed")
-
-    @add_point.on_click
-    @user_event
-    def _(event: Any) -> None:
-        try:
-            n = session.add_point(image_pt.value, floor_pt.value)
-        except ValueError as e:
-            tell(event.client, "Point not added", str(e), error=True)
-            return
-        shown["pending"] = None
-        left = max(0, 4 - n)
-        more = f" {left} more needed." if left else ""
-        tell(event.client, f"Point {n} added", session.calibration_text() + "." + more)
-
-    @remove_point.on_click
-    @user_event
-    def _(event: Any) -> None:
-        if chosen_point.value != "(none)":
-            session.remove_point(int(chosen_point.value) - 1)
-
-    @clear_points.on_click
-    @user_event
-    def _(event: Any) -> None:
-        session.clear_points()
-
-    @find_board.on_click
-    @user_event
-    def _(event: Any) -> None:
-        calibrate(
-            event,
-            lambda: session.calibrate_chessboard(
-                (int(board_cols.value), int(board_rows.value)),
-                float(board_square.value),
-                origin_m=board_origin.value,
-                yaw_deg=float(board_yaw.value),
-            ),
-        )
-
-    @find_markers.on_click
-    @user_event
-    def _(event: Any) -> None:
-        calibrate(
-            event,
-            lambda: session.calibrate_aruco(str(markers_text.value), float(marker_size.value)),
-        )
-
-    @download_cal.on_click
-    @user_event
-    def _(event: Any) -> None:
-        try:
-            data = session.calibration_bytes()
-        except ValueError as e:
-            tell(event.client, "No calibration", str(e), error=True)
-            return
-        event.client.send_file_download("calibration.json", data, save_immediately=True)
-
-    # --- analysis --------------------------------------------------------------------------------
-
-    @analyze.on_click
-    @user_event
-    def _(event: Any) -> None:
-        client = event.client
-        session.fps = float(fps.value) or None
-        session.replace_video_walks = bool(replace_walks.value)
-
-        def finished(outcome: Outcome) -> None:
-            titles = {"done": "Video analysed", "cancelled": "Analysis cancelled"}
-            title = titles.get(outcome.kind, "Video analysis failed")
-            tell(client, title, outcome.message, error=outcome.kind == "failed")
-
-        try:
-            session.start_analysis(on_finished=finished)
-        except ValueError as e:
-            tell(client, "Cannot analyse yet", str(e), error=True)
-
-    @cancel.on_click
-    @user_event
-    def _(event: Any) -> None:
-        session.cancel()
-
-    @show_tracks.on_update
-    def _(event: Any) -> None:
-        handle = server.scene.get_handle_by_name("/video/tracks")
-        if handle is not None:
-            handle.visible = bool(show_tracks.value)
-
-    def set_frame_visible(visible: bool) -> None:
-        handle = server.scene.get_handle_by_name("/video/frame")
-        if handle is not None:
-            handle.visible = visible
-        shown["points_key"] = None  # redrawn with the new visibility
-        safe_refresh()
-
-    @show_frame.on_update
-    def _(event: Any) -> None:
-        set_frame_visible(bool(show_frame.value))
-
-    # --- following the session -------------------------------------------------------------------
-
-    def draw_frame(info: VideoInfo | None) -> None:
-        server.scene.remove_by_name("/video/frame")
-        if info is None:
-            shown["plane"] = None
-            return
-        plane = FramePlane.beside(state.scene, (info.width, info.height))
-        shown["plane"] = plane
-        rgb = info.first_frame[..., ::-1]
-        step = max(1, math.ceil(info.width / FRAME_DISPLAY_WIDTH))
-        # Rows flipped: viser lays image row 0 along the node's -y edge; the photo's top row
-        # belongs at +y to read upright from the default view (see FramePlane).
-        image = np.ascontiguousarray(rgb[::-step, ::step])
-        w_m, h_m = plane.size_m
-        server.scene.add_image(
-            "/video/frame",
-            image,
-            render_width=w_m,
-            render_height=h_m,
-            format="jpeg",
-            jpeg_quality=85,
-            position=plane.centre,
-            visible=bool(show_frame.value),
-            cast_shadow=False,
-            receive_shadow=False,
-        )
-
-    def draw_points() -> None:
-        plane = shown["plane"]
-        server.scene.remove_by_name("/video/frame_labels")
-        server.scene.remove_by_name("/video/frame_points")
-        server.scene.remove_by_name("/video/pending")
-        if plane is None:
-            return
-        visible = bool(show_frame.value)
-        size = max(6.0 * plane.metres_per_px, 0.08)
-        points = session.points
-        if points:
-            xyz = np.array([plane.point(*p.image, lift=0.01) for p in points], dtype=np.float64)
-            server.scene.add_point_cloud(
-                "/video/frame_points",
-                xyz,
-                FRAME_POINT_COLOR,
-                point_size=size,
-                point_shape="circle",
-                precision="float32",
-                visible=visible,
-            )
-            for i, p in enumerate(points):
-                server.scene.add_label(
-                    f"/video/frame_labels/{i + 1}",
-                    f"{i + 1}: ({p.floor[0]:g}, {p.floor[1]:g})",
-                    position=plane.point(*p.image, lift=0.05),
-                    anchor="bottom-center",
-                    visible=visible,
-                )
-        pending = shown["pending"]
-        if pending is not None:
-            server.scene.add_point_cloud(
-                "/video/pending",
-                np.array([plane.point(*pending, lift=0.012)], dtype=np.float64),
-                PENDING_POINT_COLOR,
-                point_size=size,
-                point_shape="diamond",
-                precision="float32",
-                visible=visible,
-            )
-
-    def refresh() -> None:
-        with draw_lock, server.atomic():
-            info = session.video
-            limit = f"≤ {session.max_bytes / 2**20:.0f} MB"
-            video_status.content = (
-                f"**{_md(info.describe())}**" if info else f"No video yet ({limit})."
-            )
-            if info is not shown["video"]:
-                shown["video"] = info
-                shown["pending"] = None
-                draw_frame(info)
-            cal_status.content = _md(session.calibration_text())
-            points = session.points
-            points_table.content = _points_markdown(points)
-            options = ("(none)", *(str(i + 1) for i in range(len(points))))
-            if tuple(chosen_point.options) != options:
-                chosen_point.options = options
-                chosen_point.value = options[-1]
-            remove_point.disabled = not points
-            clear_points.disabled = not points
-            points_key = (points, shown["pending"], shown["plane"], bool(show_frame.value))
-            if points_key != shown.get("points_key"):
-                shown["points_key"] = points_key
-                draw_points()
-            running = session.running
-            analyze.disabled = running
-            upload.disabled = running
-            cancel.visible = running
-            progress = session.progress
-            progress_bar.visible = running
-            if progress is not None:
-                progress_bar.value = 100.0 * progress.fraction
-                progress_text.content = progress.describe()
-            else:
-                last = session.last_outcome
-                progress_text.content = f"*{_md(last.message)}*" if last else ""
-            tracks = session.tracks
-            key = tuple(id(t) for t in tracks)
-            if key != shown.get("tracks_key"):
-                shown["tracks_key"] = key
-                draw_tracks(server, [t.xy for t in tracks], visible=bool(show_tracks.value))
-
-    def safe_refresh() -> None:
-        try:
-            refresh()
-        except Exception:
-            log.exception("video panel refresh failed")
-
-    session.on_change(safe_refresh)
-    safe_refresh()
-    ctx.handles.update(
-        {
-            "video": session,
-            "Upload video": upload,
-            "Open calibration": cal_upload,
-            "Image point (px)": image_pt,
-            "Floor point (m)": floor_pt,
-            "Add point": add_point,
-            "Analyze video": analyze,
-            "Cancel": cancel,
-            "video progress": progress_bar,
-            "Import tracks": track_upload,
-            "Track format": track_format,
-        }
-    )
-    return session
-
-
-def _points_markdown(points: Sequence[Correspondence]) -> str:
-    if not points:
-        return "*No points yet.*"
-    rows = ["| # | Image u, v (px) | Floor x, y (m) |", "|---|---|---|"]
-    for i, p in enumerate(points, start=1):
-        rows.append(
-            f"| {i} | {p.image[0]:.1f}, {p.image[1]:.1f} | {p.floor[0]:.2f}, {p.floor[1]:.2f} |"
-        )
-    return "\n".join(rows)
-
-
-def _md(text: str) -> str:
-    return text.replace("|", "\\|").replace("*", "\\*").replace("_", "\\_")
-
-
-def _release_upload(button: Any) -> None:
-    """Drop the upload's bytes from the button: viser keeps the last file as its value."""
-    try:
-        from viser import UploadedFile
-
-        button._impl.value = UploadedFile("", b"")
-    except Exception:  # a viser without these internals: the bytes just stay until the next one
-        log.debug("could not release an upload's bytes", exc_info=True)
-
-
-def _refuse_oversize_uploads(
-    server: Any,
-    button: Any,
-    limit: Callable[[], int],
-    refuse: Callable[[Any, str, int], None],
-) -> bool:
-    """Refuse an upload over `limit()` bytes as it starts, not after it has all arrived.
-
-    viser has no upload limit of its own and buffers every part in memory until the file is
-    complete (a 4 GB file would be held whole before `on_upload` could refuse it). The browser
-    announces the size first (`FileTransferStartUpload`); this handler runs right after viser's
-    own, drops the transfer's buffer so that later parts are discarded on arrival, and acks the
-    whole size so the button is usable again. The size check in `load_video` stays as the
-    guard if these viser internals change (then this returns False and does nothing).
-    """
-    try:
-        from viser import _messages
-
-        gui = server.gui
-        transfers = gui._current_file_upload_states
-        interface = gui._websock_interface
-        uuid = button._impl.uuid
-    except (ImportError, AttributeError):
-        return False
-
-    def on_start(client_id: Any, message: Any) -> None:
-        try:
-            if message.source_component_uuid != uuid or message.size_bytes <= limit():
-                return
-            transfers.pop(message.transfer_uuid, None)
-            interface.queue_message(
-                _messages.FileTransferPartAck(
-                    source_component_uuid=uuid,
-                    transfer_uuid=message.transfer_uuid,
-                    transferred_bytes=message.size_bytes,
-                    total_bytes=message.size_bytes,
-                )
-            )
-            refuse(server.get_clients().get(client_id), message.filename, message.size_bytes)
-        except Exception:
-            log.exception("upload size check failed")
-
-    interface.register_handler(_messages.FileTransferStartUpload, on_start)
-    return True
-
-
 __all__ = [
+    "Analysis",
     "Correspondence",
     "FramePlane",
     "Outcome",
@@ -1224,7 +755,6 @@ __all__ = [
     "VideoInfo",
     "VideoPanelError",
     "VideoSession",
-    "build_video_panel",
     "max_video_bytes_from_env",
     "parse_markers",
     "with_video_walks",

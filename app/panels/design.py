@@ -1,0 +1,339 @@
+"""The Design panel: lens, camera count and rules, installation tolerance, objective, when to run.
+
+Each group of controls is a small class that adds its controls (in the panel's order) and holds
+the callbacks that turn a browser's edit into a `DesignState` edit, and `show`, which sets the
+controls from the design. viser already mirrors one browser's control changes to the others, so
+`show` runs only when a file replaced the design, or to undo an edit the design refused.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import replace
+
+import viser
+
+from vantage.app.panels.context import AppContext, clamp, user_event
+from vantage.app.panels.lens_presets import (
+    ASPECT_RATIOS,
+    CUSTOM_SENSOR,
+    RESOLUTIONS,
+    SENSOR_FORMATS,
+    aspect_label,
+    resolution_label,
+    sensor_label,
+)
+from vantage.app.render import SceneView, legend_html, surface_peak
+from vantage.app.state import DesignState, Snapshot
+from vantage.core.model.margins import check_tolerance, with_tolerance
+from vantage.core.model.scene import CameraRules, InstallTolerance, ObjectiveKind, Sensor
+
+OBJECTIVES: dict[str, ObjectiveKind] = {"best camera": "best", "paper sum": "sum"}
+FOCAL_RANGE_MM = (2.0, 25.0)
+CAMERA_COUNT_RANGE = (1, 8)  # cameras in total, locked ones included
+MOUNT_RANGE_M = (1.0, 10.0)
+TOLERANCE_RANGE_M = (0.0, 0.5)  # installation tolerance sliders (the CLI allows up to 2 m, 20 deg)
+TOLERANCE_RANGE_DEG = (0.0, 10.0)
+
+# Shown until the first optimised result when the numba kernels were not compiled yet.
+COMPILING_NOTE = (
+    "*First run: compiling the optimizer (about 2 minutes on two cores, once per install). "
+    "The floor plan is ready to edit meanwhile.*"
+)
+
+
+class LensControls:
+    """Focal length, sensor format and diagonal, aspect ratio and resolution."""
+
+    def __init__(self, gui: viser.GuiApi, state: DesignState) -> None:
+        self._state = state
+        lens = state.scene.sensor
+        self.focal = gui.add_slider(
+            "Focal length (mm)",
+            *FOCAL_RANGE_MM,
+            step=0.1,
+            initial_value=clamp(lens.focal_length_mm, *FOCAL_RANGE_MM),
+        )
+        self.sensor = gui.add_dropdown(
+            "Sensor",
+            [*SENSOR_FORMATS, CUSTOM_SENSOR],
+            initial_value=sensor_label(lens.sensor_diagonal_mm),
+        )
+        self.diagonal = gui.add_number(
+            "Sensor diagonal (mm)", round(lens.sensor_diagonal_mm, 3), min=1.0, max=50.0, step=0.01
+        )
+        self.aspect = gui.add_dropdown(
+            "Aspect ratio", list(ASPECT_RATIOS), initial_value=aspect_label(lens.aspect_ratio)
+        )
+        self.resolution = gui.add_dropdown(
+            "Resolution", list(RESOLUTIONS), initial_value=resolution_label(lens.resolution_px)
+        )
+        self.focal.on_update(user_event(self.on_focal_change))
+        self.sensor.on_update(user_event(self.on_sensor_change))
+        self.diagonal.on_update(user_event(self.on_diagonal_change))
+        self.aspect.on_update(user_event(self.on_image_format_change))
+        self.resolution.on_update(user_event(self.on_image_format_change))
+
+    def show(self, lens: Sensor) -> None:
+        self.focal.value = clamp(round(lens.focal_length_mm, 1), *FOCAL_RANGE_MM)
+        self.diagonal.value = round(lens.sensor_diagonal_mm, 3)
+        self.sensor.value = sensor_label(lens.sensor_diagonal_mm)
+        self.aspect.value = aspect_label(lens.aspect_ratio)
+        self.resolution.value = resolution_label(lens.resolution_px)
+
+    def on_focal_change(self, client: viser.ClientHandle) -> None:
+        focal_mm = float(self.focal.value)
+        self._edit(lambda lens: replace(lens, focal_length_mm=focal_mm))
+
+    def on_sensor_change(self, client: viser.ClientHandle) -> None:
+        if self.sensor.value == CUSTOM_SENSOR:
+            diagonal_mm = float(self.diagonal.value)
+        else:
+            diagonal_mm = SENSOR_FORMATS[self.sensor.value]
+            self.diagonal.value = diagonal_mm
+        self._edit(lambda lens: replace(lens, sensor_diagonal_mm=diagonal_mm))
+
+    def on_diagonal_change(self, client: viser.ClientHandle) -> None:
+        diagonal_mm = float(self.diagonal.value)
+        if not math.isfinite(diagonal_mm) or diagonal_mm <= 0:
+            raise ValueError("the sensor diagonal must be a positive number of millimetres")
+        self.sensor.value = sensor_label(diagonal_mm)
+        self._edit(lambda lens: replace(lens, sensor_diagonal_mm=diagonal_mm))
+
+    def on_image_format_change(self, client: viser.ClientHandle) -> None:
+        aspect = ASPECT_RATIOS[self.aspect.value]
+        resolution_px = RESOLUTIONS[self.resolution.value][self.aspect.value]
+        self._edit(lambda lens: replace(lens, aspect_ratio=aspect, resolution_px=resolution_px))
+
+    def _edit(self, change: Callable[[Sensor], Sensor]) -> None:
+        scene = self._state.scene
+        try:
+            check_tolerance(replace(scene, sensor=change(scene.sensor)))
+        except ValueError:
+            # A lens too narrow for the design's installation tolerance: change nothing and
+            # show the design's lens again.
+            self.show(scene.sensor)
+            raise
+        self._state.edit(lambda sc: replace(sc, sensor=change(sc.sensor)))
+
+
+class CameraRuleControls:
+    """How many cameras in total, and the height the optimised ones are mounted at."""
+
+    def __init__(self, gui: viser.GuiApi, state: DesignState) -> None:
+        self._state = state
+        rules = state.scene.cameras
+        self.count = gui.add_slider(
+            "Cameras",
+            *CAMERA_COUNT_RANGE,
+            step=1,
+            initial_value=clamp(rules.count, *CAMERA_COUNT_RANGE),
+        )
+        self.mount = gui.add_slider(
+            "Mount height (m)",
+            *MOUNT_RANGE_M,
+            step=0.1,
+            initial_value=clamp(rules.mount_height_m, *MOUNT_RANGE_M),
+        )
+        self.count.on_update(user_event(self.on_count_change))
+        self.mount.on_update(user_event(self.on_mount_height_change))
+
+    def show(self, rules: CameraRules) -> None:
+        self.count.value = clamp(rules.count, *CAMERA_COUNT_RANGE)
+        self.mount.value = clamp(round(rules.mount_height_m, 1), *MOUNT_RANGE_M)
+
+    def on_count_change(self, client: viser.ClientHandle) -> None:
+        n = int(self.count.value)
+        self._state.edit(lambda sc: replace(sc, cameras=replace(sc.cameras, count=n)))
+
+    def on_mount_height_change(self, client: viser.ClientHandle) -> None:
+        h = float(self.mount.value)
+        self._state.edit(lambda sc: replace(sc, cameras=replace(sc.cameras, mount_height_m=h)))
+
+
+class ToleranceControls:
+    """The installation tolerance: how far off the plan cameras may end up (metres, degrees)."""
+
+    def __init__(self, gui: viser.GuiApi, state: DesignState) -> None:
+        self._state = state
+        tolerance = state.scene.cameras.tolerance
+        self.position = gui.add_slider(
+            "Install tolerance (m)",
+            *TOLERANCE_RANGE_M,
+            step=0.01,
+            initial_value=clamp(tolerance.position_m, *TOLERANCE_RANGE_M),
+            hint="Cameras may end up this far from the plan: walks count from d0 + this on.",
+        )
+        self.angle = gui.add_slider(
+            "Install tolerance (°)",
+            *TOLERANCE_RANGE_DEG,
+            step=0.5,
+            initial_value=clamp(tolerance.angle_deg, *TOLERANCE_RANGE_DEG),
+            hint="Yaw and pitch may each be this far off: walks keep a margin from the edges.",
+        )
+        self.position.on_update(user_event(self.on_position_change))
+        self.angle.on_update(user_event(self.on_angle_change))
+
+    def show(self, tolerance: InstallTolerance) -> None:
+        self.position.value = clamp(round(tolerance.position_m, 2), *TOLERANCE_RANGE_M)
+        self.angle.value = clamp(round(tolerance.angle_deg, 1), *TOLERANCE_RANGE_DEG)
+
+    # Only the moved slider's field changes: the other keeps the design's value, which a file may
+    # give beyond the slider's range or finer than its step.
+
+    def on_position_change(self, client: viser.ClientHandle) -> None:
+        current = self._state.scene.cameras.tolerance
+        self._edit(replace(current, position_m=float(self.position.value)))
+
+    def on_angle_change(self, client: viser.ClientHandle) -> None:
+        current = self._state.scene.cameras.tolerance
+        self._edit(replace(current, angle_deg=float(self.angle.value)))
+
+    def _edit(self, wanted: InstallTolerance) -> None:
+        try:
+            check_tolerance(self._state.scene, wanted)
+        except ValueError:
+            # A margin wider than the lens: keep the design's tolerance and show it again.
+            self.show(self._state.scene.cameras.tolerance)
+            raise
+        self._state.edit(lambda sc: with_tolerance(sc, wanted))
+
+
+class OptimizeControls:
+    """The objective, "Live" (re-optimise on every edit) and the "Optimize" button."""
+
+    def __init__(self, gui: viser.GuiApi, state: DesignState) -> None:
+        self._state = state
+        self.objective = gui.add_dropdown(
+            "Objective", list(OBJECTIVES), initial_value=objective_label(state.scene.objective)
+        )
+        self.live = gui.add_checkbox("Live", state.live)
+        self.run = gui.add_button("Optimize", icon=viser.Icon.PLAYER_PLAY)
+        self.objective.on_update(user_event(self.on_objective_change))
+        self.live.on_update(user_event(self.on_live_change))
+        self.run.on_click(user_event(self.on_optimize_click))
+
+    def show(self, objective: ObjectiveKind, *, live: bool) -> None:
+        self.objective.value = objective_label(objective)
+        self.live.value = live
+
+    def on_objective_change(self, client: viser.ClientHandle) -> None:
+        kind = OBJECTIVES[self.objective.value]
+        self._state.edit(lambda sc: replace(sc, objective=kind))
+
+    def on_live_change(self, client: viser.ClientHandle) -> None:
+        self._state.set_live(bool(self.live.value))
+
+    def on_optimize_click(self, client: viser.ClientHandle) -> None:
+        self._state.recompute()
+
+
+class StatusLine:
+    """The progress bar while the worker is busy, and the line under it.
+
+    The line says, in this order of precedence: why the last recompute failed; that the kernels
+    are compiling (until the first optimised result after a cold start); the global search's
+    phase while it runs (a result's snapshot replaces it).
+    """
+
+    def __init__(self, gui: viser.GuiApi, *, cold_start: bool) -> None:
+        self._compiling = cold_start
+        self.busy = gui.add_progress_bar(100.0, animated=True, visible=False)
+        self.text = gui.add_markdown(COMPILING_NOTE if cold_start else "")
+
+    def follow(self, snap: Snapshot) -> None:
+        self._compiling = self._compiling and snap.stage != "global"
+        note = COMPILING_NOTE if self._compiling else ""
+        self.text.content = f"*{snap.error}*" if snap.error else note
+
+    def show_busy(self, is_busy: bool) -> None:
+        self.busy.visible = is_busy
+
+    def show_progress(self, phase: str) -> None:
+        if not self._compiling:
+            self.text.content = f"*Optimising: {phase}…*"
+
+
+class SurfaceControls:
+    """The "Show objective surface" checkbox and the heatmap's colour bar (0 to the peak)."""
+
+    def __init__(self, gui: viser.GuiApi, view: SceneView) -> None:
+        self._view = view
+        self.show_surface = gui.add_checkbox("Show objective surface", True)
+        self.legend = gui.add_html(legend_html())
+        self.show_surface.on_update(self.on_show_surface_change)
+
+    def follow(self, snap: Snapshot) -> None:
+        self.legend.content = legend_html(surface_peak(snap.surface))
+
+    def on_show_surface_change(self, _event: object) -> None:
+        # Not a `user_event`: the view follows the checkbox, whoever sets it.
+        visible = bool(self.show_surface.value)
+        self._view.set_surface_visible(visible)
+        self.legend.visible = visible
+
+
+class DesignPanel:
+    """The "Design" folder: its control groups, following the state's snapshots."""
+
+    def __init__(self, ctx: AppContext) -> None:
+        gui, self._state = ctx.server.gui, ctx.state
+        with gui.add_folder("Design"):
+            self.lens = LensControls(gui, ctx.state)
+            self.rules = CameraRuleControls(gui, ctx.state)
+            self.tolerance = ToleranceControls(gui, ctx.state)
+            self.optimize = OptimizeControls(gui, ctx.state)
+            self.status = StatusLine(gui, cold_start=ctx.cold_start)
+            self.surface = SurfaceControls(gui, ctx.view)
+        self._synced_revision = ctx.state.loaded_revision
+        ctx.on_snapshot(self.surface.follow)
+        ctx.state.add_progress_listener(self.status.show_progress)
+        ctx.on_snapshot(self.follow)
+        ctx.on_busy(self.status.show_busy)
+
+    def follow(self, snap: Snapshot) -> None:
+        self.status.follow(snap)
+        # viser already mirrors one browser's control changes to the others; the controls need
+        # setting only when a file replaced the design. Setting them on every result would pull
+        # a slider that is being dragged back to a value the worker has not caught up with.
+        if self._state.loaded_revision == self._synced_revision:
+            return
+        self._synced_revision = self._state.loaded_revision
+        scene = self._state.scene
+        self.lens.show(scene.sensor)
+        self.rules.show(scene.cameras)
+        self.tolerance.show(scene.cameras.tolerance)
+        self.optimize.show(scene.objective, live=self._state.live)
+
+    def handles(self) -> dict[str, object]:
+        """The controls by label (and the status line's two parts), for tests."""
+        return {
+            "Focal length (mm)": self.lens.focal,
+            "Sensor": self.lens.sensor,
+            "Sensor diagonal (mm)": self.lens.diagonal,
+            "Aspect ratio": self.lens.aspect,
+            "Resolution": self.lens.resolution,
+            "Cameras": self.rules.count,
+            "Mount height (m)": self.rules.mount,
+            "Install tolerance (m)": self.tolerance.position,
+            "Install tolerance (°)": self.tolerance.angle,
+            "Objective": self.optimize.objective,
+            "Live": self.optimize.live,
+            "Optimize": self.optimize.run,
+            "busy": self.status.busy,
+            "status": self.status.text,
+            "Show objective surface": self.surface.show_surface,
+        }
+
+
+def design_panel(ctx: AppContext) -> None:
+    """Lens, sensor, camera count and rules, objective, and when to optimise."""
+    ctx.handles.update(DesignPanel(ctx).handles())
+
+
+def objective_label(kind: ObjectiveKind) -> str:
+    return "paper sum" if kind == "sum" else "best camera"
+
+
+__all__ = ["COMPILING_NOTE", "DesignPanel", "design_panel"]

@@ -1,0 +1,63 @@
+"""The File panel: download the placements and the scene; open a scene file.
+
+The bytes are made by `vantage.app.files` (the same writers as the CLI); a file that does not
+read as a scene is reported to the browser that sent it and leaves the design as it was.
+"""
+
+from __future__ import annotations
+
+import viser
+
+from vantage.app.files import placements_bytes, scene_bytes, scene_from_upload
+from vantage.app.panels.context import AppContext, notify, user_event
+from vantage.core.io import VantageInputError
+
+
+class FilePanel:
+    """The "File" folder: two downloads and the scene upload."""
+
+    def __init__(self, ctx: AppContext) -> None:
+        self._state = ctx.state
+        gui = ctx.server.gui
+        with gui.add_folder("File"):
+            self.placements = gui.add_button("Download placements", icon=viser.Icon.DOWNLOAD)
+            self.scene = gui.add_button("Download scene", icon=viser.Icon.DOWNLOAD)
+            self.upload = gui.add_upload_button(
+                "Open scene", icon=viser.Icon.UPLOAD, mime_type="application/json"
+            )
+        self.placements.on_click(user_event(self.on_download_placements))
+        self.scene.on_click(user_event(self.on_download_scene))
+        self.upload.on_upload(user_event(self.on_scene_upload))
+
+    def on_download_placements(self, client: viser.ClientHandle) -> None:
+        data = placements_bytes(self._state.placements)
+        client.send_file_download("placements.json", data, save_immediately=True)
+
+    def on_download_scene(self, client: viser.ClientHandle) -> None:
+        data = scene_bytes(self._state.scene)
+        client.send_file_download("scene.json", data, save_immediately=True)
+
+    def on_scene_upload(self, client: viser.ClientHandle) -> None:
+        uploaded = self.upload.value
+        try:
+            scene = scene_from_upload(uploaded.name, uploaded.content)
+        except VantageInputError as exc:
+            notify(client, "Scene not opened", str(exc), error=True)
+            return
+        self._state.replace_scene(scene)
+        notify(client, "Scene opened", f"{scene.name}: {len(scene.walks)} walks.")
+
+
+def file_panel(ctx: AppContext) -> None:
+    """Download the placements and the scene; open a scene file."""
+    panel = FilePanel(ctx)
+    ctx.handles.update(
+        {
+            "Download placements": panel.placements,
+            "Download scene": panel.scene,
+            "Open scene": panel.upload,
+        }
+    )
+
+
+__all__ = ["FilePanel", "file_panel"]
