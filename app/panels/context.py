@@ -101,7 +101,7 @@ def clamp(value: float, lo: int, hi: int) -> int: ...
 @overload
 def clamp(value: float, lo: float, hi: float) -> float: ...
 def clamp(value: float, lo: float, hi: float) -> float:
-    """`value` within a slider's range; an int when the range is (a design may hold any value)."""
+    """`value` within a slider's range (a design may hold any value); an int for an int range."""
     out = min(max(value, lo), hi)
     return type(lo)(out) if isinstance(lo, int) and not isinstance(lo, bool) else float(out)
 
