@@ -15,8 +15,8 @@ import numpy as np
 import viser
 
 from vantage.app.state import Snapshot
+from vantage.core.floorplan.visible_region import region_mesh, visible_floor_region
 from vantage.core.model import (
-    camera_footprint,
     camera_rotation,
     prism_mesh,
     rotation_to_wxyz,
@@ -299,10 +299,6 @@ class SceneView:
         scene = snap.scene
         reports = snap.placements.cameras
         locked = {p.id for p in scene.cameras.fixed}
-        outline = np.asarray(scene.outline(), dtype=np.float64)
-        bounds = (*outline.min(axis=0), *outline.max(axis=0))
-        outline = np.asarray(scene.outline(), dtype=np.float64)
-        bounds = (*outline.min(axis=0), *outline.max(axis=0))
         centres = {w.id: (*w.centre, scene.subject.aim_height_m) for w in scene.walks}
         seen_ids = set()
         for index, report in enumerate(reports):
@@ -335,16 +331,15 @@ class SceneView:
                 position=(0.0, 0.0, 0.45),
                 anchor="bottom-center",
             )
-            # Clipped to the floor plan's box: a camera level with the horizon would otherwise
-            # paint the page 60 m out.
-            footprint = camera_footprint(pose, report.sensor, bounds=bounds)
-            if len(footprint) >= 3:
-                pts = np.concatenate([footprint, np.full((len(footprint), 1), 0.02)], axis=1)
-                fan = np.array([[0, k, k + 1] for k in range(1, len(pts) - 1)], dtype=np.int32)
+            # What the camera sees of the floor: its footprint inside the outline, minus the
+            # shadows of walls and obstacles (core.floorplan.visible_region).
+            region = visible_floor_region(scene, pose, report.sensor)
+            pts, faces = region_mesh(region, z=0.02)
+            if len(faces):
                 self._scene.add_mesh_simple(
                     f"/footprints/{cid}",
                     pts,
-                    fan,
+                    faces,
                     color=color,
                     opacity=0.18,
                     side="double",

@@ -19,8 +19,8 @@ from vantage.core.model.scene import (
     Obstacle,
     Scene,
     Sensor,
-    Wall,
     Walk,
+    Wall,
 )
 
 WIDTH, DEPTH = 40.0, 30.0
@@ -99,8 +99,11 @@ def walled_floor(*, walks: int = 200, piece_m: float = 0.87, seed: int = 0, plan
         sensor=sensor or Sensor(2.8, 6.0, 16 / 9, (1920, 1080)),
         walks=tuple(walk_list),
         name=f"walled-{len(walls)}-walls-{walks}-walks",
-        floor=Floor(outline=((0.0, 0.0), (WIDTH, 0.0), (WIDTH, DEPTH), (0.0, DEPTH)),
-                    walls=tuple(walls), obstacles=tuple(obstacles)),  # fmt: skip
+        floor=Floor(
+            outline=((0.0, 0.0), (WIDTH, 0.0), (WIDTH, DEPTH), (0.0, DEPTH)),
+            walls=tuple(walls),
+            obstacles=tuple(obstacles),
+        ),  # fmt: skip
         cameras=CameraRules(count=1, mount_height_m=1.0 if planar else 2.7),
         view_check="path" if planar else "body",
     )

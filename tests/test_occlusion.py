@@ -291,3 +291,25 @@ def test_one_camera_on_a_walled_floor_is_within_its_proof_of_an_exhaustive_searc
     assert result.objective_value >= best * (1.0 - 2e-3)
     # ... and its proof holds: no grid pose beats the proven bound.
     assert proof["bound"] >= best * (1.0 - 2e-3)
+
+
+def test_the_visible_floor_region_leaves_out_the_walls_shadows():
+    from shapely.geometry import Point
+
+    from vantage.core.floorplan.visible_region import region_mesh, visible_floor_region
+
+    walk = Walk("w", (6.0, -1.0), (6.0, 1.0))
+    sc = scenes.mounted_scene([walk], outline=scenes.box(-2, -6, 12, 6))
+    pose = CameraPose("c", (0.0, 0.0, 2.7), 0.0, -20.0)
+    open_floor = visible_floor_region(sc, pose)
+    walled = replace(sc, floor=replace(sc.floor, walls=(Wall((3.0, -0.5), (3.0, 0.5)),)))
+    region = visible_floor_region(walled, pose)
+    assert 0 < region.area < open_floor.area
+    assert open_floor.contains(Point(6.0, 0.0)) and not region.contains(Point(6.0, 0.0))
+    assert region.contains(Point(2.0, 0.0)) and region.contains(Point(6.0, 3.0))
+    # Everything drawn is inside the outline, and the mesh covers the region's area.
+    assert region.difference(__import__("shapely").geometry.Polygon(sc.outline())).area < 1e-9
+    vertices, faces = region_mesh(region)
+    tri = vertices[faces][:, :, :2]
+    area = 0.5 * np.abs(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])).sum()
+    assert area == pytest.approx(region.area, rel=1e-9)

@@ -84,15 +84,17 @@ def camera_table(snap: Snapshot) -> str:
 
 
 def walk_table(snap: Snapshot) -> str:
-    """One row per walk: its camera, observability, distance, angles, px/m, EN 62676-4 class."""
+    """One row per walk: its camera, observability, the share of it seen past walls, distance,
+    angles, px/m, EN 62676-4 class."""
     rows = [
-        "| Walk | Camera | Obs. | Dist. (m) | θ ° | φ ° | px/m | EN 62676-4 |",
-        "|---|---|---|---|---|---|---|---|",
+        "| Walk | Camera | Obs. | Seen | Dist. (m) | θ ° | φ ° | px/m | EN 62676-4 |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for w in snap.placements.walks:
         rows.append(
             f"| {_cell(w.walk_id)} | {_cell(w.camera_id or '–')} | {w.observability:.3f} | "
-            f"{_number(w.distance_m, 1)} | {_number(w.theta_deg, 0)} | {_number(w.phi_deg, 0)} | "
+            f"{_number(100.0 * w.visible_share, 0)} % | {_number(w.distance_m, 1)} | "
+            f"{_number(w.theta_deg, 0)} | {_number(w.phi_deg, 0)} | "
             f"{_number(w.pixels_per_m, 0)} | {w.dori} |"
         )
     return "\n".join(rows)
