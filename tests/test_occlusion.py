@@ -306,7 +306,7 @@ def test_the_visible_floor_region_leaves_out_the_walls_shadows():
     region = visible_floor_region(walled, pose)
     assert 0 < region.area < open_floor.area
     assert open_floor.contains(Point(6.0, 0.0)) and not region.contains(Point(6.0, 0.0))
-    assert region.contains(Point(2.0, 0.0)) and region.contains(Point(6.0, 3.0))
+    assert region.contains(Point(2.7, 0.0)) and region.contains(Point(6.0, 3.0))
     # Everything drawn is inside the outline, and the mesh covers the region's area.
     assert region.difference(__import__("shapely").geometry.Polygon(sc.outline())).area < 1e-9
     vertices, faces = region_mesh(region)
