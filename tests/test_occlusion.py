@@ -302,11 +302,11 @@ def test_the_visible_floor_region_leaves_out_the_walls_shadows():
     sc = scenes.mounted_scene([walk], outline=scenes.box(-2, -6, 12, 6))
     pose = CameraPose("c", (0.0, 0.0, 2.7), 0.0, -20.0)
     open_floor = visible_floor_region(sc, pose)
-    walled = replace(sc, floor=replace(sc.floor, walls=(Wall((3.0, -0.5), (3.0, 0.5)),)))
+    walled = replace(sc, floor=replace(sc.floor, walls=(Wall((4.5, -0.5), (4.5, 0.5)),)))
     region = visible_floor_region(walled, pose)
     assert 0 < region.area < open_floor.area
-    assert open_floor.contains(Point(6.0, 0.0)) and not region.contains(Point(6.0, 0.0))
-    assert region.contains(Point(2.7, 0.0)) and region.contains(Point(6.0, 3.0))
+    assert open_floor.contains(Point(8.0, 0.0)) and not region.contains(Point(8.0, 0.0))
+    assert region.contains(Point(4.0, 0.0)) and region.contains(Point(8.0, 3.0))
     # Everything drawn is inside the outline, and the mesh covers the region's area.
     assert region.difference(__import__("shapely").geometry.Polygon(sc.outline())).area < 1e-9
     vertices, faces = region_mesh(region)
