@@ -168,7 +168,7 @@ def _build_sight(scene: Scene) -> Sight:
                 rows.append((*a, *b, top))
         if top > scene.subject.aim_height_m:
             tall.append(np.asarray(poly, dtype=np.float64))
-    walls = np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, 5))
+    walls = np.ascontiguousarray(_joined(np.array(rows, dtype=np.float64).reshape(-1, 5)))
     starts = [0]
     inside: list[tuple[float, float]] = []
     boxes = [(poly.min(axis=0), poly.max(axis=0)) for poly in tall]
@@ -187,6 +187,57 @@ def _build_sight(scene: Scene) -> Sight:
         np.ascontiguousarray(np.asarray(inside, dtype=np.float64).reshape(-1, 2)),
         np.ascontiguousarray(reach, dtype=np.float64),
     )
+
+
+JOIN_TOLERANCE_M = 1e-9
+
+
+def _joined(walls: np.ndarray) -> np.ndarray:
+    """Collinear pieces of one wall that touch or overlap, with the same top, joined into one
+    segment: they block exactly what the joined wall blocks, and a CAD floor plan splits walls
+    into many pieces (the benchmark floor: 495 pieces, 153 walls)."""
+    if len(walls) < 2:
+        return walls
+    d = walls[:, [BX, BY]] - walls[:, [AX, AY]]
+    length = np.hypot(d[:, 0], d[:, 1])
+    keep = length > 0
+    walls, d, length = walls[keep], d[keep], length[keep]
+    u = d / length[:, None]
+    flip = (u[:, 0] < -1e-12) | ((np.abs(u[:, 0]) <= 1e-12) & (u[:, 1] < 0))
+    u[flip] *= -1.0
+    normal = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    offset = (normal * walls[:, [AX, AY]]).sum(axis=1)
+    groups: dict[tuple[float, float, float, float], list[int]] = {}
+    for i in range(len(walls)):
+        key = (round(float(u[i, 0]), 9), round(float(u[i, 1]), 9), round(float(offset[i]), 6),
+               float(walls[i, TOP]))  # fmt: skip
+        groups.setdefault(key, []).append(i)
+    out = []
+    for members in groups.values():
+        i0 = members[0]
+        axis = u[i0]
+        spans = []
+        for i in members:
+            t0 = float(axis @ walls[i, [AX, AY]])
+            t1 = float(axis @ walls[i, [BX, BY]])
+            spans.append((min(t0, t1), max(t0, t1), i))
+        spans.sort()
+        cur_lo, cur_hi, first = spans[0]
+        for lo, hi, i in spans[1:]:
+            if lo <= cur_hi + JOIN_TOLERANCE_M:
+                cur_hi = max(cur_hi, hi)
+            else:
+                out.append(_segment_on(walls[first], axis, normal[i0], offset[i0], cur_lo, cur_hi))
+                cur_lo, cur_hi, first = lo, hi, i
+        out.append(_segment_on(walls[first], axis, normal[i0], offset[i0], cur_lo, cur_hi))
+    return np.array(out, dtype=np.float64).reshape(-1, 5)
+
+
+def _segment_on(wall, axis, normal, offset, lo, hi):
+    base = normal * offset
+    a = base + axis * lo
+    b = base + axis * hi
+    return (float(a[0]), float(a[1]), float(b[0]), float(b[1]), float(wall[TOP]))
 
 
 def _inside_intervals(start, end, poly: np.ndarray) -> list[tuple[float, float]]:

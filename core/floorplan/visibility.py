@@ -85,6 +85,8 @@ def visibility_work(walls, walks):
         np.empty(walls, dtype=np.int64),  # 8 partial walls in front of the horizon
         np.empty((walls, 3)),  # 9 per wall: normal x, y and n . A (its line, camera at 0)
         np.empty((walls + walks + 8, 2)),  # 10 interval scratch for unions
+        np.empty(walls, dtype=np.int64),  # 11 this ring's walls, nearest first
+        np.empty(walls),  # 12 their distances
     )
 
 
@@ -285,6 +287,7 @@ def build_horizon(sight, work, x, y, h, aim_h, cap):
     distance `cap` (no walk point lies farther). Returns (intervals, partial walls), intervals
     -1 when a buffer overflowed (the caller then uses the reference)."""
     hk, hw, hd, nk, nw, nd, seen, stamp_box, partial, line = work[:10]
+    ring_walls, ring_near = work[11], work[12]
     walls = sight.walls
     hk[0] = 0.0
     hk[1] = KEY_TURN
@@ -307,6 +310,9 @@ def build_horizon(sight, work, x, y, h, aim_h, cap):
                 far = hd[i] if hd[i] > far else far
             if far <= (rho - 1) * g:
                 break
+        # This ring's unseen walls from bins some open (or farther) direction reaches, then
+        # merged nearest first: a far wall met after the near ones is mostly rejected unmerged.
+        count = 0
         for bi in range(ci - rho, ci + rho + 1):
             if bi < 0 or bi >= nx:
                 continue
@@ -314,56 +320,72 @@ def build_horizon(sight, work, x, y, h, aim_h, cap):
             bj = cj - rho
             while bj <= cj + rho:
                 if 0 <= bj < ny:
-                    klo, khi, near = _bin_span(sight.grid_x0 + bi * g - x,
-                                               sight.grid_y0 + bj * g - y, g)  # fmt: skip
                     b = bi * ny + bj
-                    if sight.bin_starts[b + 1] > sight.bin_starts[b] and _span_in_front(
-                        hk, hd, m, klo, khi, near
-                    ):
-                        for k in range(sight.bin_starts[b], sight.bin_starts[b + 1]):
-                            w = sight.bin_walls[k]
-                            if seen[w] == stamp:
-                                continue
-                            seen[w] = stamp
-                            s_lo, s_hi = blocking_range(walls[w, TOP], h, aim_h)
-                            if s_lo > s_hi:
-                                continue  # too low to hide anything from this height
-                            ax = walls[w, AX] - x
-                            ay = walls[w, AY] - y
-                            bx = walls[w, BX] - x
-                            by = walls[w, BY] - y
-                            cross = ax * by - ay * bx
-                            scale = abs(ax) + abs(ay) + abs(bx) + abs(by)
-                            if abs(cross) <= 1e-12 * scale * scale:
-                                continue  # seen edge-on
-                            if cross > 0.0:
-                                wlo, whi = key_of(ax, ay), key_of(bx, by)
-                            else:
-                                wlo, whi = key_of(bx, by), key_of(ax, ay)
-                            near_w = _segment_distance(ax, ay, bx, by)
-                            if not _span_in_front(hk, hd, m, wlo, whi, near_w):
-                                continue  # wholly behind walls already merged
-                            if not (s_lo == 1.0 and s_hi == np.inf):
-                                partial[n_partial] = w
-                                n_partial += 1
-                                continue
-                            lx = by - ay
-                            ly = ax - bx
-                            lc = lx * ax + ly * ay
-                            if lc < 0.0:
-                                lx, ly, lc = -lx, -ly, -lc
-                            line[w, 0] = lx
-                            line[w, 1] = ly
-                            line[w, 2] = lc
-                            if wlo <= whi:
-                                m = _merge(hk, hw, hd, nk, nw, nd, m, line, w, wlo, whi, cap)
-                            else:
-                                m = _merge(hk, hw, hd, nk, nw, nd, m, line, w, wlo, KEY_TURN, cap)
-                                if m >= 0:
-                                    m = _merge(hk, hw, hd, nk, nw, nd, m, line, w, 0.0, whi, cap)
-                            if m < 0:
-                                return -1, 0
+                    if sight.bin_starts[b + 1] > sight.bin_starts[b]:
+                        klo, khi, near = _bin_span(sight.grid_x0 + bi * g - x,
+                                                   sight.grid_y0 + bj * g - y, g)  # fmt: skip
+                        if _span_in_front(hk, hd, m, klo, khi, near):
+                            for k in range(sight.bin_starts[b], sight.bin_starts[b + 1]):
+                                w = sight.bin_walls[k]
+                                if seen[w] == stamp:
+                                    continue
+                                seen[w] = stamp
+                                d = _segment_distance(
+                                    walls[w, AX] - x,
+                                    walls[w, AY] - y,
+                                    walls[w, BX] - x,
+                                    walls[w, BY] - y,
+                                )
+                                # insertion into the ring's list, nearest first
+                                i = count
+                                while i > 0 and ring_near[i - 1] > d:
+                                    ring_walls[i] = ring_walls[i - 1]
+                                    ring_near[i] = ring_near[i - 1]
+                                    i -= 1
+                                ring_walls[i] = w
+                                ring_near[i] = d
+                                count += 1
                 bj += step
+        for r in range(count):
+            w = ring_walls[r]
+            near_w = ring_near[r]
+            s_lo, s_hi = blocking_range(walls[w, TOP], h, aim_h)
+            if s_lo > s_hi:
+                continue  # too low to hide anything from this height
+            ax = walls[w, AX] - x
+            ay = walls[w, AY] - y
+            bx = walls[w, BX] - x
+            by = walls[w, BY] - y
+            cross = ax * by - ay * bx
+            scale = abs(ax) + abs(ay) + abs(bx) + abs(by)
+            if abs(cross) <= 1e-12 * scale * scale:
+                continue  # seen edge-on
+            if cross > 0.0:
+                wlo, whi = key_of(ax, ay), key_of(bx, by)
+            else:
+                wlo, whi = key_of(bx, by), key_of(ax, ay)
+            if not _span_in_front(hk, hd, m, wlo, whi, near_w):
+                continue  # wholly behind walls already merged
+            if not (s_lo == 1.0 and s_hi == np.inf):
+                partial[n_partial] = w
+                n_partial += 1
+                continue
+            lx = by - ay
+            ly = ax - bx
+            lc = lx * ax + ly * ay
+            if lc < 0.0:
+                lx, ly, lc = -lx, -ly, -lc
+            line[w, 0] = lx
+            line[w, 1] = ly
+            line[w, 2] = lc
+            if wlo <= whi:
+                m = _merge(hk, hw, hd, nk, nw, nd, m, line, w, wlo, whi, cap)
+            else:
+                m = _merge(hk, hw, hd, nk, nw, nd, m, line, w, wlo, KEY_TURN, cap)
+                if m >= 0:
+                    m = _merge(hk, hw, hd, nk, nw, nd, m, line, w, 0.0, whi, cap)
+            if m < 0:
+                return -1, 0
     return m, n_partial
 
 
@@ -433,6 +455,9 @@ def horizon_shares(sight, work, m, n_partial, base, sxs, sys_, exs, eys, x, y, h
         dy = qy - py
         ka = key_of(px, py)
         kb = key_of(qx, qy)
+        if not _span_in_front(hk, work[2], m, ka, kb, _segment_distance(px, py, qx, qy)):
+            out[j] = 0.0  # wholly behind the horizon's walls
+            continue
         if ka <= kb:
             count = _range_pieces(hk, hw, m, line, ka, kb, px, py, dx, dy, buf, 0)
         else:
