@@ -155,19 +155,19 @@ def _build_sight(scene: Scene) -> Sight:
         if wall.transparent or wall.a == wall.b:
             continue
         top = FULL_HEIGHT if wall.height_m is None else float(wall.height_m)
-        rows.append((*map(float, wall.a), *map(float, wall.b), top))
-    tall = []
+        rows.append((float(wall.a[0]), float(wall.a[1]), float(wall.b[0]), float(wall.b[1]), top))
+    tall: list[np.ndarray] = []
     for obstacle in scene.floor.obstacles:
         if obstacle.transparent:
             continue
         top = FULL_HEIGHT if obstacle.height_m is None else float(obstacle.height_m)
-        poly = [tuple(map(float, p)) for p in obstacle.polygon]
-        for i, a in enumerate(poly):
-            b = poly[(i + 1) % len(poly)]
-            if a != b:
-                rows.append((*a, *b, top))
+        poly = np.asarray(obstacle.polygon, dtype=np.float64).reshape(-1, 2)
+        for i in range(len(poly)):
+            a, b = poly[i], poly[(i + 1) % len(poly)]
+            if not np.array_equal(a, b):
+                rows.append((float(a[0]), float(a[1]), float(b[0]), float(b[1]), top))
         if top > scene.subject.aim_height_m:
-            tall.append(np.asarray(poly, dtype=np.float64))
+            tall.append(poly)
     walls = np.ascontiguousarray(_joined(np.array(rows, dtype=np.float64).reshape(-1, 5)))
     starts = [0]
     inside: list[tuple[float, float]] = []
@@ -258,7 +258,7 @@ def _inside_intervals(start, end, poly: np.ndarray) -> list[tuple[float, float]]
         if 0.0 < t < 1.0 and 0.0 <= u <= 1.0:
             ts.append(float(t))
     ts = sorted(set(ts))
-    out = []
+    out: list[tuple[float, float]] = []
     for t0, t1 in zip(ts[:-1], ts[1:], strict=True):
         mid = s + 0.5 * (t0 + t1) * d
         if _point_in_polygon(mid, poly):

@@ -274,7 +274,7 @@ def _floor_to_dict(floor: Floor) -> dict[str, Any]:
 
 
 def _camera_rules_to_dict(rules: CameraRules) -> dict[str, Any]:
-    known = {
+    known: dict[str, Any] = {
         "count": int(rules.count),
         "mount_height_m": number(rules.mount_height_m),
         "mount": rules.mount,

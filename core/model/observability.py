@@ -156,6 +156,7 @@ def _view_corners(
     walks: WalkArrays, subject_height: float, aim_height: float, view_check: str
 ) -> np.ndarray:
     """Points that must project inside the image: the walk's body corners or its aim-height ends."""
+    heights: tuple[float, ...]
     if view_check == "path":
         heights = (aim_height,)
     elif view_check == "body":

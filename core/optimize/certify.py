@@ -417,4 +417,6 @@ def certify_single_camera(
         apart = 2.0 * float(np.min(open_[:, _HALF])) if len(open_) else 0.0
         found = _distinct_peaks(np.concatenate(seen_pts), np.concatenate(seen_val), peaks,
                                 max(apart, 1.0))  # fmt: skip
-    return PositionCertificate(*best, gap=gap, nodes=count, improved=value > v_start, peaks=found)
+    x, y, yaw, pitch, _ = best
+    return PositionCertificate(x, y, yaw, pitch, value, gap=gap, nodes=count,
+                               improved=value > v_start, peaks=found)  # fmt: skip

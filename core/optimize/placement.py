@@ -163,19 +163,19 @@ def best_single_camera(
             problem, region, weight, (0.0, 0.0, 0.0, 0.0, 0.0), tol=CERTIFY_TOL,
             pitch_lim=PITCH_LIMIT_RAD, peaks=peaks, check=check,
         )  # fmt: skip
-        best = refine(scene, problem, (cert.x, cert.y), weight, step=0.05, region=region)
-        if cert.value > best.value:  # the polish re-solves the orientation: never worse
-            best = Candidate(cert.x, cert.y, cert.yaw, cert.pitch, cert.value)
+        polished = refine(scene, problem, (cert.x, cert.y), weight, step=0.05, region=region)
+        if cert.value > polished.value:  # the polish re-solves the orientation: never worse
+            polished = Candidate(cert.x, cert.y, cert.yaw, cert.pitch, cert.value)
         top = cert.value * (1.0 + cert.gap)
         if cert.gap <= CERTIFY_TOL:
-            gap = max(0.0, top / best.value - 1.0) if best.value > 0 else 0.0
-            return dataclasses.replace(best, gap=gap), list(cert.peaks)
+            gap = max(0.0, top / polished.value - 1.0) if polished.value > 0 else 0.0
+            return dataclasses.replace(polished, gap=gap), list(cert.peaks)
         fallback, seeds = best_single_camera(
             scene, problem, weight, resolution=resolution, peaks=peaks, check=check
         )
-        best = fallback if fallback.value > best.value else best
-        gap = max(0.0, top / best.value - 1.0) if best.value > 0 else math.inf
-        return dataclasses.replace(best, gap=gap), seeds
+        polished = fallback if fallback.value > polished.value else polished
+        gap = max(0.0, top / polished.value - 1.0) if polished.value > 0 else math.inf
+        return dataclasses.replace(polished, gap=gap), seeds
     # Seeds only: the map's extra look (mounted) changes no result here and costs 25-50 %.
     surface = objective_surface(
         scene, resolution=resolution, problem=problem, weight=weight, look=False

@@ -323,7 +323,8 @@ def calibration_from_dict(
         cs = d["correspondences"]
         if not isinstance(cs, list):
             raise CalibrationError("must be a list", file=file, field="correspondences")
-        img, flo = [], []
+        img: list[tuple[float, float]] = []
+        flo: list[tuple[float, float]] = []
         for i, c in enumerate(cs):
             if not isinstance(c, Mapping):
                 raise CalibrationError(
@@ -442,7 +443,7 @@ def calibrate_from_chessboard(
     if ex[0] * ey[1] - ex[1] * ey[0] > 0:
         grid = grid[::-1]
     # The outer square diagonal to corner (0, 0) and to the opposite corner have opposite colours.
-    r0 = 0.25 * np.linalg.norm(grid[1, 1] - grid[0, 0])
+    r0 = 0.25 * float(np.linalg.norm(grid[1, 1] - grid[0, 0]))
     a = _patch_mean(gray, grid[0, 0] + 0.5 * (grid[0, 0] - grid[1, 1]), r0)
     b = _patch_mean(gray, grid[-1, -1] + 0.5 * (grid[-1, -1] - grid[-2, -2]), r0)
     if np.isfinite(a) and np.isfinite(b) and a > b:

@@ -213,10 +213,10 @@ class SyntheticVideo:
 
     def frame(self, k: int, rng: np.random.Generator | None = None) -> np.ndarray:
         t = k / self.fps
-        img = self.background.astype(np.float32)
+        img: np.ndarray = self.background.astype(np.float32)
         cam = self.camera
-        people = [(w, w.position(t)) for w in self.walkers]
-        people = [(w, p) for w, p in people if p is not None]
+        located = [(w, w.position(t)) for w in self.walkers]
+        people = [(w, p) for w, p in located if p is not None]
         cpos = cam.position[:2]
         people.sort(key=lambda wp: -float(np.linalg.norm(wp[1] - cpos)))  # painter's order
         sd = np.asarray(self.shadow_dir)
@@ -230,8 +230,8 @@ class SyntheticVideo:
             ell = c + np.outer(ring[:, 0] * 0.6, u) + np.outer(ring[:, 1] * 0.22, v)
             mask = np.zeros(img.shape[:2], np.uint8)
             _fill_floor_poly(mask, cam, ell, 255)
-            mask = cv2.GaussianBlur(mask, (0, 0), 2.0).astype(np.float32) / 255.0
-            img *= (1.0 - 0.4 * mask)[:, :, None]
+            soft = cv2.GaussianBlur(mask, (0, 0), 2.0).astype(np.float32) / 255.0
+            img *= (1.0 - 0.4 * soft)[:, :, None]
         for w, p in people:
             pts = np.vstack(
                 [np.column_stack([p + r * ring, np.full(len(ring), z)]) for z, r in _BODY]

@@ -199,7 +199,9 @@ class FloorTracker:
                     continue
                 dt = gap / self.fps
                 gate = st.merge_gate_m + st.merge_gate_m_per_s * dt
-                d = float(np.hypot(*(x[:2] + dt * x[2:] - b.meas[0][0])))
+                first = b.meas[0]
+                assert first is not None  # a track starts with a measurement
+                d = float(np.hypot(*(x[:2] + dt * x[2:] - first[0])))
                 if d <= gate:
                     cost[i, j] = d / gate
         rows, cols = linear_sum_assignment(cost)
