@@ -13,7 +13,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from occlusion_reference import sampled_share
 
-from vantage.core.floorplan.line_of_sight import scene_visible_shares, sight_of
+from vantage.core.floorplan.line_of_sight import sight_of
+from vantage.core.floorplan.visibility import scene_visible_shares
 from vantage.core.kernels.problem import build_problem
 from vantage.core.model.observability import scene_objective, scene_pair_terms
 from vantage.core.model.scene import CameraPose, Floor, Obstacle, Walk, Wall

@@ -442,39 +442,8 @@ def box_share_bound(sight, sx, sy, ex, ey, j, x, y, half, h, aim_h, buf):
     return 1.0 - hidden if hidden < 1.0 else 0.0
 
 
-@nb.njit(cache=True, parallel=True)
-def visible_shares(sight, starts, ends, positions, aim_h):
-    """(K, N) visible shares of N walks (starts, ends: (N, 2)) from K cameras (positions (K, 3))."""
-    k_count = positions.shape[0]
-    n = starts.shape[0]
-    out = np.ones((k_count, n))
-    rows = sight.walls.shape[0] + sight.inside.shape[0] + 1
-    for i in nb.prange(k_count):
-        buf = np.empty((rows, 2))
-        x = positions[i, 0]
-        y = positions[i, 1]
-        h = positions[i, 2]
-        for j in range(n):
-            out[i, j] = visible_share(sight, starts[j, 0], starts[j, 1], ends[j, 0], ends[j, 1],
-                                      j, x, y, h, aim_h, buf)  # fmt: skip
-    return out
-
-
 def has_blockers(sight: Sight) -> bool:
     return bool(sight.walls.shape[0] or sight.inside.shape[0])
-
-
-def scene_visible_shares(scene: Scene, positions: np.ndarray, sight: Sight | None = None):
-    """(K, N) visible shares of the scene's walks from cameras at `positions` (K, 3); all ones
-    when nothing blocks the view."""
-    positions = np.ascontiguousarray(np.asarray(positions, dtype=np.float64).reshape(-1, 3))
-    n = len(scene.walks)
-    sight = sight_of(scene) if sight is None else sight
-    if not has_blockers(sight) or n == 0:
-        return np.ones((positions.shape[0], n))
-    starts = np.ascontiguousarray([w.start for w in scene.walks], dtype=np.float64)
-    ends = np.ascontiguousarray([w.end for w in scene.walks], dtype=np.float64)
-    return visible_shares(sight, starts, ends, positions, float(scene.subject.aim_height_m))
 
 
 __all__ = [
@@ -489,10 +458,8 @@ __all__ = [
     "box_share_bound",
     "has_blockers",
     "no_sight",
-    "scene_visible_shares",
     "sight_of",
     "union_length",
     "visible_share",
-    "visible_shares",
     "wall_hidden_interval",
 ]

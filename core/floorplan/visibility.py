@@ -37,10 +37,17 @@ from vantage.core.floorplan.line_of_sight import (
     BX,
     BY,
     TOP,
+    Sight,
     blocking_range,
+    has_blockers,
+    sight_of,
     union_length,
+    visible_share,
     wall_hidden_interval,
 )
+from vantage.core.model.scene import Scene
+
+FEW_WALLS = 12  # up to this many walls, clipping every walk against every wall is faster
 
 KEY_TURN = 4.0  # keys run over [0, 4): a whole turn
 RELATIVE_TIE = 1e-12  # relative distance difference treated as a tie (walls meeting at a corner)
@@ -578,3 +585,58 @@ def _box_clip(walls, w, x, y, half, h, aim_h, sx, sy, dx, dy, buf, count):
     buf[count, 0] = lo
     buf[count, 1] = hi
     return count + 1
+
+
+@nb.njit(cache=True, inline="always")
+def reach_from(sight, x, y):
+    """The farthest any walk point lies from (x, y): a corner of the walks' box."""
+    box = sight.reach_box
+    dx = max(abs(box[0] - x), abs(box[2] - x))
+    dy = max(abs(box[1] - y), abs(box[3] - y))
+    return math.sqrt(dx * dx + dy * dy) * (1.0 + 1e-9) + 1e-9
+
+
+@nb.njit(cache=True, parallel=True)
+def visible_shares(sight, starts, ends, positions, aim_h):
+    """(K, N) visible shares of N walks (starts, ends: (N, 2)) from K cameras (positions (K, 3)):
+    from the horizon past `FEW_WALLS` walls, else (and for walks seen end-on) wall by wall."""
+    k_count = positions.shape[0]
+    n = starts.shape[0]
+    out = np.ones((k_count, n))
+    rows = sight.walls.shape[0] + sight.inside.shape[0] + 1
+    fast = sight.walls.shape[0] > FEW_WALLS
+    sx = np.ascontiguousarray(starts[:, 0])
+    sy = np.ascontiguousarray(starts[:, 1])
+    ex = np.ascontiguousarray(ends[:, 0])
+    ey = np.ascontiguousarray(ends[:, 1])
+    ones = np.ones(n)
+    for i in nb.prange(k_count):
+        buf = np.empty((rows, 2))
+        work = visibility_work(sight.walls.shape[0] if fast else 0, n)
+        x = positions[i, 0]
+        y = positions[i, 1]
+        h = positions[i, 2]
+        m = -1
+        if fast:
+            m, n_partial = build_horizon(sight, work, x, y, h, aim_h, reach_from(sight, x, y))
+            if m > 0:
+                horizon_shares(sight, work, m, n_partial, ones, sx, sy, ex, ey, x, y, h, aim_h,
+                               out[i])  # fmt: skip
+        for j in range(n):
+            if m > 0 and out[i, j] >= 0.0:
+                continue
+            out[i, j] = visible_share(sight, sx[j], sy[j], ex[j], ey[j], j, x, y, h, aim_h, buf)
+    return out
+
+
+def scene_visible_shares(scene: Scene, positions: np.ndarray, sight: Sight | None = None):
+    """(K, N) visible shares of the scene's walks from cameras at `positions` (K, 3); all ones
+    when nothing blocks the view."""
+    positions = np.ascontiguousarray(np.asarray(positions, dtype=np.float64).reshape(-1, 3))
+    n = len(scene.walks)
+    sight = sight_of(scene) if sight is None else sight
+    if not has_blockers(sight) or n == 0:
+        return np.ones((positions.shape[0], n))
+    starts = np.ascontiguousarray([w.start for w in scene.walks], dtype=np.float64)
+    ends = np.ascontiguousarray([w.end for w in scene.walks], dtype=np.float64)
+    return visible_shares(sight, starts, ends, positions, float(scene.subject.aim_height_m))

@@ -20,16 +20,16 @@ import numpy as np
 
 from vantage.core.floorplan.line_of_sight import Sight, box_share_bound, no_sight, visible_share
 from vantage.core.floorplan.visibility import (
+    FEW_WALLS,
     build_horizon,
     horizon_box_bounds,
     horizon_shares,
+    reach_from,
     visibility_work,
 )
 from vantage.core.kernels.walk_layout import EX, EY, SX, SY
 
 __all__ = ["FEW_WALLS", "Sight", "no_sight", "pair_factor", "pair_factor_bound", "pair_work"]
-
-FEW_WALLS = 12  # up to this many walls, clipping every walk against every wall is faster
 
 
 @nb.njit(cache=True)
@@ -45,22 +45,13 @@ def _blocked(sight):
     return sight.walls.shape[0] > 0 or sight.inside.shape[0] > 0
 
 
-@nb.njit(cache=True, inline="always")
-def _reach(sight, x, y):
-    """The farthest any walk point lies from (x, y): a corner of the walks' box."""
-    box = sight.reach_box
-    dx = max(abs(box[0] - x), abs(box[2] - x))
-    dy = max(abs(box[1] - y), abs(box[3] - y))
-    return np.sqrt(dx * dx + dy * dy) * (1.0 + 1e-9) + 1e-9
-
-
 @nb.njit(cache=True)
 def _shares_into(base, sight, cols, x, y, cm, work):
     out, buf, horizon = work
     m = -1
     n_partial = 0
     if sight.walls.shape[0] > FEW_WALLS:
-        m, n_partial = build_horizon(sight, horizon, x, y, cm.h, cm.aim_h, _reach(sight, x, y))
+        m, n_partial = build_horizon(sight, horizon, x, y, cm.h, cm.aim_h, reach_from(sight, x, y))
     if m > 0:
         horizon_shares(sight, horizon, m, n_partial, base, cols[SX], cols[SY], cols[EX],
                        cols[EY], x, y, cm.h, cm.aim_h, out)  # fmt: skip
@@ -81,7 +72,9 @@ def _bounds_into(base, sight, cols, x, y, r, cm, work):
     out, buf, horizon = work
     half = r / np.sqrt(2.0)  # the square whose circumradius is r
     if sight.walls.shape[0] > FEW_WALLS:
-        m, n_partial = build_horizon(sight, horizon, x, y, cm.h, cm.aim_h, _reach(sight, x, y) + r)
+        m, n_partial = build_horizon(
+            sight, horizon, x, y, cm.h, cm.aim_h, reach_from(sight, x, y) + r
+        )
         if m > 0:
             return horizon_box_bounds(sight, horizon, m, n_partial, base, cols[SX], cols[SY],
                                       cols[EX], cols[EY], x, y, half, cm.h, cm.aim_h,

@@ -14,7 +14,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from vantage.core.floorplan.line_of_sight import Sight, scene_visible_shares
+from vantage.core.floorplan.line_of_sight import Sight
+from vantage.core.floorplan.visibility import scene_visible_shares
 from vantage.core.model.observability import PairTerms, scene_pair_terms
 from vantage.core.model.scene import CameraPose, Scene, Sensor
 
