@@ -30,7 +30,8 @@ ALLOWED: dict[str, set[str]] = {
     "io": {"model"},
     "video": {"model"},
     "robot": {"model", "floorplan", "io"},
-    "exchange": {"model", "floorplan", "io"},
+    # the drawings show evaluate's figures and the heatmap of one more camera (objective)
+    "exchange": {"model", "floorplan", "io", "objective"},
 }
 
 

@@ -6,7 +6,12 @@ writer replaces its target atomically. Formats and fields: DESIGN.md section 4.
 
 from __future__ import annotations
 
-from vantage.core.io._jsonfile import MAX_FILE_BYTES, read_json_file, write_json_atomic
+from vantage.core.io._jsonfile import (
+    MAX_FILE_BYTES,
+    read_json_file,
+    write_bytes_atomic,
+    write_json_atomic,
+)
 from vantage.core.io.errors import VantageInputError
 from vantage.core.io.paths_file import (
     PATHS_FORMAT,
@@ -37,6 +42,7 @@ from vantage.core.io.schema import SCHEMA_NAMES, load_schema, validate_against_s
 
 __all__ = [
     "read_json_file",
+    "write_bytes_atomic",
     "write_json_atomic",
     "MAX_FILE_BYTES",
     "PATHS_FORMAT",

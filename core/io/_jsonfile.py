@@ -132,27 +132,33 @@ def dumps_document(document: Mapping[str, Any]) -> str:
 
 
 def write_json_atomic(document: Mapping[str, Any], path: str | os.PathLike[str]) -> None:
+    """Write a temp file beside `path`, then rename over it: readers never see half a file
+    (see `write_bytes_atomic`)."""
+    text = dumps_document(document)  # Serialise first: a bug must not leave a stray temp file.
+    write_bytes_atomic(text.encode("utf-8"), path)
+
+
+def write_bytes_atomic(data: bytes, path: str | os.PathLike[str]) -> None:
     """Write a temp file beside `path`, then rename over it: readers never see half a file.
 
     A symlink is written through (its target replaced, the link kept). A target that is not a
     regular file (`/dev/null`, a pipe) is written to directly: renaming over it would replace
     the device or pipe with a file, which as root silently breaks `/dev/null` for everyone.
     """
-    text = dumps_document(document)  # Serialise first: a bug must not leave a stray temp file.
     target = Path(path)
     # Through any symlinks to what `path` finally names: `/dev/stdout` leads to a pipe that
     # has no path of its own, so decide on the original path, which open() follows.
     if target.exists() and not target.is_file():
-        with open(path, "w", encoding="utf-8", newline="\n") as handle:
-            handle.write(text)
+        with open(path, "wb") as handle:
+            handle.write(data)
         return
     if target.is_symlink():
         target = target.resolve()
     directory = target.parent if str(target.parent) else Path(".")
     fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{target.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
-            handle.write(text)
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
             handle.flush()
             os.fsync(handle.fileno())
         # mkstemp makes the file 0600; keep an existing file's mode, else an ordinary 0644.

@@ -1,0 +1,58 @@
+"""An imported floor in a scene: a new scene around it, or an existing scene's floor replaced
+(`vantage import --into`), keeping its walks, sensor and cameras and naming what no longer fits.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from vantage.core.model.scene import Floor, Scene, Sensor
+
+__all__ = ["scene_with_floor"]
+
+FIT_TOLERANCE_M = 0.01
+
+
+def scene_with_floor(
+    floor: Floor, *, into: Scene | None = None, name: str = "Imported floor"
+) -> tuple[Scene, list[str]]:
+    """The scene with `floor`, and warnings naming walks, fixed cameras and zones outside it.
+
+    Args:
+        floor: The imported floor.
+        into: The scene whose floor to replace (walks, sensor, cameras kept); None makes a new
+            scene with the default sensor and no walks.
+        name: The new scene's name (ignored with `into`).
+    """
+    if into is None:
+        return Scene(sensor=Sensor(), walks=(), name=name, floor=floor), []
+    scene = into.with_changes(floor=floor)
+    if floor.outline is None:
+        return scene, []
+    region = Polygon(floor.outline).buffer(FIT_TOLERANCE_M)
+    warnings = []
+    outside = [
+        w.id
+        for w in scene.walks
+        if not shapely.contains_xy(region, *np.array([w.start, w.end]).T).all()
+    ]
+    if outside:
+        shown = ", ".join(outside[:12]) + (
+            f" and {len(outside) - 12} more" if len(outside) > 12 else ""
+        )
+        warnings.append(
+            f"{len(outside)} walk(s) of {len(scene.walks)} now fall outside the floor: {shown}"
+        )
+    cams = [
+        p.id
+        for p in scene.cameras.fixed
+        if not shapely.contains_xy(region, p.position[0], p.position[1])
+    ]
+    if cams:
+        warnings.append(f"fixed camera(s) outside the floor: {', '.join(cams)}")
+    zones = [str(k) for k, z in enumerate(scene.cameras.zones) if not Polygon(z).intersects(region)]
+    if zones:
+        warnings.append(f"camera zone(s) outside the floor: cameras.zones[{'], ['.join(zones)}]")
+    return scene, warnings

@@ -1,0 +1,484 @@
+"""A printable plan of a camera layout (matplotlib, no pyplot): PNG, SVG or a PDF with schedules.
+
+The sheet (A3 landscape) is a top view: the underlay if the floor has one, the heatmap, the
+outline, walls (glazing dashed), obstacles, each camera's footprint cut to the outline, the walks
+coloured by their observability, the cameras with their labels, a legend and a scale bar.
+
+The heatmap is `vantage.core.objective.objective_surface` with the placed cameras as fixed:
+what one more camera standing at each spot would add (walk weights scaled by what the placed
+cameras leave to gain). It shows where the layout is thin, which is what a reviewer asks; the
+placed cameras' own coverage is what the walks' colours show. The PDF adds pages with the camera
+schedule (id, position, height, yaw, pitch, lens, field of view, pixel density at its walks) and
+the per-walk table.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import math
+import os
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from vantage.core.exchange.footprints import clip_to_outline
+from vantage.core.exchange.image_import import image_to_floor
+from vantage.core.model.footprint import camera_footprint
+from vantage.core.model.placements import Placements
+from vantage.core.model.scene import Scene
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from vantage.core.objective import Surface
+
+__all__ = ["DRAWING_FORMATS", "plan_drawing"]
+
+DRAWING_FORMATS = ("png", "pdf", "svg")
+SHEET_IN = (16.54, 11.69)  # A3 landscape
+CAMERA_COLOURS = (
+    "#d62728",
+    "#1f77b4",
+    "#2ca02c",
+    "#9467bd",
+    "#ff7f0e",
+    "#17becf",
+    "#8c564b",
+    "#e377c2",
+)
+ROWS_PER_PAGE = 38
+
+
+def plan_drawing(
+    scene: Scene,
+    placements: Placements,
+    format: str = "pdf",
+    *,
+    surface: Surface | None = None,
+    heatmap: bool = True,
+    scene_dir: str | os.PathLike[str] | None = None,
+    dpi: int = 150,
+) -> bytes:
+    """The plan drawing as PNG, PDF or SVG bytes.
+
+    Args:
+        scene: The scene drawn.
+        placements: The cameras and their figures (`vantage.core.objective.evaluate`).
+        format: "png", "pdf" (adds the schedule pages) or "svg".
+        surface: A precomputed heatmap (e.g. the app's); None computes it when `heatmap`.
+        heatmap: Draw the heatmap of one more camera.
+        scene_dir: Where the scene file lives, to find a linked underlay image.
+        dpi: Raster resolution (PNG).
+    """
+    if format not in DRAWING_FORMATS:
+        raise ValueError(f"unknown drawing format {format!r} (png, pdf or svg)")
+    from matplotlib.figure import Figure
+
+    if heatmap and surface is None and scene.walks:
+        from vantage.core.objective import objective_surface
+
+        surface = objective_surface(scene, resolution=96, fixed=placements.poses)
+    fig = Figure(figsize=SHEET_IN)
+    _draw_plan(fig, scene, placements, surface if heatmap else None, scene_dir)
+    buffer = io.BytesIO()
+    if format != "pdf":
+        fig.savefig(buffer, format=format, dpi=dpi)
+        return buffer.getvalue()
+    from matplotlib.backends.backend_pdf import PdfPages
+
+    with PdfPages(
+        buffer, metadata={"Title": f"{scene.name}: camera plan", "Creator": "Vantage"}
+    ) as pdf:
+        pdf.savefig(fig)
+        for page in _schedule_pages(scene, placements):
+            pdf.savefig(page)
+    return buffer.getvalue()
+
+
+# --- the plan -----------------------------------------------------------------------------------
+
+
+def _draw_plan(
+    fig: Figure,
+    scene: Scene,
+    placements: Placements,
+    surface: Surface | None,
+    scene_dir: str | os.PathLike[str] | None,
+) -> None:
+    from matplotlib.collections import LineCollection, PolyCollection
+    from matplotlib.colors import Normalize
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch, PathPatch
+    from matplotlib.path import Path
+
+    ax = fig.add_axes((0.04, 0.06, 0.74, 0.86))
+    legend_ax = fig.add_axes((0.80, 0.06, 0.18, 0.86))
+    legend_ax.axis("off")
+    outline = np.asarray(scene.outline(), dtype=np.float64)
+    ax.set_aspect("equal")
+    pad = 0.04 * float(np.ptp(outline, axis=0).max())
+    ax.set_xlim(outline[:, 0].min() - pad, outline[:, 0].max() + pad)
+    ax.set_ylim(outline[:, 1].min() - pad, outline[:, 1].max() + pad)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.tick_params(labelsize=8)
+    outline_path = Path(np.vstack([outline, outline[:1]]), closed=True)
+    ax.add_patch(PathPatch(outline_path, facecolor="white", edgecolor="none", zorder=0))
+    _underlay(ax, scene, scene_dir)
+    handles: list[Any] = []
+    if surface is not None:
+        value = np.where(surface.mask, surface.normalized, np.nan)
+        half = surface.cell_m / 2.0
+        extent = (
+            surface.xs[0] - half,
+            surface.xs[-1] + half,
+            surface.ys[0] - half,
+            surface.ys[-1] + half,
+        )
+        peak = float(np.nanmax(value)) if np.isfinite(value).any() else 0.0
+        image = ax.imshow(
+            value,
+            origin="lower",
+            extent=extent,
+            cmap="magma",
+            alpha=0.55,
+            vmin=0.0,
+            vmax=max(peak, 1e-9),
+            interpolation="nearest",
+            zorder=1,
+        )
+        image.set_clip_path(PathPatch(outline_path, transform=ax.transData))
+        handles.append(
+            Patch(
+                facecolor="#b5367a",
+                alpha=0.55,
+                label=f"one more camera would add (peak {peak:.2f})",
+            )
+        )
+    ax.add_patch(PathPatch(outline_path, facecolor="none", edgecolor="black", lw=1.4, zorder=5))
+    handles.append(Line2D([], [], color="black", lw=1.4, label="outline"))
+    walls = [w for w in scene.floor.walls if not w.transparent]
+    glass = [w for w in scene.floor.walls if w.transparent]
+    if walls:
+        ax.add_collection(
+            LineCollection(
+                [(w.a, w.b) for w in walls],
+                colors="#222222",
+                linewidths=2.2,
+                zorder=6,
+                capstyle="projecting",
+            )
+        )
+        handles.append(Line2D([], [], color="#222222", lw=2.2, label="wall"))
+    if glass:
+        ax.add_collection(
+            LineCollection(
+                [(w.a, w.b) for w in glass],
+                colors="#3a8fd6",
+                linewidths=2.0,
+                linestyles="--",
+                zorder=6,
+            )
+        )
+        handles.append(Line2D([], [], color="#3a8fd6", lw=2.0, ls="--", label="glazing"))
+    if scene.floor.obstacles:
+        ax.add_collection(
+            PolyCollection(
+                [o.polygon for o in scene.floor.obstacles],
+                facecolors="#9a9a9a",
+                edgecolors="#444444",
+                linewidths=0.8,
+                zorder=6,
+            )
+        )
+        handles.append(Patch(facecolor="#9a9a9a", edgecolor="#444444", label="obstacle"))
+
+    span = float(np.ptp(outline, axis=0).max())
+    for index, camera in enumerate(placements.cameras):
+        colour = CAMERA_COLOURS[index % len(CAMERA_COLOURS)]
+        pose = camera.pose
+        pieces = clip_to_outline(camera_footprint(pose, camera.sensor), outline)
+        if pieces:
+            ax.add_collection(
+                PolyCollection(
+                    pieces,
+                    facecolors=colour,
+                    edgecolors=colour,
+                    alpha=0.16,
+                    linewidths=1.0,
+                    zorder=3,
+                )
+            )
+        x, y = pose.position[0], pose.position[1]
+        yaw = math.radians(pose.yaw_deg)
+        reach = 0.035 * span
+        ax.annotate(
+            "",
+            xy=(x + reach * math.cos(yaw), y + reach * math.sin(yaw)),
+            xytext=(x, y),
+            arrowprops={"arrowstyle": "-|>", "color": colour, "lw": 1.8},
+            zorder=9,
+        )
+        ax.plot([x], [y], marker="o", ms=7, color=colour, mec="white", mew=1.2, zorder=10)
+        ax.annotate(
+            f"{pose.id}\n{pose.position[2]:.1f} m, {camera.observability:.2f}",
+            # Behind the camera, so that the label never covers its view arrow.
+            (x, y),
+            xytext=(-14 * math.cos(yaw), -14 * math.sin(yaw)),
+            textcoords="offset points",
+            ha="right" if math.cos(yaw) > 0.3 else "left" if math.cos(yaw) < -0.3 else "center",
+            va="top" if math.sin(yaw) > 0.3 else "bottom" if math.sin(yaw) < -0.3 else "center",
+            fontsize=7.5,
+            zorder=11,
+            bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": colour, "alpha": 0.9},
+        )
+        handles.append(
+            Patch(facecolor=colour, alpha=0.35, edgecolor=colour, label=f"{pose.id}: footprint")
+        )
+
+    reports = {w.walk_id: w for w in placements.walks}
+    if scene.walks:
+        from matplotlib import colormaps
+
+        cmap = colormaps["RdYlGn"]
+        norm = Normalize(0.0, 1.0)
+        segments = [(w.start, w.end) for w in scene.walks]
+        values = [reports[w.id].observability if w.id in reports else 0.0 for w in scene.walks]
+        walks = LineCollection(segments, cmap=cmap, norm=norm, linewidths=2.6, zorder=7)
+        walks.set_array(np.asarray(values))
+        ax.add_collection(walks)
+        starts = np.array([w.start for w in scene.walks])
+        ax.scatter(starts[:, 0], starts[:, 1], s=6, c="#333333", zorder=8, linewidths=0)
+        bar = fig.colorbar(
+            walks, ax=legend_ax, location="bottom", fraction=0.05, pad=0.02, aspect=18
+        )
+        bar.set_label("walk observability (best camera)", fontsize=8)
+        bar.ax.tick_params(labelsize=7)
+    legend_ax.legend(
+        handles=handles,
+        loc="upper left",
+        fontsize=8,
+        frameon=False,
+        title="Legend",
+        title_fontsize=9,
+    )
+    _scale_bar(ax, span)
+    _summary(legend_ax, scene, placements)
+    fig.suptitle(
+        f"{scene.name}: {len(placements.cameras)} camera(s), {placements.objective_kind} "
+        f"objective {placements.objective_value:.3f} (normalized {placements.normalized:.3f})",
+        fontsize=12,
+        x=0.04,
+        ha="left",
+    )
+
+
+def _underlay(ax: Axes, scene: Scene, scene_dir: str | os.PathLike[str] | None) -> None:
+    underlay = scene.floor.extra.get("underlay")
+    if not isinstance(underlay, dict):
+        return
+    from matplotlib.transforms import Affine2D
+
+    image = _underlay_pixels(underlay, scene_dir)
+    if image is None:
+        return
+    h, w = image.shape[:2]
+    m = image_to_floor({**underlay, "size_px": [w, h]})
+    shown = ax.imshow(
+        image, cmap="gray", extent=(0, w, h, 0), zorder=0.5, alpha=0.6, interpolation="bilinear"
+    )
+    shown.set_transform(Affine2D(np.vstack([m, [0.0, 0.0, 1.0]])) + ax.transData)
+
+
+def _underlay_pixels(
+    underlay: dict[str, Any], scene_dir: str | os.PathLike[str] | None
+) -> np.ndarray | None:
+    """The underlay's pixels (RGB), or None when its image cannot be found or read."""
+    import cv2
+
+    data: bytes | None = None
+    if isinstance(underlay.get("data"), str):
+        try:
+            data = base64.b64decode(underlay["data"])
+        except ValueError:
+            return None
+    elif isinstance(underlay.get("image"), str):
+        path = underlay["image"]
+        if not os.path.isabs(path) and scene_dir is not None:
+            path = os.path.join(os.fspath(scene_dir), path)
+        try:
+            with open(path, "rb") as handle:
+                data = handle.read()
+        except OSError:
+            return None
+    if not data:
+        return None
+    image = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_COLOR)
+    return None if image is None else image[:, :, ::-1]
+
+
+def _scale_bar(ax: Axes, span: float) -> None:
+    from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+
+    target = span / 5.0
+    length = max(
+        v for v in (0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500, 1000) if v <= max(target, 0.5)
+    )
+    bar = AnchoredSizeBar(
+        ax.transData,
+        length,
+        f"{length:g} m",
+        "lower left",
+        pad=0.6,
+        sep=4,
+        frameon=True,
+        size_vertical=length / 25.0,
+        fontproperties={"size": 8},
+    )
+    bar.patch.set_alpha(0.85)
+    ax.add_artist(bar)
+
+
+def _summary(ax: Axes, scene: Scene, placements: Placements) -> None:
+    counts: dict[str, int] = {}
+    for walk in placements.walks:
+        counts[walk.dori] = counts.get(walk.dori, 0) + 1
+    classes = ("identify", "recognise", "observe", "detect", "monitor", "none")
+    lines = [
+        f"{len(scene.walks)} walks, {len(scene.floor.walls)} walls, "
+        f"{len(scene.floor.obstacles)} obstacles",
+        "DORI (EN 62676-4) of the walks:",
+        *(f"  {c}: {counts.get(c, 0)}" for c in classes if counts.get(c, 0)),
+        f"subject {scene.subject.height_m:g} m, aim {scene.subject.aim_height_m:g} m",
+    ]
+    ax.text(
+        0.0,
+        0.30,
+        "\n".join(lines),
+        fontsize=8,
+        va="top",
+        family="monospace",
+        transform=ax.transAxes,
+    )
+
+
+# --- the schedule pages ---------------------------------------------------------------------------
+
+
+def _camera_rows(placements: Placements) -> list[list[str]]:
+    density: dict[str, list[float]] = {}
+    for walk in placements.walks:
+        if walk.camera_id is not None and math.isfinite(walk.pixels_per_m):
+            density.setdefault(walk.camera_id, []).append(walk.pixels_per_m)
+    rows = []
+    for camera in placements.cameras:
+        pose, lens = camera.pose, camera.sensor
+        px = density.get(pose.id, [])
+        rows.append(
+            [
+                pose.id,
+                f"{pose.position[0]:.2f}, {pose.position[1]:.2f}",
+                f"{pose.position[2]:.2f}",
+                f"{pose.yaw_deg:.1f}",
+                f"{pose.pitch_deg:.1f}",
+                f"{lens.focal_length_mm:g} mm / {lens.sensor_diagonal_mm:g} mm",
+                f"{camera.hfov_deg:.1f} x {camera.vfov_deg:.1f}",
+                f"{lens.resolution_px[0]}x{lens.resolution_px[1]}",
+                f"{min(px):.0f}-{max(px):.0f}" if px else "-",
+                f"{len(camera.walk_ids)}",
+                f"{camera.observability:.3f}",
+            ]
+        )
+    return rows
+
+
+def _walk_rows(placements: Placements) -> list[list[str]]:
+    def fmt(value: float, spec: str) -> str:
+        return format(value, spec) if math.isfinite(value) else "-"
+
+    return [
+        [
+            w.walk_id,
+            w.camera_id or "(none)",
+            f"{w.observability:.3f}",
+            fmt(w.distance_m, ".1f"),
+            fmt(w.theta_deg, ".0f"),
+            fmt(w.pixels_per_m, ".0f"),
+            w.dori,
+        ]
+        for w in placements.walks
+    ]
+
+
+def _schedule_pages(scene: Scene, placements: Placements) -> list[Figure]:
+    from matplotlib.figure import Figure
+
+    camera_head = [
+        "camera",
+        "x, y (m)",
+        "height (m)",
+        "yaw (deg)",
+        "pitch (deg)",
+        "lens / sensor",
+        "fov (deg)",
+        "resolution",
+        "px/m at walks",
+        "walks",
+        "observability",
+    ]
+    walk_head = [
+        "walk",
+        "camera",
+        "observability",
+        "distance (m)",
+        "angle (deg)",
+        "px/m",
+        "DORI class",
+    ]
+    cameras = _camera_rows(placements)
+    walks = _walk_rows(placements)
+    pages = []
+    chunks = [walks[i : i + ROWS_PER_PAGE] for i in range(0, max(len(walks), 1), ROWS_PER_PAGE)]
+    for number, chunk in enumerate(chunks):
+        fig = Figure(figsize=SHEET_IN)
+        top = 0.93
+        if number == 0:
+            fig.text(0.04, 0.96, f"{scene.name}: camera schedule", fontsize=13, weight="bold")
+            height = 0.03 * (len(cameras) + 1)
+            _table(fig, (0.04, top - height, 0.92, height), camera_head, cameras)
+            top -= height + 0.07
+        fig.text(
+            0.04,
+            top + 0.02,
+            f"Walks ({len(walks)})" + (f", page {number + 1}" if len(chunks) > 1 else ""),
+            fontsize=11,
+            weight="bold",
+        )
+        if chunk:
+            height = min(top - 0.04, 0.022 * (len(chunk) + 1))
+            _table(fig, (0.04, top - height, 0.6, height), walk_head, chunk)
+        pages.append(fig)
+    return pages
+
+
+def _table(
+    fig: Figure, box: tuple[float, float, float, float], head: list[str], rows: list[list[str]]
+) -> None:
+    ax = fig.add_axes(box)
+    ax.axis("off")
+    table = ax.table(
+        cellText=rows or [["-"] * len(head)],
+        colLabels=head,
+        loc="upper left",
+        cellLoc="left",
+        bbox=(0.0, 0.0, 1.0, 1.0),
+    )
+    table.auto_set_font_size(False)
+    table.set_fontsize(8)
+    for (row, _), cell in table.get_celld().items():
+        cell.set_linewidth(0.4)
+        if row == 0:
+            cell.set_facecolor("#e8e8e8")
+            cell.set_text_props(weight="bold")
