@@ -42,15 +42,17 @@ class PlanSource:
 
 
 def read_source(
-    source: Source, *, name: str | None = None, max_bytes: int = MAX_PLAN_BYTES
+    source: Source, *, name: str | None = None, max_bytes: int | None = None
 ) -> PlanSource:
     """The file's bytes (at most `max_bytes`), or a `VantageInputError` saying why not.
 
     Args:
         source: A path, or the file's content as bytes (an upload).
         name: What to call it in messages (default: the path, or "upload").
-        max_bytes: The size cap.
+        max_bytes: The size cap; None: `MAX_PLAN_BYTES` (looked up at call time).
     """
+    if max_bytes is None:
+        max_bytes = MAX_PLAN_BYTES
     if isinstance(source, bytes | bytearray | memoryview):
         data = bytes(source)
         label = name or "upload"

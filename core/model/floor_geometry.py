@@ -57,8 +57,9 @@ def prism_mesh(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(vertices, faces) of a floor polygon extruded from z = 0 to `height_m` (walls, obstacles).
 
-    The caps are triangulated by ear clipping, so concave footprints (an L-shaped counter) work;
-    faces wind outward.
+    The caps are triangulated by trimesh (earcut on the shapely polygon), so concave footprints
+    (an L-shaped counter) work; faces wind outward. Vertices: the n corners at z = 0, then the
+    same n corners at `height_m`.
     """
     poly = drop_repeats(np.asarray(polygon, dtype=np.float64).reshape(-1, 2))
     if len(poly) >= 2 and np.allclose(poly[0], poly[-1]):
@@ -71,43 +72,28 @@ def prism_mesh(
     bottom = np.concatenate([poly, np.zeros((n, 1))], axis=1)
     top = np.concatenate([poly, np.full((n, 1), float(height_m))], axis=1)
     vertices = np.concatenate([bottom, top])
-    cap = _ear_clip(poly)
-    faces = [[c, b, a] for a, b, c in cap]  # bottom faces down
-    faces += [[a + n, b + n, c + n] for a, b, c in cap]  # top faces up
-    for i in range(n):
-        j = (i + 1) % n
-        faces += [[i, j, j + n], [i, j + n, i + n]]
-    return vertices, np.array(faces, dtype=np.int32)
+    cap = _cap_triangles(poly)
+    faces = np.concatenate([cap[:, ::-1], cap + n])  # bottom faces down, top faces up
+    i = np.arange(n)
+    j = (i + 1) % n
+    sides = np.concatenate([np.stack([i, j, j + n], 1), np.stack([i, j + n, i + n], 1)])
+    return vertices, np.concatenate([faces, sides]).astype(np.int32)
 
 
-def _ear_clip(poly: np.ndarray) -> list[tuple[int, int, int]]:
-    """Triangles of a simple counter-clockwise polygon (O(n^2); floor plans are small)."""
-    idx = list(range(len(poly)))
-    triangles: list[tuple[int, int, int]] = []
-    guard = 0
-    while len(idx) > 3 and guard < 10 * len(poly) ** 2:
-        guard += 1
-        for k in range(len(idx)):
-            i, j, m = idx[k - 1], idx[k], idx[(k + 1) % len(idx)]
-            a, b, c = poly[i], poly[j], poly[m]
-            if _cross(a, b, c) <= 1e-12:
-                continue  # reflex or degenerate corner
-            others = [poly[t] for t in idx if t not in (i, j, m)]
-            if any(_in_triangle(p, a, b, c) for p in others):
-                continue
-            triangles.append((i, j, m))
-            del idx[k]
-            break
-        else:
-            break  # not simple: fall back to a fan over what is left
-    for k in range(1, len(idx) - 1):
-        triangles.append((idx[0], idx[k], idx[k + 1]))
-    return triangles
+def _cap_triangles(poly: np.ndarray) -> np.ndarray:
+    """Counter-clockwise triangles (indices into `poly`) covering a simple polygon."""
+    from shapely.geometry import Polygon
+    from trimesh.creation import triangulate_polygon
 
-
-def _cross(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
-    return float((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
-
-
-def _in_triangle(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> bool:
-    return _cross(a, b, p) >= 0 and _cross(b, c, p) >= 0 and _cross(c, a, p) >= 0
+    points, triangles = triangulate_polygon(Polygon(poly))
+    index = {(float(x), float(y)): k for k, (x, y) in enumerate(poly)}
+    lookup = [index.get((float(x), float(y))) for x, y in np.asarray(points)[:, :2]]
+    tri = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    if len(tri) == 0 or any(lookup[k] is None for k in np.unique(tri)):
+        # Not simple (or the engine added points): a fan over the corners, as before.
+        return np.array([[0, k, k + 1] for k in range(1, len(poly) - 1)], dtype=np.int64)
+    cap = np.array([[lookup[k] for k in t] for t in tri], dtype=np.int64)
+    a, b, c = poly[cap[:, 0]], poly[cap[:, 1]], poly[cap[:, 2]]
+    cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    cap[cross < 0] = cap[cross < 0][:, ::-1]
+    return cap[np.abs(cross) > 0]
