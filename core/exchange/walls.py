@@ -10,12 +10,14 @@ their group).
 **Double lines.** Two segments are a wall's faces when they are parallel (within `angle_tol_deg`),
 `min_thickness_m`..`max_thickness_m` apart along their common normal and overlap, seen along
 their direction, by at least their spacing (so the two jambs of a narrow door, a wall's
-thickness long and a door's width apart, are not taken for a wall across the doorway). Pairs
-are taken nearest first; a stretch of a line belongs to one pair only, so a long outer face
-pairs with each inner piece between the junctions along it. The centre line is the midline over
+thickness long and a door's width apart, are not taken for a wall across the doorway); their
+spacing may not vary along them by more than a quarter (two lines meeting in a V are no wall).
+Pairs are taken nearest first; a stretch of a line belongs to one pair only, so a long outer
+face pairs with each inner piece between the junctions along it. The centre line is the midline over
 the overlap. Then each centre line is carried on past the overlap along a face that goes on
 unpaired, by up to `max_thickness_m`: at a T-junction the outer face continues across the
-joining wall's end and the centre line follows it; at a corner it runs to the outer corner.
+joining wall's end and the centre line follows it; at a corner the outer face runs on by the
+other wall's thickness, and the centre line half as far, to the other wall's centre line.
 An opening breaks both faces, so no centre line crosses it: gaps stay openings.
 
 **Caps.** What is left of the lines is single-line walls, except caps: short pieces (at most
@@ -152,7 +154,17 @@ def merge_wall_lines(
     reach = 0.5 * max_thickness_m if snap_m is None else snap_m
     if reach > 0:
         all_a, all_b = snap_junctions(all_a, all_b, reach_m=reach)
-    return MergedWalls(all_a + ref, all_b + ref, all_g, all_t, pairs, caps, short)
+    all_a, all_b = all_a + ref, all_b + ref
+    # A stable order (by the lower-left end, to the millimetre), whatever order pairs came in.
+    key_a = np.round(all_a, 3)
+    key_b = np.round(all_b, 3)
+    swap = (key_b[:, 0] < key_a[:, 0]) | (
+        (key_b[:, 0] == key_a[:, 0]) & (key_b[:, 1] < key_a[:, 1])
+    )
+    all_a[swap], all_b[swap] = all_b[swap].copy(), all_a[swap].copy()
+    key_a[swap], key_b[swap] = key_b[swap].copy(), key_a[swap].copy()
+    order = np.lexsort((key_b[:, 1], key_b[:, 0], key_a[:, 1], key_a[:, 0], all_g))
+    return MergedWalls(all_a[order], all_b[order], all_g[order], all_t[order], pairs, caps, short)
 
 
 def merge_collinear(
@@ -294,6 +306,9 @@ def _pair_faces(
             (np.sign(e1) == np.sign(e2))
             & (np.minimum(np.abs(e1), np.abs(e2)) >= t_min * 0.999)
             & (np.maximum(np.abs(e1), np.abs(e2)) <= t_max * 1.001)
+            # Parallel for a wall: the spacing may not vary by more than a quarter along it (a
+            # V of two lines meeting at a corner is no wall).
+            & (np.abs(e1 - e2) <= 0.25 * gap + 2 * EPS_M)
             & (hi - lo >= np.maximum(gap, EPS_M))
         )
         keep = np.flatnonzero(ok)
@@ -332,7 +347,9 @@ def _pair_faces(
                 centre_pieces.append((ii, jj, lo_t, hi_t, float(gap[p]), dk))
     pairs = len({(c[0], c[1]) for c in centre_pieces})
 
-    # Carry each centre line on along a face that continues unpaired (junctions, corners).
+    # Carry each centre line on along a face that continues unpaired: across a junction (the
+    # face is paired again after the gap) all the way, to a face's free end (a corner: the
+    # other wall's thickness) half way, which is where the other wall's centre line runs.
     centres_a, centres_b, centres_g, centres_t = [], [], [], []
     for ii, jj, lo_t, hi_t, t, dk in centre_pieces:
         ends = [lo_t, hi_t]
@@ -348,7 +365,9 @@ def _pair_faces(
                     # Only a free run that starts right at the centre line's end.
                     if min(abs(q0 - edge), abs(q1 - edge)) > 1e-9:
                         continue
-                    run = (q1 - q0) * abs(float(span[k] @ dk))
+                    far = q1 if abs(q0 - edge) <= 1e-9 else q0
+                    at_end = far <= 1e-9 or far >= 1.0 - 1e-9
+                    run = (q1 - q0) * abs(float(span[k] @ dk)) * (0.5 if at_end else 1.0)
                     if run > best:
                         best = run
                         claim_k, claim = k, (q0, q1)
@@ -506,6 +525,13 @@ def outline_from_walls(
     grown = _largest(shapely.unary_union(shapely.buffer(lines, closing_m, cap_style="square")))
     if grown is not None:
         shrunk = _largest(Polygon(grown.exterior).buffer(-closing_m, join_style="mitre"))
+        if shrunk is not None:
+            # An opening by a centimetre: the closing leaves slivers along wall stubs.
+            shrunk = _largest(
+                Polygon(shrunk.exterior)
+                .buffer(-0.01, join_style="mitre")
+                .buffer(0.01, join_style="mitre")
+            )
         if shrunk is not None and enclosed_share(shrunk, a, b, margin_m) >= enclose_share:
             closed = Polygon(shrunk.exterior)
     noded = shapely.unary_union(lines)
@@ -533,5 +559,9 @@ def polygon_points(
     ring = shapely.simplify(polygon, tolerance_m, preserve_topology=True)
     ring = shapely.geometry.polygon.orient(Polygon(ring.exterior), sign=1.0)
     coords = np.asarray(ring.exterior.coords)[:-1]
+    # Start at the lowest-left corner (to the millimetre), so the same ring reads the same.
+    key = np.round(coords, 3)
+    first = int(np.lexsort((key[:, 0], key[:, 1]))[0])
+    coords = np.roll(coords, -first, axis=0)
     # Micrometres: below any drawing's precision, and the files read without float noise.
     return tuple((round(float(x), 6) + 0.0, round(float(y), 6) + 0.0) for x, y in coords)
