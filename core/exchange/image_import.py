@@ -13,11 +13,12 @@ sits at O + s (u e_u + v e_v), e_u = (cos r, sin r), e_v = (sin r, -cos r): imag
 Files are linked, not copied (a scanned plan is megabytes); an upload has no path, so it is
 embedded, re-encoded smaller when over `EMBED_LIMIT_BYTES`.
 
-**Walls from dark lines** (`extract_walls`): Otsu threshold, small blobs (text, dots) dropped,
-a 3x3 opening when the walls are drawn thick (it removes door swings and dimension lines, which
-are thin), blob contours simplified to segments, then `walls.merge_wall_lines` twice: the two
-edges of each blob into its centre line, then double-line walls into one. A heuristic: the
-report says how many it found, and the user keeps or discards them.
+**Walls from dark lines** (`extract_walls`): Otsu threshold, blobs under a metre across (text,
+symbols) dropped, a 3x3 opening when the walls are drawn thick (it removes door swings and
+dimension lines, which are thin), blob contours simplified to segments, then
+`walls.merge_wall_lines` twice: the two edges of each blob into its centre line, then
+double-line walls into one. A heuristic: the report says how many it found, and the user keeps
+or discards them.
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ __all__ = ["EMBED_LIMIT_BYTES", "MAX_PIXELS", "image_to_floor", "read_image", "u
 MAX_PIXELS = 100_000_000  # 10 000 x 10 000: a plan scanned at 600 dpi on A0 is ~ 28 000 x 20 000
 EMBED_LIMIT_BYTES = 1024 * 1024
 MIN_WALL_M = 0.3
+MIN_BLOB_M = 1.0  # letters and symbols are smaller; a wall, or walls joined, is longer
 
 
 def image_to_floor(underlay: dict[str, Any]) -> np.ndarray:
@@ -267,11 +269,14 @@ def _trace_walls(
         mask = 255 - mask
     entry = report.layer("dark lines", "walls")
     entry.reason = "traced walls: check them against the underlay"
-    min_px = max(8.0, 0.5 / s)
+    min_px = max(8.0, MIN_BLOB_M / s)
     count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
     big = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT]) >= min_px
     big[0] = False
-    entry.skip("dark blobs under 0.5 m (text, symbols, dots)", int(count - 1 - big[1:].sum()))
+    entry.skip(
+        f"dark blobs under {MIN_BLOB_M:g} m across (text, symbols, dots)",
+        int(count - 1 - big[1:].sum()),
+    )
     mask = np.where(big[labels], 255, 0).astype(np.uint8)
     opened = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     if opened.sum() >= 0.1 * max(1, mask.sum()):
@@ -321,4 +326,4 @@ def _trace_walls(
     if poly is None:
         return walls, None
     report.outline = how + " (traced)"
-    return walls, polygon_points(poly)
+    return walls, polygon_points(poly, tolerance_m=2.0 * s)

@@ -45,6 +45,7 @@ MESH_TYPES = ("obj", "glb", "gltf", "stl", "ply")
 UNIT_METRES = {"mm": 0.001, "cm": 0.01, "m": 1.0, "in": 0.0254, "ft": 0.3048}
 SAMPLE_M = 0.1  # wall heights are read every 10 cm along the wall
 MIN_AREA_M2 = 0.005
+MAX_SECTIONS = 24
 
 
 def up_rotation(up_axis: str) -> np.ndarray:
@@ -134,7 +135,9 @@ def read_mesh(
             f"the mesh is {top - floor_z:.3g} m tall above its floor: nothing to slice",
             "check --up-axis and --units",
         )
-    heights = np.arange(floor_z + slice_step_m / 4.0, top - 0.02, slice_step_m)
+    # At most MAX_SECTIONS: a mesh in millimetres read as metres is 3 000 m tall.
+    step = max(slice_step_m, (top - floor_z) / MAX_SECTIONS)
+    heights = np.arange(floor_z + step / 4.0, top - 0.02, step)
     if len(heights) == 0:
         heights = np.array([floor_z + (top - floor_z) / 2.0])
     sections = _sections(mesh, heights)
@@ -221,27 +224,55 @@ def _floor_level(mesh: Any) -> float:
 
 
 def _sections(mesh: Any, heights: np.ndarray) -> list[list[Polygon]]:
-    paths = mesh.section_multiplane(
-        plane_origin=[0.0, 0.0, 0.0], plane_normal=[0.0, 0.0, 1.0], heights=list(heights)
-    )
+    """Each section's shapes (with holes), in floor coordinates.
+
+    Buildings are often separate bodies that overlap (a box per wall), so each connected body is
+    sectioned on its own and filled even-odd (a loop inside another is a hole), and the bodies'
+    shapes are united. Shapely does the filling, not trimesh's `polygons_full` (it needs rtree).
+    """
+    bodies = [
+        b for b in mesh.split(only_watertight=False)
+        if b.vertices[:, 2].min() < heights[-1] and b.vertices[:, 2].max() > heights[0]
+    ]  # fmt: skip
+    per_height: list[list[Polygon]] = [[] for _ in heights]
+    for body in bodies:
+        bz = body.vertices[:, 2]
+        inside = [k for k, h in enumerate(heights) if bz.min() < h < bz.max()]
+        if not inside:
+            continue
+        paths = body.section_multiplane(
+            plane_origin=[0.0, 0.0, 0.0],
+            plane_normal=[0.0, 0.0, 1.0],
+            heights=[float(heights[k]) for k in inside],
+        )
+        for k, path in zip(inside, paths, strict=True):
+            if path is not None:
+                per_height[k] += _filled(path)
     out = []
-    for path in paths:
-        if path is None:
+    for shapes in per_height:
+        if not shapes:
             out.append([])
             continue
-        to_3d = np.asarray(path.metadata.get("to_3D", np.eye(4)))
-        shapes = []
-        for poly in path.polygons_full:
-            if poly is None or poly.is_empty:
-                continue
-            shapes.append(
-                shapely.affinity.affine_transform(
-                    poly,
-                    [to_3d[0, 0], to_3d[0, 1], to_3d[1, 0], to_3d[1, 1], to_3d[0, 3], to_3d[1, 3]],
-                )
-            )
-        out.append(shapes)
+        union = shapely.unary_union(shapes)
+        out.append([g for g in shapely.get_parts(union) if isinstance(g, Polygon)])
     return out
+
+
+def _filled(path: Any) -> list[Polygon]:
+    """A section's closed loops filled even-odd, in floor coordinates."""
+    to_3d = np.asarray(path.metadata.get("to_3D", np.eye(4)))
+    rings = []
+    for loop in path.discrete:
+        xy = np.asarray(loop, dtype=np.float64)[:, :2] @ to_3d[:2, :2].T + to_3d[:2, 3]
+        if len(xy) >= 4:
+            ring = shapely.make_valid(Polygon(xy))
+            rings += [g for g in shapely.get_parts(ring) if isinstance(g, Polygon)]
+    if not rings:
+        return []
+    filled = rings[0]
+    for ring in rings[1:]:
+        filled = shapely.symmetric_difference(filled, ring)
+    return [g for g in shapely.get_parts(filled) if isinstance(g, Polygon)]
 
 
 def _level(prepared: list[Any], x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -281,7 +312,7 @@ def _height(
         return None  # stands in the top section: full height
     high = heights[level] if level < len(heights) else top
     z = _top(vertices, region, heights[level - 1], high)
-    return round(max(z, heights[level - 1]) - floor_z, 3)
+    return round(float(max(z, heights[level - 1]) - floor_z), 3)
 
 
 def _walls(
@@ -309,7 +340,7 @@ def _walls(
     walls = []
     for p, q, t in zip(merged.a, merged.b, merged.thickness, strict=True):
         length = float(np.hypot(*(q - p)))
-        n = max(2, math.ceil(length / SAMPLE_M) + 1)
+        n = min(max(2, math.ceil(length / SAMPLE_M) + 1), 400)
         f = np.linspace(0.0, 1.0, n)
         pts = p + f[:, None] * (q - p)
         levels = _level(prepared, pts[:, 0], pts[:, 1])
@@ -325,8 +356,9 @@ def _walls(
             a, b = p + f0 * (q - p), p + f1 * (q - p)
             if np.hypot(*(b - a)) < 0.05:
                 continue
+            # The wall's own footprint, a little grown: its top corners lie on its faces.
             region = shapely.buffer(
-                shapely.linestrings([a, b]), max(float(t), 0.05) / 2.0 + 0.01, cap_style="flat"
+                shapely.linestrings([a, b]), max(float(t), 0.05) / 2.0 + 0.05, cap_style="square"
             )
             walls.append(
                 Wall(
@@ -355,7 +387,7 @@ def _obstacles(
         out.append(
             Obstacle(
                 polygon=polygon_points(shape),
-                height_m=_height(level, heights, shape, vertices, top, floor_z),
+                height_m=_height(level, heights, shape.buffer(0.05), vertices, top, floor_z),
             )
         )
     return tuple(out)
