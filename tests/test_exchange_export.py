@@ -1,0 +1,185 @@
+"""Drawings out: the DXF export read back with ezdxf, the printable plan, footprints clipped to
+the outline."""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+from dataclasses import replace
+from pathlib import Path
+
+import ezdxf
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import Polygon
+
+from vantage.core.exchange import clip_to_outline
+from vantage.core.exchange.dxf_export import CAMERA_ATTRIBUTES, CAMERA_BLOCK, placements_dxf
+from vantage.core.exchange.dxf_import import read_dxf
+from vantage.core.exchange.plan_drawing import plan_drawing
+from vantage.core.io import load_scene
+from vantage.core.model import camera_footprint
+from vantage.core.model.scene import CameraPose, Floor, Scene, Sensor, Walk
+from vantage.core.objective import evaluate
+
+REPO = Path(__file__).resolve().parents[1]
+POSES = (
+    CameraPose("cam1", (5.0, 12.0, 2.8), yaw_deg=0.0, pitch_deg=-12.0),
+    CameraPose("cam2", (21.0, 9.0, 2.8), yaw_deg=-90.0, pitch_deg=-25.0),
+    CameraPose("cam3", (26.0, 22.5, 2.8), yaw_deg=-120.0, pitch_deg=-20.0,
+               sensor=Sensor(2.8, 6.0, 16 / 9, (2560, 1440))),
+)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def office():
+    scene = load_scene(REPO / "assets" / "office_scene.json")
+    return scene, evaluate(scene, POSES)
+
+
+def _read(data: bytes):
+    return ezdxf.read(io.StringIO(data.decode("utf-8")))
+
+
+def test_dxf_export_reads_back_with_layers_blocks_attributes_and_units(office):
+    scene, placements = office
+    doc = _read(placements_dxf(scene, placements))
+    assert doc.header["$INSUNITS"] == 4  # the office was drawn in millimetres
+    msp = doc.modelspace()
+    layers = {layer.dxf.name for layer in doc.layers}
+    assert layers >= {
+        "VANTAGE-OUTLINE", "VANTAGE-WALL", "VANTAGE-GLAZING", "VANTAGE-OBSTACLE",
+        "VANTAGE-CAMERA", "VANTAGE-FOOTPRINT", "VANTAGE-WALK", "VANTAGE-WALK-LABEL",
+    }  # fmt: skip
+    inserts = msp.query(f'INSERT[name=="{CAMERA_BLOCK}"]')
+    assert len(inserts) == 3
+    by_id = {ref.get_attrib_text("ID"): ref for ref in inserts}
+    cam3 = by_id["cam3"]
+    assert {a.dxf.tag for a in cam3.attribs} == set(CAMERA_ATTRIBUTES)
+    assert cam3.get_attrib_text("HEIGHT") == "2.80 m"
+    assert cam3.get_attrib_text("YAW") == "-120.0 deg"
+    assert cam3.get_attrib_text("PITCH") == "-20.0 deg"
+    assert cam3.get_attrib_text("LENS") == "2.8 mm"
+    assert cam3.get_attrib_text("RESOLUTION") == "2560x1440"
+    assert float(cam3.get_attrib_text("OBSERVABILITY")) == pytest.approx(
+        placements.cameras[2].observability, abs=5e-4
+    )
+    assert tuple(cam3.dxf.insert)[:2] == pytest.approx((26000.0, 22500.0))
+    assert cam3.dxf.rotation == pytest.approx(-120.0)
+    walls = msp.query('LINE[layer=="VANTAGE-WALL"]')
+    glass = msp.query('LINE[layer=="VANTAGE-GLAZING"]')
+    assert len(walls) + len(glass) == len(scene.floor.walls)
+    assert len(msp.query('LINE[layer=="VANTAGE-WALK"]')) == len(scene.walks)
+    labels = [t.dxf.text for t in msp.query('TEXT[layer=="VANTAGE-WALK-LABEL"]')]
+    report = {w.walk_id: w for w in placements.walks}
+    first = scene.walks[0].id
+    assert f"{first} {report[first].observability:.2f} {report[first].dori}" in labels
+    # Footprints lie inside the outline (scaled back to metres).
+    outline = Polygon(scene.outline()).buffer(1e-3)
+    footprints = msp.query('LWPOLYLINE[layer=="VANTAGE-FOOTPRINT"]')
+    assert footprints
+    for poly in footprints:
+        pts = np.array([p[:2] for p in poly.get_points()]) / 1000.0
+        assert outline.contains(Polygon(pts))
+
+
+def test_dxf_export_in_metres_and_back_in_as_the_same_floor(office, tmp_path):
+    scene, placements = office
+    data = placements_dxf(scene, placements, units="m")
+    assert _read(data).header["$INSUNITS"] == 6
+    (tmp_path / "out.dxf").write_bytes(data)
+    floor, report = read_dxf(tmp_path / "out.dxf")
+    assert report.outline == "largest closed polyline on outline layer 'VANTAGE-OUTLINE'"
+    np.testing.assert_allclose(floor.outline, scene.floor.outline, atol=1e-6)
+    assert len(floor.obstacles) == len(scene.floor.obstacles)
+    mine = shapely.unary_union([shapely.LineString([w.a, w.b]) for w in scene.floor.walls])
+    back = shapely.unary_union([shapely.LineString([w.a, w.b]) for w in floor.walls])
+    assert mine.symmetric_difference(back).length < 1e-3
+    assert sum(w.transparent for w in floor.walls) > 0
+    assert report.layer("VANTAGE-CAMERA").role == "unknown"  # cameras are not floor
+
+
+def _pages(pdf: bytes) -> int:
+    return len(re.findall(rb"/Type\s*/Page[^s]", pdf))
+
+
+def test_plan_drawings_png_svg_pdf(office):
+    scene, placements = office
+    png = plan_drawing(scene, placements, "png", heatmap=False, dpi=60)
+    assert png.startswith(b"\x89PNG")
+    svg = plan_drawing(scene, placements, "svg", heatmap=False)
+    assert b"<svg" in svg[:500]
+    pdf = plan_drawing(scene, placements, "pdf", heatmap=False)
+    assert pdf.startswith(b"%PDF")
+    # The plan, then the camera schedule and the 60 walks at 38 a page.
+    assert _pages(pdf) == 1 + math.ceil(len(scene.walks) / 38)
+    with pytest.raises(ValueError, match="unknown drawing format"):
+        plan_drawing(scene, placements, "tiff")
+
+
+def test_plan_drawing_with_the_heatmap_of_one_more_camera(monkeypatch):
+    """The heatmap is the surface of one more camera, the placed ones fixed."""
+    import vantage.core.objective as objective
+
+    scene = Scene(
+        sensor=Sensor(),
+        walks=(Walk("a", (2.0, 3.0), (6.0, 3.0)), Walk("b", (8.0, 2.0), (8.0, 7.0))),
+        floor=Floor(outline=((0, 0), (10, 0), (10, 8), (0, 8))),
+    )
+    poses = (CameraPose("c1", (4.0, 7.0, 2.7), -90.0, -20.0),)
+    seen = {}
+    original = objective.objective_surface
+
+    def spy(scene_, **kw):
+        seen.update(kw)
+        return original(scene_, **kw)
+
+    monkeypatch.setattr(objective, "objective_surface", spy)
+    with_map = plan_drawing(scene, evaluate(scene, poses), "png", dpi=40)
+    assert tuple(seen["fixed"]) == poses
+    without = plan_drawing(scene, evaluate(scene, poses), "png", dpi=40, heatmap=False)
+    assert with_map != without
+
+
+def test_plan_drawing_shows_the_underlay(tmp_path, office):
+    import cv2
+
+    from vantage.core.exchange.image_import import read_image
+
+    image = np.full((240, 420, 3), 255, np.uint8)
+    cv2.rectangle(image, (20, 20), (400, 220), (0, 0, 0), 12)
+    cv2.imwrite(str(tmp_path / "plan.png"), image)
+    floor, _ = read_image(
+        tmp_path / "plan.png", scale_points=(0, 240, 420, 240), distance_m=42.0, scene_dir=tmp_path
+    )
+    scene, placements = office
+    plain = scene.with_changes(floor=replace(scene.floor, extra={}))
+    under = scene.with_changes(floor=replace(scene.floor, extra=floor.extra))
+    a = plan_drawing(plain, placements, "png", heatmap=False, dpi=40, scene_dir=tmp_path)
+    b = plan_drawing(under, placements, "png", heatmap=False, dpi=40, scene_dir=tmp_path)
+    assert a != b
+    # A linked image that is not there is left out, not an error.
+    c = plan_drawing(under, placements, "png", heatmap=False, dpi=40, scene_dir=tmp_path / "x")
+    assert c == a
+
+
+def test_footprint_clipped_to_an_l_shaped_outline():
+    outline = [(0, 0), (10, 0), (10, 3), (3, 3), (3, 10), (0, 10)]
+    pose = CameraPose("c", (1.5, 1.5, 3.0), yaw_deg=45.0, pitch_deg=-20.0)
+    footprint = camera_footprint(pose, Sensor(2.8, 6.0, 16 / 9, (1920, 1080)))
+    pieces = clip_to_outline(footprint, outline)
+    expected = Polygon(footprint).intersection(Polygon(outline))
+    assert sum(Polygon(p).area for p in pieces) == pytest.approx(expected.area)
+    assert len(pieces) == len(shapely.get_parts(expected)) >= 1
+    for piece in pieces:
+        assert Polygon(piece).exterior.is_ccw
+        assert not np.allclose(piece[0], piece[-1])
+    # The notch cuts a view looking across it into two pieces.
+    across = CameraPose("c", (8.0, 8.0, 3.0), yaw_deg=-135.0, pitch_deg=-8.0)
+    view = camera_footprint(across, Sensor(2.8, 6.0, 16 / 9, (1920, 1080)), max_range_m=6.0)
+    cut = clip_to_outline(view, outline)
+    assert len(cut) == 2
+    assert clip_to_outline(footprint, [(50, 50), (60, 50), (60, 60)]) == []
+    assert clip_to_outline(np.zeros((0, 2)), outline) == []
