@@ -147,7 +147,7 @@ def parse_layer_rules(specs: Sequence[str]) -> LayerRules:
     with `*` and `?` wildcards. Only the named layers are read.
 
     Raises:
-        ValueError: an unknown role or an empty name, with the item named.
+        VantageInputError: an unknown role or an empty name, with the item named.
     """
     rules = []
     for spec in specs:
@@ -156,13 +156,13 @@ def parse_layer_rules(specs: Sequence[str]) -> LayerRules:
         if role in ("column", "obstacles", "obstacle"):
             role = "columns"
         if role not in ROLES[:4]:
-            raise ValueError(
-                f"--layers {spec}: unknown role {role!r} (use walls=, glazing=, columns= or "
-                "outline=)"
-            )
+            raise VantageInputError(
+                None, "--layers", f"{spec}: unknown role {role!r}",
+                "use walls=, glazing=, columns= or outline=",
+            )  # fmt: skip
         patterns = tuple(_fold(n.strip()) for n in names.split(",") if n.strip())
         if not patterns:
-            raise ValueError(f"--layers {spec}: no layer name given")
+            raise VantageInputError(None, "--layers", f"{spec}: no layer name given")
         rules.append((role, f"{role} (--layers)", patterns))
     return LayerRules(tuple(rules), contains=False, what_else=("unknown", "not in --layers"))
 
@@ -491,13 +491,16 @@ def read_dxf(
             no wall layer (the message lists the layers there are).
     """
     plan = read_source(source, name=name)
-    rules = (
-        DEFAULT_LAYER_RULES
-        if layers is None
-        else layers
-        if isinstance(layers, LayerRules)
-        else parse_layer_rules(layers)
-    )
+    try:
+        rules = (
+            DEFAULT_LAYER_RULES
+            if layers is None
+            else layers
+            if isinstance(layers, LayerRules)
+            else parse_layer_rules(layers)
+        )
+    except VantageInputError as exc:
+        raise exc.with_file(plan.name) from None
     report = ImportReport(source=plan.name, format="dxf")
     doc = _load_document(plan, report)
     scale = _units(doc, units, report, plan)

@@ -223,7 +223,7 @@ def _draw_plan(
         )
         ax.plot([x], [y], marker="o", ms=7, color=colour, mec="white", mew=1.2, zorder=10)
         ax.annotate(
-            f"{pose.id}\n{pose.position[2]:.1f} m, {camera.observability:.2f}",
+            f"{_plain(pose.id)}\n{pose.position[2]:.1f} m, {camera.observability:.2f}",
             # Behind the camera, so that the label never covers its view arrow.
             (x, y),
             xytext=(-14 * math.cos(yaw), -14 * math.sin(yaw)),
@@ -235,7 +235,12 @@ def _draw_plan(
             bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": colour, "alpha": 0.9},
         )
         handles.append(
-            Patch(facecolor=colour, alpha=0.35, edgecolor=colour, label=f"{pose.id}: footprint")
+            Patch(
+                facecolor=colour,
+                alpha=0.35,
+                edgecolor=colour,
+                label=f"{_plain(pose.id)}: footprint",
+            )
         )
 
     reports = {w.walk_id: w for w in placements.walks}
@@ -267,7 +272,7 @@ def _draw_plan(
     _scale_bar(ax, span)
     _summary(legend_ax, scene, placements)
     fig.suptitle(
-        f"{scene.name}: {len(placements.cameras)} camera(s), {placements.objective_kind} "
+        f"{_plain(scene.name)}: {len(placements.cameras)} camera(s), {placements.objective_kind} "
         f"objective {placements.objective_value:.3f} (normalized {placements.normalized:.3f})",
         fontsize=12,
         x=0.04,
@@ -378,7 +383,7 @@ def _camera_rows(placements: Placements) -> list[list[str]]:
         px = density.get(pose.id, [])
         rows.append(
             [
-                pose.id,
+                _plain(pose.id),
                 f"{pose.position[0]:.2f}, {pose.position[1]:.2f}",
                 f"{pose.position[2]:.2f}",
                 f"{pose.yaw_deg:.1f}",
@@ -398,18 +403,26 @@ def _walk_rows(placements: Placements) -> list[list[str]]:
     def fmt(value: float, spec: str) -> str:
         return format(value, spec) if math.isfinite(value) else "-"
 
-    return [
-        [
-            w.walk_id,
-            w.camera_id or "(none)",
-            f"{w.observability:.3f}",
-            fmt(w.distance_m, ".1f"),
-            fmt(w.theta_deg, ".0f"),
-            fmt(w.pixels_per_m, ".0f"),
-            w.dori,
-        ]
-        for w in placements.walks
-    ]
+    rows = []
+    for w in placements.walks:
+        seen = w.camera_id is not None  # figures of an unseen walk are the nearest camera's
+        rows.append(
+            [
+                _plain(w.walk_id),
+                _plain(w.camera_id) if seen else "(none)",
+                f"{w.observability:.3f}",
+                fmt(w.distance_m, ".1f") if seen else "-",
+                fmt(w.theta_deg, ".0f") if seen else "-",
+                fmt(w.pixels_per_m, ".0f") if seen else "-",
+                w.dori,
+            ]
+        )
+    return rows
+
+
+def _plain(text: str | None) -> str:
+    """Text that matplotlib draws as written: a "$" would start its maths mode."""
+    return (text or "").replace("$", r"\$")
 
 
 def _schedule_pages(scene: Scene, placements: Placements) -> list[Figure]:
@@ -445,7 +458,9 @@ def _schedule_pages(scene: Scene, placements: Placements) -> list[Figure]:
         fig = Figure(figsize=SHEET_IN)
         top = 0.93
         if number == 0:
-            fig.text(0.04, 0.96, f"{scene.name}: camera schedule", fontsize=13, weight="bold")
+            fig.text(
+                0.04, 0.96, f"{_plain(scene.name)}: camera schedule", fontsize=13, weight="bold"
+            )
             height = 0.03 * (len(cameras) + 1)
             _table(fig, (0.04, top - height, 0.92, height), camera_head, cameras)
             top -= height + 0.07

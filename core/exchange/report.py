@@ -40,7 +40,8 @@ class LayerReport:
         self.entities[entity_type] = self.entities.get(entity_type, 0) + n
 
     def skip(self, reason: str, n: int = 1) -> None:
-        self.skipped[reason] = self.skipped.get(reason, 0) + n
+        if n > 0:
+            self.skipped[reason] = self.skipped.get(reason, 0) + n
 
 
 @dataclass
