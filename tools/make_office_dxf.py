@@ -351,6 +351,28 @@ def build_dxf(path: Path) -> None:
     furniture_and_annotation(d)
     outline(d)
     d.doc.saveas(path)
+    _fix_metadata(path)
+
+
+def _fix_metadata(path: Path) -> None:
+    """Fixed dates and ids in place of the moment of writing, so that the file only changes
+    when the drawing does."""
+    lines = path.read_text(encoding="utf-8").split("\n")
+    day = "2461391.5"  # 2026-12-16 as a Julian date
+    fixed = {
+        "$TDCREATE": day,
+        "$TDUPDATE": day,
+        "$TDUCREATE": day,
+        "$TDUUPDATE": day,
+        "$FINGERPRINTGUID": "{5A1E0000-0000-4000-8000-000000000017}",
+        "$VERSIONGUID": "{5A1E0000-0000-4000-8000-000000000018}",
+    }
+    for k, line in enumerate(lines):
+        if line.strip() in fixed and k + 2 < len(lines):
+            lines[k + 2] = fixed[line.strip()]
+        elif line.startswith("1.4") and " @ 20" in line:  # ezdxf's own "version @ time" note
+            lines[k] = line.split(" @ ")[0]
+    path.write_text("\n".join(lines), encoding="utf-8")
 
 
 # --- walks ----------------------------------------------------------------------------------

@@ -527,46 +527,42 @@ def read_dxf(
     for layer, kind, reason in space.skipped:
         report.layer(layer).skip(f"{kind}: {reason}")
 
-    wall_a: list[np.ndarray] = []
-    wall_b: list[np.ndarray] = []
-    wall_group: list[np.ndarray] = []
-    wall_layer: list[np.ndarray] = []
+    wall_pts: list[np.ndarray] = []  # each curve's points, closed curves with the first again
+    wall_group: list[int] = []
+    wall_layer: list[int] = []
     layer_index: dict[str, int] = {}
     closed_outline: list[tuple[Polygon, str]] = []
-    closed_walls: list[tuple[Polygon, str]] = []
+    closed_walls: list[tuple[np.ndarray, str]] = []
     column_polygons: list[tuple[Polygon, str]] = []
     column_lines: list[tuple[np.ndarray, str]] = []
     for curve in space.curves:
         role, _ = role_of(curve.layer)
-        entry = report.layer(curve.layer)
         if role in ("ignored", "unknown"):
+            entry = report.layer(curve.layer)
             entry.skip(f"{curve.kind}: layer is {entry.reason}")
             continue
-        pts = curve.points[:, :2] * scale
+        pts = curve.points[:, :2]
         if len(pts) < 2:
-            entry.skip(f"{curve.kind}: a single point")
+            report.layer(curve.layer).skip(f"{curve.kind}: a single point")
             continue
         if role in ("walls", "glazing"):
-            ends = np.concatenate([pts, pts[:1]]) if curve.closed else pts
-            wall_a.append(ends[:-1])
-            wall_b.append(ends[1:])
-            wall_group.append(np.full(len(ends) - 1, 1 if role == "glazing" else 0))
-            idx = layer_index.setdefault(curve.layer, len(layer_index))
-            wall_layer.append(np.full(len(ends) - 1, idx))
+            wall_pts.append(np.concatenate([pts, pts[:1]]) if curve.closed else pts)
+            wall_group.append(1 if role == "glazing" else 0)
+            wall_layer.append(layer_index.setdefault(curve.layer, len(layer_index)))
             if curve.closed and len(pts) >= 3:
-                closed_walls.append((_polygon(pts), curve.layer))
+                closed_walls.append((pts * scale, curve.layer))
         elif role == "columns":
             if curve.closed and len(pts) >= 3:
-                column_polygons.append((_polygon(pts), curve.layer))
+                column_polygons.append((_polygon(pts * scale), curve.layer))
             else:
-                column_lines.append((pts, curve.layer))
+                column_lines.append((pts * scale, curve.layer))
         elif role == "outline":
             if curve.closed and len(pts) >= 3:
-                closed_outline.append((_polygon(pts), curve.layer))
+                closed_outline.append((_polygon(pts * scale), curve.layer))
             else:
-                entry.skip(f"{curve.kind}: open line on an outline layer")
+                report.layer(curve.layer).skip(f"{curve.kind}: open line on an outline layer")
 
-    if not wall_a:
+    if not wall_pts:
         existing = ", ".join(sorted({layer for layer, _ in space.counts})) or "none"
         raise VantageInputError(
             plan.name,
@@ -575,11 +571,16 @@ def read_dxf(
             "name the wall layers with --layers walls=NAME[,NAME]",
         )
 
-    a = np.concatenate(wall_a)
-    b = np.concatenate(wall_b)
-    group = np.concatenate(wall_group)
+    # All wall curves' segments at once: consecutive points, none across two curves.
+    points = np.concatenate(wall_pts) * scale
+    sizes = np.array([len(p) for p in wall_pts])
+    last = np.cumsum(sizes) - 1
+    inner = np.ones(len(points), dtype=bool)
+    inner[last] = False
+    a, b = points[inner], points[np.flatnonzero(inner) + 1]
+    group = np.repeat(np.array(wall_group), sizes - 1)
+    src_layer = np.repeat(np.array(wall_layer), sizes - 1)
     merged = merge_wall_lines(a, b, group, max_thickness_m=max_wall_thickness_m)
-    src_layer = np.concatenate(wall_layer)
     names = {i: n for n, i in layer_index.items()}
     if merged.count:
         tree = shapely.STRtree(shapely.linestrings(np.stack([a, b], axis=1)))
@@ -675,7 +676,7 @@ def _columns(
 
 def _outline(
     closed_outline: list[tuple[Polygon, str]],
-    closed_walls: list[tuple[Polygon, str]],
+    closed_walls: list[tuple[np.ndarray, str]],
     merged: Any,
     obstacles: tuple[Obstacle, ...],
     max_thickness: float,
@@ -687,7 +688,8 @@ def _outline(
         report.outline = f"largest closed polyline on outline layer {layer!r}"
         return polygon_points(poly)
     if closed_walls:
-        poly, layer = max(closed_walls, key=lambda item: item[0].area)
+        polygons = [(_polygon(pts), layer) for pts, layer in closed_walls]
+        poly, layer = max(polygons, key=lambda item: item[0].area)
         if poly.area > 1.0 and enclosed_share(poly, merged.a, merged.b, max_thickness) >= 0.9:
             report.outline = f"largest closed polyline on wall layer {layer!r}"
             return polygon_points(poly)

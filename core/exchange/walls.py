@@ -200,42 +200,51 @@ def merge_collinear(
         )
         i, j = i[ok], j[ok]
     labels = _components(n, i, j)
-    order = np.argsort(labels, kind="stable")
-    bounds = np.flatnonzero(np.diff(labels[order])) + 1
-    out_a, out_b, out_g, out_t = [], [], [], []
-    singles = []
-    for members in np.split(order, bounds):
-        if len(members) == 1:
-            singles.append(members[0])
-            continue
-        k = members[np.argmax(length[members])]
-        direction = u[k]
-        mids = (a[members] + b[members]) / 2.0
-        weights = length[members]
-        centre = (mids * weights[:, None]).sum(axis=0) / weights.sum()
-        t = np.stack([(a[members] - centre) @ direction, (b[members] - centre) @ direction], 1)
-        lo, hi = t.min(axis=1), t.max(axis=1)
-        sort = np.argsort(lo)
-        start, end = lo[sort[0]], hi[sort[0]]
-        for s, e in zip(lo[sort[1:]], hi[sort[1:]], strict=True):
-            if s <= end + gap_tol_m:
-                end = max(end, e)
-            else:
-                out_a.append(centre + start * direction)
-                out_b.append(centre + end * direction)
-                out_g.append(group[k])
-                out_t.append(thickness[members].max())
-                start, end = s, e
-        out_a.append(centre + start * direction)
-        out_b.append(centre + end * direction)
-        out_g.append(group[k])
-        out_t.append(thickness[members].max())
-    idx = np.array(singles, dtype=np.int64)
+    counts = np.bincount(labels)
+    single = counts[labels] == 1
+    idx = np.flatnonzero(single)
+    multi = np.flatnonzero(~single)
+    if len(multi) == 0:
+        return a[idx], b[idx], group[idx], thickness[idx]
+    # Per component: the longest member's direction, the length-weighted mean of midpoints.
+    lab = labels[multi]
+    order = np.lexsort((-length[multi], lab))
+    multi, lab = multi[order], lab[order]
+    first = np.flatnonzero(np.r_[True, lab[1:] != lab[:-1]])
+    comp_of = np.cumsum(np.r_[True, lab[1:] != lab[:-1]]) - 1
+    direction = u[multi[first]][comp_of]
+    mids = (a[multi] + b[multi]) / 2.0
+    w = length[multi]
+    wsum = np.bincount(comp_of, weights=w)
+    centre = np.stack(
+        [np.bincount(comp_of, weights=mids[:, k] * w) / wsum for k in (0, 1)], axis=1
+    )[comp_of]
+    ta = np.einsum("ij,ij->i", a[multi] - centre, direction)
+    tb = np.einsum("ij,ij->i", b[multi] - centre, direction)
+    lo, hi = np.minimum(ta, tb), np.maximum(ta, tb)
+    # Union of intervals within each component: sort by start, a new run where a start lies
+    # beyond every end before it (offsets keep the components apart).
+    offset = comp_of * (2.0 * (np.abs(np.r_[lo, hi]).max() + 1.0) + 10 * gap_tol_m)
+    order = np.lexsort((lo, comp_of))
+    klo, khi = (lo + offset)[order], (hi + offset)[order]
+    comp_sorted = comp_of[order]
+    reach = np.maximum.accumulate(khi)
+    new_run = np.r_[
+        True, (klo[1:] > reach[:-1] + gap_tol_m) | (comp_sorted[1:] != comp_sorted[:-1])
+    ]
+    starts = np.flatnonzero(new_run)
+    run_lo = np.minimum.reduceat(lo[order], starts)
+    run_hi = np.maximum.reduceat(hi[order], starts)
+    members = multi[order]
+    run_t = np.maximum.reduceat(thickness[members], starts)
+    run_g = group[members[starts]]
+    c = centre[order][starts]
+    dvec = direction[order][starts]
     return (
-        np.concatenate([a[idx], np.array(out_a).reshape(-1, 2)]),
-        np.concatenate([b[idx], np.array(out_b).reshape(-1, 2)]),
-        np.concatenate([group[idx], np.array(out_g, dtype=group.dtype)]),
-        np.concatenate([thickness[idx], np.array(out_t, dtype=np.float64)]),
+        np.concatenate([a[idx], c + run_lo[:, None] * dvec]),
+        np.concatenate([b[idx], c + run_hi[:, None] * dvec]),
+        np.concatenate([group[idx], run_g]),
+        np.concatenate([thickness[idx], run_t]),
     )
 
 
@@ -318,83 +327,95 @@ def _pair_faces(
         d = lo = hi = gap = np.zeros(0)
 
     claims: list[list[tuple[float, float]]] = [[] for _ in range(n)]
-    centre_pieces: list[tuple[int, int, float, float, float, np.ndarray]] = []
-    span = b - a
+    centre_pieces: list[tuple[int, int, float, float, float, float, float]] = []
+    # Plain floats in the loop: it runs once per candidate pair, and numpy's per-call cost on
+    # 2-vectors is most of the time otherwise.
+    ax, ay = a[:, 0].tolist(), a[:, 1].tolist()
+    sx, sy = (b - a)[:, 0].tolist(), (b - a)[:, 1].tolist()
+    pair_i, pair_j = i.tolist(), j.tolist()
+    dxs, dys = (d[:, 0].tolist(), d[:, 1].tolist()) if len(order) else ([], [])
+    los, his, gaps = lo.tolist(), hi.tolist(), gap.tolist()
 
-    def frac(k: int, t: float, dk: np.ndarray) -> float:
-        return float((t - a[k] @ dk) / (span[k] @ dk))
+    def frac(k: int, t: float, dx: float, dy: float) -> float:
+        return (t - (ax[k] * dx + ay[k] * dy)) / (sx[k] * dx + sy[k] * dy)
 
-    for p in order:
-        ii, jj = int(i[p]), int(j[p])
-        dk = d[p]
-        fi = sorted((frac(ii, lo[p], dk), frac(ii, hi[p], dk)))
-        free_i = _free(claims[ii], fi[0], fi[1])
-        if not free_i:
-            continue
-        for f0, f1 in free_i:
+    def along(k: int, f: float, dx: float, dy: float) -> float:
+        return (ax[k] + f * sx[k]) * dx + (ay[k] + f * sy[k]) * dy
+
+    for p in order.tolist():
+        ii, jj = pair_i[p], pair_j[p]
+        dx, dy = dxs[p], dys[p]
+        f0, f1 = frac(ii, los[p], dx, dy), frac(ii, his[p], dx, dy)
+        free_i = _free(claims[ii], min(f0, f1), max(f0, f1)) if claims[ii] else [
+            (min(f0, f1), max(f0, f1))
+        ]  # fmt: skip
+        for q0, q1 in free_i:
             # The same stretch seen on j, cut to what is still free there.
-            t0 = float((a[ii] + f0 * span[ii]) @ dk)
-            t1 = float((a[ii] + f1 * span[ii]) @ dk)
-            g = sorted((frac(jj, t0, dk), frac(jj, t1, dk)))
-            for h0, h1 in _free(claims[jj], g[0], g[1]):
-                s0 = float((a[jj] + h0 * span[jj]) @ dk)
-                s1 = float((a[jj] + h1 * span[jj]) @ dk)
+            g0 = frac(jj, along(ii, q0, dx, dy), dx, dy)
+            g1 = frac(jj, along(ii, q1, dx, dy), dx, dy)
+            lo_j, hi_j = min(g0, g1), max(g0, g1)
+            free_j = _free(claims[jj], lo_j, hi_j) if claims[jj] else [(lo_j, hi_j)]
+            for h0, h1 in free_j:
+                s0, s1 = along(jj, h0, dx, dy), along(jj, h1, dx, dy)
                 lo_t, hi_t = min(s0, s1), max(s0, s1)
                 if hi_t - lo_t < 10 * EPS_M:
                     continue
-                claims[ii].append(tuple(sorted((frac(ii, lo_t, dk), frac(ii, hi_t, dk)))))
-                claims[jj].append(tuple(sorted((frac(jj, lo_t, dk), frac(jj, hi_t, dk)))))
-                centre_pieces.append((ii, jj, lo_t, hi_t, float(gap[p]), dk))
+                c0, c1 = frac(ii, lo_t, dx, dy), frac(ii, hi_t, dx, dy)
+                claims[ii].append((min(c0, c1), max(c0, c1)))
+                claims[jj].append((min(h0, h1), max(h0, h1)))
+                centre_pieces.append((ii, jj, lo_t, hi_t, gaps[p], dx, dy))
     pairs = len({(c[0], c[1]) for c in centre_pieces})
 
     # Carry each centre line on along a face that continues unpaired: across a junction (the
     # face is paired again after the gap) all the way, to a face's free end (a corner: the
     # other wall's thickness) half way, which is where the other wall's centre line runs.
     centres_a, centres_b, centres_g, centres_t = [], [], [], []
-    for ii, jj, lo_t, hi_t, t, dk in centre_pieces:
+    for ii, jj, lo_t, hi_t, t, dx, dy in centre_pieces:
         ends = [lo_t, hi_t]
         for side, sgn in ((0, -1.0), (1, 1.0)):
             best = 0.0
             claim_k, claim = ii, (0.0, 0.0)
             for k in (ii, jj):
-                edge = frac(k, ends[side], dk)
-                beyond = frac(k, ends[side] + sgn * t_max, dk)
-                lo_f, hi_f = min(edge, beyond), max(edge, beyond)
-                lo_f, hi_f = max(lo_f, 0.0), min(hi_f, 1.0)
+                edge = frac(k, ends[side], dx, dy)
+                beyond = frac(k, ends[side] + sgn * t_max, dx, dy)
+                lo_f, hi_f = max(min(edge, beyond), 0.0), min(max(edge, beyond), 1.0)
+                if hi_f <= lo_f:
+                    continue
                 for q0, q1 in _free(claims[k], lo_f, hi_f):
                     # Only a free run that starts right at the centre line's end.
                     if min(abs(q0 - edge), abs(q1 - edge)) > 1e-9:
                         continue
                     far = q1 if abs(q0 - edge) <= 1e-9 else q0
                     at_end = far <= 1e-9 or far >= 1.0 - 1e-9
-                    run = (q1 - q0) * abs(float(span[k] @ dk)) * (0.5 if at_end else 1.0)
+                    scale = abs(sx[k] * dx + sy[k] * dy)
+                    run = (q1 - q0) * scale * (0.5 if at_end else 1.0)
                     if run > best:
                         best = run
                         claim_k, claim = k, (q0, q1)
             if best > 0:
                 claims[claim_k].append(claim)
                 ends[side] = ends[side] + sgn * best
-        centre = [
-            0.5 * (a[ii] + frac(ii, t_, dk) * span[ii] + a[jj] + frac(jj, t_, dk) * span[jj])
-            for t_ in ends
-        ]
-        centres_a.append(centre[0])
-        centres_b.append(centre[1])
+        for t_, out in ((ends[0], centres_a), (ends[1], centres_b)):
+            fi, fj = frac(ii, t_, dx, dy), frac(jj, t_, dx, dy)
+            out.append(
+                (
+                    0.5 * (ax[ii] + fi * sx[ii] + ax[jj] + fj * sx[jj]),
+                    0.5 * (ay[ii] + fi * sy[ii] + ay[jj] + fj * sy[jj]),
+                )
+            )
         centres_g.append(group[ii])
         centres_t.append(t)
 
-    pieces_a, pieces_b, pieces_g = [], [], []
-    for k in range(n):
-        if not claims[k]:
-            pieces_a.append(a[k])
-            pieces_b.append(b[k])
-            pieces_g.append(group[k])
-            continue
+    claimed = np.array([bool(c) for c in claims], dtype=bool)
+    pieces_a: list[tuple[float, float]] = []
+    pieces_b: list[tuple[float, float]] = []
+    pieces_g = []
+    for k in np.flatnonzero(claimed).tolist():
         for f0, f1 in _free(claims[k], 0.0, 1.0):
             if (f1 - f0) * length[k] < EPS_M:
                 continue
-            pieces_a.append(a[k] + f0 * span[k])
-            pieces_b.append(a[k] + f1 * span[k])
+            pieces_a.append((ax[k] + f0 * sx[k], ay[k] + f0 * sy[k]))
+            pieces_b.append((ax[k] + f1 * sx[k], ay[k] + f1 * sy[k]))
             pieces_g.append(group[k])
     centres = (
         np.array(centres_a).reshape(-1, 2),
@@ -403,9 +424,9 @@ def _pair_faces(
         np.array(centres_t, dtype=np.float64),
     )
     pieces = (
-        np.array(pieces_a).reshape(-1, 2),
-        np.array(pieces_b).reshape(-1, 2),
-        np.array(pieces_g, dtype=np.int64),
+        np.concatenate([a[~claimed], np.array(pieces_a).reshape(-1, 2)]),
+        np.concatenate([b[~claimed], np.array(pieces_b).reshape(-1, 2)]),
+        np.concatenate([group[~claimed], np.array(pieces_g, dtype=np.int64)]).astype(np.int64),
     )
     return centres, pieces, pairs
 
@@ -522,9 +543,12 @@ def outline_from_walls(
         return None, ""
     lines = shapely.linestrings(np.stack([a, b], axis=1))
     closed: Polygon | None = None
+    # A morphological closing, round joins (they restore convex corners exactly; mitred offsets
+    # of slanted plans leave notches) and square caps (two wall ends facing across a doorway
+    # close flat).
     grown = _largest(shapely.unary_union(shapely.buffer(lines, closing_m, cap_style="square")))
     if grown is not None:
-        shrunk = _largest(Polygon(grown.exterior).buffer(-closing_m, join_style="mitre"))
+        shrunk = _largest(Polygon(grown.exterior).buffer(-closing_m))
         if shrunk is not None:
             # An opening by a centimetre: the closing leaves slivers along wall stubs.
             shrunk = _largest(
