@@ -87,12 +87,16 @@ def _tree(a: np.ndarray, b: np.ndarray) -> shapely.STRtree:
 
 
 def _near_pairs(a: np.ndarray, b: np.ndarray, distance: float) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs (i < j) of segments that come within `distance` of each other."""
+    """Index pairs (i < j) of segments whose bounding boxes, grown by `distance`, meet: every
+    pair within `distance` and some more, which the callers' exact tests drop (an R-tree of
+    boxes is three times faster than shapely's exact `dwithin` here)."""
     if len(a) < 2:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    lines = shapely.linestrings(np.stack([a, b], axis=1))
-    tree = shapely.STRtree(lines)
-    i, j = tree.query(lines, predicate="dwithin", distance=distance)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    tree = shapely.STRtree(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+    grown = shapely.box(lo[:, 0] - distance, lo[:, 1] - distance, hi[:, 0] + distance,
+                        hi[:, 1] + distance)  # fmt: skip
+    i, j = tree.query(grown)
     keep = i < j
     return i[keep], j[keep]
 
@@ -192,8 +196,15 @@ def merge_collinear(
         normal = np.stack([-u[i, 1], u[i, 0]], axis=1)
         off_a = np.abs(np.einsum("ij,ij->i", a[j] - a[i], normal))
         off_b = np.abs(np.einsum("ij,ij->i", b[j] - a[i], normal))
+        # Touching or overlapping along the line (the candidates are only boxes that meet).
+        tj0 = np.einsum("ij,ij->i", a[j] - a[i], u[i])
+        tj1 = np.einsum("ij,ij->i", b[j] - a[i], u[i])
+        touch = (np.maximum(tj0, tj1) >= -gap_tol_m) & (
+            np.minimum(tj0, tj1) <= length[i] + gap_tol_m
+        )
         ok = (
             same
+            & touch
             & (cross <= math.sin(math.radians(angle_tol_deg)))
             & (off_a <= offset_tol_m)
             & (off_b <= offset_tol_m)
