@@ -100,8 +100,8 @@ def read_mesh(
         )
     report = ImportReport(source=plan.name, format="mesh")
     try:
-        loaded = trimesh.load(io.BytesIO(plan.data), file_type=file_type, force="scene")
-        mesh = loaded.to_mesh() if hasattr(loaded, "to_mesh") else loaded.dump(concatenate=True)
+        loaded: Any = trimesh.load(io.BytesIO(plan.data), file_type=file_type, force="scene")
+        mesh = loaded.to_mesh()  # the scene graph's transforms applied (GLB nodes)
     except Exception as exc:  # loaders raise anything from ValueError to struct.error
         raise VantageInputError(
             plan.name,
@@ -248,7 +248,7 @@ def _sections(mesh: Any, heights: np.ndarray) -> list[list[Polygon]]:
         for k, path in zip(inside, paths, strict=True):
             if path is not None:
                 per_height[k] += _filled(path)
-    out = []
+    out: list[list[Polygon]] = []
     for shapes in per_height:
         if not shapes:
             out.append([])
@@ -378,7 +378,7 @@ def _obstacles(
     top: float,
     floor_z: float,
 ) -> tuple[Obstacle, ...]:
-    out = []
+    out: list[Obstacle] = []
     for shape in shapes:
         point = shape.representative_point()
         level = int(_level(prepared, np.array([point.x]), np.array([point.y]))[0])

@@ -481,6 +481,8 @@ def _schedule_pages(scene: Scene, placements: Placements) -> list[Figure]:
 def _table(
     fig: Figure, box: tuple[float, float, float, float], head: list[str], rows: list[list[str]]
 ) -> None:
+    from matplotlib.transforms import Bbox
+
     ax = fig.add_axes(box)
     ax.axis("off")
     table = ax.table(
@@ -488,7 +490,7 @@ def _table(
         colLabels=head,
         loc="upper left",
         cellLoc="left",
-        bbox=(0.0, 0.0, 1.0, 1.0),
+        bbox=Bbox.from_bounds(0.0, 0.0, 1.0, 1.0),
     )
     table.auto_set_font_size(False)
     table.set_fontsize(8)

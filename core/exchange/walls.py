@@ -380,7 +380,10 @@ def _pair_faces(
     # Carry each centre line on along a face that continues unpaired: across a junction (the
     # face is paired again after the gap) all the way, to a face's free end (a corner: the
     # other wall's thickness) half way, which is where the other wall's centre line runs.
-    centres_a, centres_b, centres_g, centres_t = [], [], [], []
+    centres_a: list[tuple[float, float]] = []
+    centres_b: list[tuple[float, float]] = []
+    centres_g: list[int] = []
+    centres_t: list[float] = []
     for ii, jj, lo_t, hi_t, t, dx, dy in centre_pieces:
         ends = [lo_t, hi_t]
         for side, sgn in ((0, -1.0), (1, 1.0)):
