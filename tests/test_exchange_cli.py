@@ -171,3 +171,28 @@ def test_readme_import_and_export_commands_run(tmp_path):
             cwd=tmp_path, capture_output=True, text=True, timeout=300,
         )  # fmt: skip
         assert done.returncode == 0, (command, done.stderr)
+
+
+def test_scene_with_floor_names_what_falls_outside():
+    from vantage.core.exchange import scene_with_floor
+    from vantage.core.model.scene import CameraPose, CameraRules, Floor, Scene, Sensor, Walk
+
+    scene = Scene(
+        sensor=Sensor(),
+        walks=(Walk("in", (1, 1), (3, 1)), Walk("out", (1, 1), (30, 1))),
+        cameras=CameraRules(
+            count=2,
+            fixed=(CameraPose("far", (50.0, 50.0, 3.0), 0.0),),
+            zones=(((1, 1), (2, 1), (2, 2)), ((40, 40), (41, 40), (41, 41))),
+        ),
+    )
+    floor = Floor(outline=((0, 0), (10, 0), (10, 10), (0, 10)))
+    new, warnings = scene_with_floor(floor, into=scene)
+    assert new.floor == floor and new.walks == scene.walks and new.cameras == scene.cameras
+    assert warnings == [
+        "1 walk(s) of 2 now fall outside the floor: out",
+        "fixed camera(s) outside the floor: far",
+        "camera zone(s) outside the floor: cameras.zones[1]",
+    ]
+    fresh, none = scene_with_floor(floor, name="Plan")
+    assert fresh.name == "Plan" and fresh.walks == () and none == []
