@@ -57,8 +57,8 @@ def prism_mesh(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(vertices, faces) of a floor polygon extruded from z = 0 to `height_m` (walls, obstacles).
 
-    The caps are triangulated by trimesh (earcut on the shapely polygon), so concave footprints
-    (an L-shaped counter) work; faces wind outward. Vertices: the n corners at z = 0, then the
+    Convex caps are fans; concave ones (an L-shaped counter) are triangulated by trimesh
+    (earcut on the shapely polygon). Faces wind outward. Vertices: the n corners at z = 0, then the
     same n corners at `height_m`.
     """
     poly = drop_repeats(np.asarray(polygon, dtype=np.float64).reshape(-1, 2))
@@ -82,6 +82,12 @@ def prism_mesh(
 
 def _cap_triangles(poly: np.ndarray) -> np.ndarray:
     """Counter-clockwise triangles (indices into `poly`) covering a simple polygon."""
+    n = len(poly)
+    fan = np.array([[0, k, k + 1] for k in range(1, n - 1)], dtype=np.int64)
+    edges = np.roll(poly, -1, axis=0) - poly
+    turns = edges[:, 0] * np.roll(edges[:, 1], -1) - edges[:, 1] * np.roll(edges[:, 0], -1)
+    if np.all(turns >= -1e-12):
+        return fan  # convex (columns, counters): a fan is exact, and trimesh stays unloaded
     from shapely.geometry import Polygon
     from trimesh.creation import triangulate_polygon
 
@@ -90,8 +96,7 @@ def _cap_triangles(poly: np.ndarray) -> np.ndarray:
     lookup = [index.get((float(x), float(y))) for x, y in np.asarray(points)[:, :2]]
     tri = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     if len(tri) == 0 or any(lookup[k] is None for k in np.unique(tri)):
-        # Not simple (or the engine added points): a fan over the corners, as before.
-        return np.array([[0, k, k + 1] for k in range(1, len(poly) - 1)], dtype=np.int64)
+        return fan  # not simple (or the engine added points): a fan over the corners, as before
     cap = np.array([[lookup[k] for k in t] for t in tri], dtype=np.int64)
     a, b, c = poly[cap[:, 0]], poly[cap[:, 1]], poly[cap[:, 2]]
     cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
