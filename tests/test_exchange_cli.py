@@ -43,6 +43,7 @@ def test_import_writes_the_scene_and_prints_the_report(tmp_path, capsys):
     assert "units mm ($INSUNITS 4" in err
     assert "layer 'A-DOOR': ignored (doors are openings)" in err
     assert "outline: largest closed polyline on outline layer 'A-AREA-BNDY'" in err
+    assert "layer 'A-AREA-BNDY': outline (outline); 1 LWPOLYLINE -> the outline" in err
     scene = load_scene(out)
     assert scene.floor == load_scene(OFFICE_SCENE).floor
     assert scene.walks == () and scene.name == "office"

@@ -686,12 +686,14 @@ def _outline(
     if usable:
         poly, layer = max(usable, key=lambda item: item[0].area)
         report.outline = f"largest closed polyline on outline layer {layer!r}"
+        report.layer(layer).outline = True
         return polygon_points(poly)
     if closed_walls:
         polygons = [(_polygon(pts), layer) for pts, layer in closed_walls]
         poly, layer = max(polygons, key=lambda item: item[0].area)
         if poly.area > 1.0 and enclosed_share(poly, merged.a, merged.b, max_thickness) >= 0.9:
             report.outline = f"largest closed polyline on wall layer {layer!r}"
+            report.layer(layer).outline = True
             return polygon_points(poly)
     poly, how = outline_from_walls(merged.a, merged.b)
     if poly is not None:

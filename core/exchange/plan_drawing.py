@@ -142,8 +142,8 @@ def _draw_plan(
             value,
             origin="lower",
             extent=extent,
-            cmap="magma",
-            alpha=0.55,
+            cmap="Purples",  # white where nothing is to gain: the plan stays readable
+            alpha=0.6,
             vmin=0.0,
             vmax=max(peak, 1e-9),
             interpolation="nearest",
@@ -152,8 +152,8 @@ def _draw_plan(
         image.set_clip_path(PathPatch(outline_path, transform=ax.transData))
         handles.append(
             Patch(
-                facecolor="#b5367a",
-                alpha=0.55,
+                facecolor="#6a51a3",
+                alpha=0.6,
                 label=f"one more camera would add (peak {peak:.2f})",
             )
         )

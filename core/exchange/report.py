@@ -26,6 +26,8 @@ class LayerReport:
         walls: Wall segments made from this layer.
         obstacles: Obstacles made from this layer.
         skipped: Entities not used, with the reason (reason -> count).
+        reason: Why the layer has its role (the rule that matched).
+        outline: Whether the floor's outline came from this layer.
     """
 
     name: str
@@ -35,6 +37,7 @@ class LayerReport:
     obstacles: int = 0
     skipped: dict[str, int] = field(default_factory=dict)
     reason: str = ""
+    outline: bool = False  # the floor's outline came from this layer
 
     def count(self, entity_type: str, n: int = 1) -> None:
         self.entities[entity_type] = self.entities.get(entity_type, 0) + n
@@ -107,6 +110,8 @@ class ImportReport:
                 made.append(f"{entry.walls} wall(s)")
             if entry.obstacles:
                 made.append(f"{entry.obstacles} obstacle(s)")
+            if entry.outline:
+                made.append("the outline")
             role = entry.role + (f" ({entry.reason})" if entry.reason else "")
             line = f"  layer {entry.name!r}: {role}; {counts or 'no entities'}"
             if made:
@@ -140,6 +145,7 @@ class ImportReport:
                     "walls": e.walls,
                     "obstacles": e.obstacles,
                     "skipped": dict(e.skipped),
+                    "outline": e.outline,
                 }
                 for e in self.layers
             ],
