@@ -25,6 +25,7 @@ from vantage.core.io.placements_file import (
     placements_to_dict,
     save_placements,
 )
+from vantage.core.io.robot_settings import RobotSettings, robot_settings
 from vantage.core.io.scene_file import (
     SCENE_FORMAT,
     SCENE_VERSION,
@@ -46,6 +47,7 @@ __all__ = [
     "SCENE_FORMAT",
     "SCENE_VERSION",
     "SCHEMA_NAMES",
+    "RobotSettings",
     "VantageInputError",
     "camera_poses_from_dict",
     "load_camera_poses",
@@ -56,6 +58,7 @@ __all__ = [
     "paths_from_dict",
     "paths_to_dict",
     "placements_to_dict",
+    "robot_settings",
     "save_paths",
     "save_placements",
     "save_scene",

@@ -42,6 +42,7 @@ from vantage.core.io._shapes import (
     walks_from_node,
     with_extras,
 )
+from vantage.core.io.robot_settings import check_robot_node
 from vantage.core.model.margins import ToleranceError, check_tolerance
 from vantage.core.model.scene import (
     CameraRules,
@@ -116,6 +117,9 @@ def scene_from_dict(data: Any, *, file: str | None = None) -> Scene:
         extra=extras(doc, _SCENE_FIELDS),
     )
     _check_tolerance_fits(doc, scene)
+    robot_node = optional(doc, "robot")  # kept as written in scene.extra; checked here
+    if robot_node is not None:
+        check_robot_node(robot_node)
     return scene
 
 
