@@ -30,6 +30,17 @@ ALLOWED: dict[str, set[str]] = {
     "io": {"model"},
     "video": {"model"},
     "robot": {"model", "floorplan", "io"},
+    # The paper's experiment runs the whole chain (walk fits, optimizer, robot): it sits on top.
+    "experiments": {
+        "model",
+        "floorplan",
+        "kernels",
+        "objective",
+        "optimize",
+        "io",
+        "video",
+        "robot",
+    },
     "exchange": {"model", "floorplan", "io"},
 }
 

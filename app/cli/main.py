@@ -16,11 +16,19 @@ from collections.abc import Sequence
 # SLSQP/BLAS threads that spin idle halve numba's speed on two cores (DESIGN.md section 8).
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from vantage.app.cli import evaluate, optimize, paths, serve  # noqa: E402
+from vantage.app.cli import (  # noqa: E402
+    active_vision,
+    evaluate,
+    optimize,
+    paths,
+    robot_sim,
+    send,
+    serve,
+)
 from vantage.app.cli.args import EXIT_BAD_INPUT, OneLineParser  # noqa: E402
 from vantage.app.cli.output import failed_path, log  # noqa: E402
 
-COMMANDS = (optimize, evaluate, paths, serve)
+COMMANDS = (optimize, evaluate, paths, serve, robot_sim, send, active_vision)
 
 
 def build_parser() -> OneLineParser:

@@ -105,8 +105,9 @@ def quaternion_from_yaw(yaw_deg: float) -> tuple[float, float, float, float]:
 def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:
     """Yaw (degrees) of a ROS quaternion; roll and pitch are dropped (a ground robot has none).
 
-    Not normalised first: atan2 of the two terms is scale-free for any rotation quaternion."""
-    return wrap_deg(math.degrees(math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))))
+    The second term is written w² + x² - y² - z² (= 1 - 2(y² + z²) for a unit quaternion) so
+    that a quaternion that is not normalised gives the same yaw."""
+    return wrap_deg(math.degrees(math.atan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)))
 
 
 @dataclass(frozen=True)
@@ -130,3 +131,13 @@ class RobotFrames:
     def camera_for_base(self, base_in_map: Pose2D) -> Pose2D:
         """Where the camera is (scene frame) when the base is at `base_in_map`."""
         return self.map_to_scene(base_in_map.compose(self.camera_offset))
+
+    def base_in_scene(self, base_in_map: Pose2D) -> Pose2D:
+        return self.map_to_scene(base_in_map)
+
+    @classmethod
+    def from_lists(
+        cls, map_from_scene: Sequence[float], camera_offset: Sequence[float]
+    ) -> RobotFrames:
+        """From the file / command-line form: `[x, y, yaw_deg]`, `[forward, left, yaw_deg]`."""
+        return cls(Pose2D.from_list(map_from_scene), Pose2D.from_list(camera_offset))

@@ -14,8 +14,10 @@ the odometry assumes (Borenstein & Feng's systematic errors, UMBmark 1996):
 
 plus non-systematic slip: along-track and heading noise whose variance grows linearly with the
 distance travelled and angle turned (random walk). Systematic errors are drawn once per robot
-(`OdometryErrorModel.draw`); the defaults put final position errors of the paper's moves (3-6 m,
-two turns) mostly within 5-25 cm (tested; the paper reports 5 to 25 cm).
+(`OdometryErrorModel.draw`). The defaults put 70 % of the final errors of the experiment's moves
+(1-10 m, median 4 m, two turns) within 5-25 cm, median 13 cm (tested; the paper's robot
+"consistently demonstrated positioning errors of 5 to 25 cm"), with heading errors of 1 deg
+(median) to 3 deg (90th percentile).
 
 The controller turns on the spot to face the goal, drives to it with heading correction and
 speed ramps, then turns to the goal's yaw (Nav2's rotation shim plus a pure-pursuit style
@@ -78,10 +80,10 @@ class OdometryErrors:
 class OdometryErrorModel:
     """The distribution robots' systematic errors are drawn from (typical sizes)."""
 
-    scale_sd: float = 0.015
-    diameter_ratio_sd: float = 0.002
-    wheelbase_sd: float = 0.008
-    slip_per_sqrt_m: float = 0.01
+    scale_sd: float = 0.025
+    diameter_ratio_sd: float = 0.0018
+    wheelbase_sd: float = 0.007
+    slip_per_sqrt_m: float = 0.012
     heading_slip_per_sqrt_m: float = 0.004
 
     def draw(self, rng: np.random.Generator) -> OdometryErrors:

@@ -10,7 +10,7 @@ a fast simulation does not flood its clients.
 What the robot believes and what is true are kept apart, as on a real robot:
 - `odom_pose`: dead reckoning, what it navigates by and reports (`/odom`, action feedback); a
   goal succeeds when this pose reaches it;
-- `localization`: an independent fix of the true pose with a localiser's error (σ 3 cm, 1° by
+- `localization`: an independent fix of the true pose with a localiser's error (σ 2 cm, 0.5° by
   default: AMCL on a mapped floor), the error held while the robot stands still and redrawn once
   it has moved 0.25 m or turned 0.2 rad (AMCL's `update_min_d` / `update_min_a` defaults), so
   repeated fixes at rest cannot be averaged into the truth;
@@ -58,8 +58,8 @@ class SimOptions:
     fault_after_s: float = 1.0  # simulated seconds into a goal
     action_server: bool = True  # False: no NavigateToPose server (only the /goal_pose topic)
     rosapi: bool = True  # False: no rosapi services (clients cannot ask for action servers)
-    localization_sigma_m: float = 0.03
-    localization_sigma_deg: float = 1.0
+    localization_sigma_m: float = 0.02
+    localization_sigma_deg: float = 0.5
     errors: OdometryErrorModel = field(default_factory=OdometryErrorModel)
     limits: DriveLimits = field(default_factory=DriveLimits)
     step_s: float = 0.02
