@@ -20,6 +20,7 @@ Safety rules every endpoint inherits from here:
 from __future__ import annotations
 
 import asyncio
+import atexit
 import concurrent.futures
 import contextlib
 import math
@@ -74,6 +75,8 @@ class RobotClient(ABC):
         self._connecting: asyncio.Future[None] | None = None
         self._closed = False
         self._tasks: set[asyncio.Task[Any]] = set()  # cancels in flight: awaited by close()
+        # Cancel on shutdown even when the owner forgets to close (an app that just exits).
+        atexit.register(self.close)
 
     # --- the public face ------------------------------------------------------------------------
 
@@ -132,9 +135,10 @@ class RobotClient(ABC):
         confirm), close the connection and stop the client's thread. Idempotent."""
         if self._closed:
             return
-        self._closed = True
         if threading.current_thread() is self._thread:
             raise RuntimeError("close() called from the robot client's own thread")
+        self._closed = True
+        atexit.unregister(self.close)
         active = [h for h in self._active_handles()]
         for handle in active:
             handle.cancel()
