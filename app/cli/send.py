@@ -162,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
         f"in the scene; base goal ({goal.x:.3f}, {goal.y:.3f}, {goal.yaw_deg:.1f} deg) in the "
         f"map; sending to {endpoint.display}"
     )
-    shown = {"status": "", "at": 0.0}
+    shown: dict[str, Any] = {"status": "", "at": 0.0}
 
     def progress(state: GoalState) -> None:
         now = time.monotonic()

@@ -12,7 +12,8 @@ The model is the paper's planar one (camera at the subject's aim height, yaw onl
 endpoints inside the horizontal field of view: `view_check` "path"): the paper optimises
 (X, Y, yaw) with eqs. (5)-(9), and its mast camera looks roughly level at a walking person.
 Camera: a camcorder's wide end (1/4" sensor, 4.5 mm diagonal, f = 3.6 mm, 4:3, 720 x 480), so
-d0 = 1.07 x the walk's length, about 4 m for these walks.
+d0 = 1.07 x the walk's length, about 4 m for these walks. The camera may be planned anywhere at
+least `ROBOT_CLEARANCE_M` inside the room's walls (a camera zone), so that the robot fits.
 
 Two methods per trial, from the same start and the same walk estimates:
 - **paper**: the open loop of the paper: the nominal optimum, one goal.
@@ -47,7 +48,7 @@ from vantage.core.model.scene import (
 )
 from vantage.core.objective import evaluate
 from vantage.core.optimize import optimize
-from vantage.core.robot import GoalStatus, Pose2D, RobotClient, RobotFrames
+from vantage.core.robot import GoalStatus, Pose2D, RobotClient, RobotFrames, check_goal_in_scene
 from vantage.core.video.walks import fit_piece
 
 __all__ = [
@@ -63,6 +64,9 @@ __all__ = [
 
 METHODS = ("paper", "ours")
 AIM_HEIGHT_M = 1.0
+# The camera may be planned only this far inside the walls: the robot's base (0.25 m behind the
+# camera, about 0.3 m in radius) must fit between the camera and the wall.
+ROBOT_CLEARANCE_M = 0.6
 PAPER_FINAL = (0.69, 0.95)  # Table I's range of final observability
 TITLES = {
     "paper": "paper (open loop, nominal optimum)",
@@ -194,13 +198,16 @@ def summary(results: tuple[MethodResult, ...]) -> dict[str, float]:
 
 
 def room_scene(setup: ExperimentSetup, walks: tuple[Walk, ...], name: str) -> Scene:
+    """The room with `walks`, planar; cameras only where the robot can carry them."""
     w, h = setup.room
+    c = ROBOT_CLEARANCE_M
+    reach = ((c, c), (w - c, c), (w - c, h - c), (c, h - c))
     return Scene(
         sensor=setup.sensor,
         walks=walks,
         name=name,
         floor=Floor(outline=((0.0, 0.0), (w, 0.0), (w, h), (0.0, h))),
-        cameras=CameraRules(count=1, mount_height_m=AIM_HEIGHT_M),
+        cameras=CameraRules(count=1, mount_height_m=AIM_HEIGHT_M, zones=(reach,)),
         subject=Subject(aim_height_m=AIM_HEIGHT_M),
         view_check="path",
         objective="sum",  # one camera: the same as "best"
@@ -310,6 +317,8 @@ def _run_method(
         plan_scene = replace(estimated_scene, cameras=cameras)
     planned = _plan(plan_scene)
     goal = frames.base_for_camera(planned)  # map frame
+    # As `vantage send` does: the base and the camera on the floor (raises otherwise).
+    check_goal_in_scene(true_scene, frames.base_in_scene(goal), planned)
     status, believed = _drive(client, goal, setup)
     goals = 1
     if method == "ours":
