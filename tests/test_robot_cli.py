@@ -168,13 +168,21 @@ def test_robot_sim_stops_cleanly_on_sigterm(robot_sim) -> None:
 
 def test_robot_sim_on_a_busy_port_exits_2(capsys) -> None:
     import socket
+    import threading
 
+    codes: list[int] = []
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
-        code = main(["robot-sim", "--port", str(port)])
-    assert code == 2
+        # On its own thread: the command runs its own asyncio loop, and the browser tests'
+        # playwright may have left one running on the main thread of this process.
+        runner = threading.Thread(
+            target=lambda: codes.append(main(["robot-sim", "--port", str(port)]))
+        )
+        runner.start()
+        runner.join(30.0)
+    assert codes == [2]
     assert f"port {port}" in capsys.readouterr().err
 
 

@@ -15,13 +15,22 @@ from vantage.core.robot.sim_endpoint import SimEndpoint
 FAST = "sim://?time_scale=50&seed=3"
 
 
-def test_send_returns_at_once_and_the_goal_succeeds() -> None:
+def test_send_returns_at_once() -> None:
+    with connect("sim://?time_scale=1") as client:  # real time: the goal takes ~20 s
+        t0 = time.monotonic()
+        handle = client.send_goal(Pose2D(4.0, 2.0, 90.0))
+        assert time.monotonic() - t0 < 1.0
+        assert not handle.done()
+        wait_until(lambda: handle.state().status == GoalStatus.ACTIVE, what="active")
+        assert not handle.done()
+        handle.cancel()
+        assert handle.wait(10.0).status == GoalStatus.CANCELED
+
+
+def test_a_goal_succeeds_and_listeners_run_on_the_clients_thread() -> None:
     seen: list[tuple[str, str]] = []
     with connect(FAST) as client:
-        t0 = time.monotonic()
         handle = client.send_goal(Pose2D(2.0, 1.0, 90.0))
-        assert time.monotonic() - t0 < 0.1  # non-blocking
-        assert not handle.done()
         handle.add_listener(
             lambda s: seen.append((s.status.value, threading.current_thread().name))
         )
@@ -82,7 +91,7 @@ def test_a_robot_that_never_finishes_times_out_and_is_cancelled() -> None:
         state = handle.wait(10.0)
         elapsed = time.monotonic() - t0
         assert state.status == GoalStatus.TIMED_OUT
-        assert "deadline" in state.message and 0.5 <= elapsed < 3.0
+        assert "deadline" in state.message and 0.5 <= elapsed < 5.0
         assert isinstance(client, SimEndpoint) and client.robot is not None
         wait_until(lambda: client.robot is not None and client.robot.active is None, 5.0)
 

@@ -115,7 +115,8 @@ def run(args: argparse.Namespace) -> int:
         task = asyncio.current_task()
         assert task is not None
         loop = asyncio.get_running_loop()
-        with contextlib.suppress(NotImplementedError):  # SIGTERM stops it cleanly, as Ctrl-C
+        # SIGTERM stops it cleanly, as Ctrl-C (only possible on the main thread, on POSIX).
+        with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
             loop.add_signal_handler(signal.SIGTERM, task.cancel)
         await serve_forever(
             options, host=args.host, port=args.port, http_port=args.http_port, token=token,
