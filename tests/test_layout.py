@@ -33,6 +33,17 @@ ALLOWED: dict[str, set[str]] = {
     "io": {"model"},
     "video": {"model"},
     "robot": {"model", "floorplan", "io"},
+    # The paper's experiment runs the whole chain (walk fits, optimizer, robot): it sits on top.
+    "experiments": {
+        "model",
+        "floorplan",
+        "kernels",
+        "objective",
+        "optimize",
+        "io",
+        "video",
+        "robot",
+    },
     # the drawings show evaluate's figures and the heatmap of one more camera (objective)
     "exchange": {"model", "floorplan", "io", "objective"},
 }
