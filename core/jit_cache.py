@@ -1,12 +1,14 @@
-"""Where numba keeps compiled kernels: a directory named after the source of all of
-`vantage.core`, so no kernel ever runs stale machine code.
+"""Where numba keeps compiled kernels: a directory named after the source of the packages that
+compile (and the model they read), so no kernel ever runs stale machine code.
 
 Numba's own cache checks only the file that defines a cached function. A kernel that calls (or
 inlines) code from another module - `kernels.best_yaw` uses `arc_search` and `view_arcs` - would
 keep running the old machine code after an edit or upgrade that touches only that other module.
-Keying the cache directory by a hash of every module here makes any change start a fresh cache;
-older directories are removed. `VANTAGE_NUMBA_CACHE` sets the parent directory (default
-`~/.cache/vantage/numba`, or the temporary directory when that is not writable).
+Keying the cache directory by a hash of those packages' modules makes any change there start a
+fresh cache (older directories are removed); file formats, video, robots and drawings hold no
+compiled code and are left out, so editing them keeps the cache. `VANTAGE_NUMBA_CACHE` sets the
+parent directory (default `~/.cache/vantage/numba`, or the temporary directory when that is not
+writable).
 
 numba itself is not imported here: when it is not loaded yet the directory goes to numba through
 `NUMBA_CACHE_DIR`, which it reads on import, so that the model, the file formats and the CLI's
@@ -27,10 +29,18 @@ __all__ = ["configure", "is_warm", "source_digest"]
 _ROOT = Path(__file__).resolve().parent
 
 
+# The packages holding compiled kernels, and the model whose constants they may freeze in:
+# editing the file formats, video, robots or drawings must not throw away minutes of compile.
+COMPILED_PACKAGES = ("model", "floorplan", "kernels", "optimize")
+
+
 def source_digest() -> str:
-    """A short hash of every Python file of `vantage.core` (path and content)."""
+    """A short hash of every Python file of the compiled packages (path and content)."""
     h = hashlib.sha256()
-    for path in sorted(_ROOT.rglob("*.py")):
+    files = [_ROOT / "__init__.py", _ROOT / "jit_cache.py"]
+    for package in COMPILED_PACKAGES:
+        files += sorted((_ROOT / package).rglob("*.py"))
+    for path in files:
         h.update(path.relative_to(_ROOT).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
