@@ -268,3 +268,37 @@ def test_a_hopeless_pitched_search_gives_up_early_and_says_how_far_it_got():
     terms = scene_pair_terms(sc, np.array([[x, y, sc.cameras.mount_height_m]]),
                              np.array([cert.yaw]), np.array([cert.pitch]))  # fmt: skip
     assert float(pb.weight @ terms.q[0]) == pytest.approx(cert.value, rel=1e-9)
+
+
+def _sparse_mounted(seed: int, focal: float):
+    """Issue 16's sparse mounted floors: 6 walks of 2-5 m on a 32 x 27 m floor, body check, the
+    camera at 2.2-3.5 m (typical small rooms). The proof used to give up there."""
+    rng = np.random.default_rng(seed)
+    walks = []
+    for i in range(6):
+        length = rng.uniform(2.0, 5.0)
+        a = rng.uniform(-math.pi, math.pi)
+        c = rng.uniform([length / 2, length / 2], [32 - length / 2, 27 - length / 2])
+        d = np.array([math.cos(a), math.sin(a)]) * length / 2
+        walks.append(scenes.walk(i, tuple(c - d), tuple(c + d), float(rng.uniform(0.5, 2.0))))
+    return scenes.mounted_scene(walks, s=scenes.sensor(f=focal), outline=scenes.box(0, 0, 32, 27),
+                                height=float(rng.uniform(2.2, 3.5)))  # fmt: skip
+
+
+@pytest.mark.parametrize(("seed", "focal"), [(10, 8.0), (14, 8.0), (13, 4.0)])
+def test_sparse_mounted_floors_are_proven_and_reach_a_grid_search(seed, focal):
+    from vantage.core.optimize import optimize
+
+    scene = _sparse_mounted(seed, focal)
+    result = optimize(scene, cameras=1)
+    proof = result.extra["optimality"]
+    assert proof["single_camera_gap"] <= CERTIFY_TOL  # the proof closes
+    # A 0.5 m grid of positions x 2-degree yaws x 4-degree pitches: a subset of all poses, so
+    # the optimum reaches it and the proven bound stays above it.
+    grid = GridSearch(scene, 2.0, np.arange(-86.0, 40.0, 4.0))
+    best = 0.0
+    for x in np.arange(0.25, 32.0, 0.5):
+        for y in np.arange(0.25, 27.0, 0.5):
+            best = max(best, grid.best(x, y)[0])
+    assert result.objective_value >= best * (1.0 - 1e-6)
+    assert proof["bound"] >= best * (1.0 - 1e-9)
