@@ -10,7 +10,7 @@ from dataclasses import replace
 import cv2
 import pytest
 
-from e2e.helpers import ARTIFACTS, click_button, settled_screenshot, wait_for
+from e2e.helpers import ARTIFACTS, click_button, open_folder, settled_screenshot, wait_for
 from vantage.app.viser_workarounds import upload_button_id
 from vantage.core.io.demo import demo_scene
 from vantage.core.model.scene import Scene
@@ -61,8 +61,7 @@ def _close_notifications(page) -> None:
 
 
 def _open_video_panel(page) -> None:
-    page.get_by_text("Video", exact=True).first.click()
-    page.get_by_role("button", name="Upload video").first.wait_for(timeout=20_000)
+    open_folder(page, "Video", page.get_by_role("button", name="Upload video").first)
 
 
 def test_video_panel_renders_its_controls(open_page, design):
@@ -70,8 +69,7 @@ def test_video_panel_renders_its_controls(open_page, design):
     _open_video_panel(page)
     for name in ("Upload video", "Open calibration", "Analyze video"):
         assert page.get_by_role("button", name=name).count() >= 1, name
-    page.get_by_text("Trajectory file", exact=True).first.click()
-    page.get_by_role("button", name="Import tracks").first.wait_for(timeout=20_000)
+    open_folder(page, "Trajectory file", page.get_by_role("button", name="Import tracks").first)
     assert page.get_by_text("No video yet").count() >= 1
 
 
@@ -117,8 +115,7 @@ def test_video_and_calibration_upload_yield_video_walks(open_page, design, clip)
 
     # The first frame lies beside the floor plan: look at it and click on it; the click ray
     # gives a pixel of the frame (the artifact shows the frame, which must read upright).
-    page.get_by_text("Points on the frame", exact=True).first.click()
-    page.get_by_role("button", name="View frame").first.wait_for(timeout=20_000)
+    open_folder(page, "Points on the frame", page.get_by_role("button", name="View frame").first)
     moved = threading.Event()
     client.camera.on_update(lambda cam: moved.set() if cam.position[0] > 40.0 else None)
     click_button(page, "View frame")
