@@ -17,6 +17,14 @@ and hands a `RobotView` to the listeners (the panel and the 3D view) at most eve
 `PUBLISH_INTERVAL_S`. Every fault the client knows (refused, dropped, rejected, timed out) ends
 the goal in a terminal status with a message, which the view's `status_line` shows.
 
+**Where it stopped.** A robot reports success when its *odometry* says it arrived, so the pose it
+navigated by sits at the goal almost by construction ("0.00 m from plan") while the true pose is
+5-25 cm off (the paper's experiment). Once a goal has ended with the robot possibly moved, the
+pump asks the robot's localiser for a fresh fix (`RobotClient.localize`: AMCL's `/amcl_pose`,
+the JSON API's `localization`, the simulator's localiser) and, when one comes, shows the robot,
+its distance from the plan and the observability there from that fix (`RobotView.localized`).
+A robot without a localiser keeps its last reported pose. Only then is the view `settled`.
+
 The plan the robot is compared with is the one at the moment of sending (scene, poses, figures):
 re-optimising the design meanwhile does not move the goal, so "0.12 m from plan" means from the
 goal that was sent.
@@ -60,6 +68,11 @@ POLL_INTERVAL_S = 0.1  # the robot's pose is read this often while a goal runs
 PUBLISH_INTERVAL_S = 0.1  # at most ten updates a second reach the browsers
 EVALUATE_INTERVAL_S = 0.25  # the observability at the robot's pose, at most four times a second
 MOVED_M, TURNED_DEG = 1e-3, 0.05  # a pose closer than this to the last scored one is not re-scored
+LOCALIZE_TIMEOUT_S = 3.0  # how long the final fix may take (AMCL publishes at ~2 Hz or faster)
+# Statuses after which the robot may have moved: the localiser is asked where it stopped.
+MOVED_STATUSES = frozenset(
+    {GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.CANCELED, GoalStatus.TIMED_OUT}
+)
 
 Evaluate = Callable[[Scene, Sequence[CameraPose]], Placements]
 ViewListener = Callable[["RobotView"], None]
@@ -95,6 +108,9 @@ class RobotView:
             as planned); None until the first report has been scored.
         refused: Why the last request was refused before sending (None: it was not).
         note: The client's last remark (a fallback taken, a token left out).
+        localized: `base` and `camera` are the localiser's fix after the goal ended, not the
+            pose the robot navigated by.
+        settled: The goal has ended and the final fix was asked for: nothing more will change.
     """
 
     camera_id: str | None = None
@@ -110,6 +126,8 @@ class RobotView:
     observability: float | None = None
     refused: str | None = None
     note: str = ""
+    localized: bool = False
+    settled: bool = False
 
     @property
     def running(self) -> bool:
@@ -130,9 +148,8 @@ class RobotView:
         return math.remainder(self.camera.yaw_deg - self.planned.yaw_deg, 360.0)
 
     def status_line(self) -> str:
-        """One line: "cam2: active, 3.4 m to go", "cam2: succeeded, 0.12 m from plan", ..."""
-        if self.refused is not None:
-            return f"Not sent: {self.refused}"
+        """The goal in one line: "cam2: active, 3.4 m to go", "cam2: succeeded, 0.12 m from
+        plan", ... (a refused request is `refused_line`, so a running goal stays in view)."""
         if self.status is None or self.camera_id is None:
             return "No goal sent yet."
         text = f"{self.camera_id}: {self.status.value.replace('_', ' ')}"
@@ -144,18 +161,33 @@ class RobotView:
                 text += f", {left:.1f} m to go"
         else:
             off, turn = self.off_plan_m, self.off_plan_deg
-            if off is not None and turn is not None:
-                text += f", {off:.2f} m from plan ({abs(turn):.1f}° in yaw)"
+            if not self.settled and self.status in MOVED_STATUSES:
+                text += ", asking the localiser where it stopped"
+            elif off is not None and turn is not None:
+                source = "localised" if self.localized else "as reported"
+                text += f", {off:.2f} m from plan ({abs(turn):.1f}° in yaw, {source})"
         if self.message and self.status is not GoalStatus.SUCCEEDED:
             text += f": {self.message}"
         return text
+
+    def refused_line(self) -> str:
+        """Why the last request was not sent ("" if it was)."""
+        return "" if self.refused is None else f"Not sent: {self.refused}"
+
+    def lines(self) -> tuple[str, ...]:
+        """What the panel shows: the refusal if any, the goal, the observability, a note."""
+        lines = [self.refused_line(), self.status_line(), self.observability_line()]
+        if self.note:
+            lines.append(f"note: {self.note}")
+        return tuple(line for line in lines if line)
 
     def observability_line(self) -> str:
         """The camera's observability at the robot's pose beside the planned one."""
         if self.observability is None or self.planned_observability is None:
             return ""
+        where = "where the localiser puts the robot" if self.localized else "at the robot"
         return (
-            f"Observability at the robot: {self.observability:.3f} "
+            f"Observability {where}: {self.observability:.3f} "
             f"(planned {self.planned_observability:.3f})"
         )
 
@@ -201,6 +233,7 @@ class RobotSession:
         self._evaluate = evaluate
         self._connect: Connect = connect_client or connect
         self._lock = threading.Lock()
+        self._send_lock = threading.Lock()  # one request checked and sent at a time
         self._client: RobotClient | None = None
         self._client_key: tuple[str, tuple[str, ...]] | None = None
         self._handle: GoalHandle | None = None
@@ -208,6 +241,7 @@ class RobotSession:
         self._view = RobotView()
         self._scored: tuple[Pose2D, float] | None = None  # (pose, observability) last scored
         self._scored_at = -math.inf
+        self._settled: tuple[GoalHandle, Pose2D | None] | None = None  # the final fix, per goal
         self._note = ""
         self._listeners: list[ViewListener] = []
         self._wake = threading.Event()
@@ -249,23 +283,32 @@ class RobotSession:
             RobotRequestError: the request was refused before anything was sent; the view's
                 `refused` says the same.
         """
-        if self._closed:
-            raise RobotRequestError("the server is shutting down")
-        with self._lock:
-            if self._handle is not None and not self._handle.done():
-                raise RobotRequestError(
-                    f"a goal for {self._view.camera_id} is still running: cancel it first"
-                )
+        # Two browsers clicking at once: the second sees the first's goal running.
+        with self._send_lock:
+            return self._send(endpoint, camera_id, allowed_hosts)
+
+    def _send(self, endpoint: str, camera_id: str, allowed_hosts: Iterable[str]) -> RobotView:
         try:
+            if self._closed:
+                raise RobotRequestError("the server is shutting down")
+            with self._lock:
+                if self._handle is not None and not self._handle.done():
+                    raise RobotRequestError(
+                        f"a goal for {self._view.camera_id} is still running: cancel it first"
+                    )
             plan, goal, hosts = self._checked_plan(endpoint, camera_id, allowed_hosts)
             client = self._client_for(endpoint.strip(), hosts)
+            try:
+                handle = client.send_goal(goal)
+            except (RuntimeError, ValueError) as exc:  # a client closed meanwhile, a bad pose
+                raise RobotRequestError(f"{camera_id}: {exc}") from None
         except RobotRequestError as exc:
             self._refuse(str(exc))
             raise
-        handle = client.send_goal(goal)
         with self._lock:
             self._handle, self._plan = handle, plan
             self._scored, self._scored_at = None, -math.inf
+            self._settled = None
         # Not scored here: the pump does that, off the GUI's thread.
         view = self._compose(handle.state(), client.current_pose(), score=False)
         with self._lock:
@@ -287,7 +330,7 @@ class RobotSession:
         return True
 
     def wait(self, timeout: float | None = None) -> RobotView:
-        """Block until the goal has ended and its end is published (tests, scripts)."""
+        """Block until the goal has ended and its end (with the final fix) is published."""
         deadline = None if timeout is None else time.monotonic() + timeout
         with self._lock:
             handle = self._handle
@@ -295,7 +338,8 @@ class RobotSession:
             handle.wait(timeout)
         while True:
             view = self.view()
-            if not view.running or (deadline is not None and time.monotonic() > deadline):
+            ended = handle is None or view.settled
+            if ended or (deadline is not None and time.monotonic() > deadline):
                 return view
             self._wake.set()
             time.sleep(0.01)
@@ -430,14 +474,44 @@ class RobotSession:
 
     def _publish_now(self) -> None:
         with self._lock:
-            handle, client = self._handle, self._client
+            handle, client, settled = self._handle, self._client, self._settled
         if handle is not None:
-            pose = client.current_pose() if client is not None else None
-            view = self._compose(handle.state(), pose)
-            with self._lock:
-                if self._handle is handle:
-                    self._view = replace(view, refused=self._view.refused)
-        view = self.view()
+            state = handle.state()
+            fix = settled[1] if settled is not None and settled[0] is handle else None
+            done = settled is not None and settled[0] is handle
+            pose = fix or (client.current_pose() if client is not None else None)
+            view = self._compose(state, pose, localized=fix is not None, settled=done)
+            self._set_view(handle, view)
+            if state.status.terminal and not done:
+                # Publish the end at once, then ask where the robot stopped (up to a few
+                # seconds; this thread's own time, never a GUI callback's).
+                self._call_listeners(self.view())
+                fix = self._final_fix(client, state)
+                with self._lock:
+                    if self._handle is handle:
+                        self._settled = (handle, fix)
+                pose = fix or (client.current_pose() if client is not None else None)
+                view = self._compose(state, pose, localized=fix is not None, settled=True)
+                self._set_view(handle, view)
+        self._call_listeners(self.view())
+
+    def _set_view(self, handle: GoalHandle, view: RobotView) -> None:
+        with self._lock:
+            if self._handle is handle:
+                self._view = replace(view, refused=self._view.refused)
+
+    def _final_fix(self, client: RobotClient | None, state: GoalState) -> Pose2D | None:
+        """The localiser's fix after a goal in which the robot may have moved (None: none)."""
+        if client is None or state.status not in MOVED_STATUSES:
+            return None
+        try:
+            fix = client.localize(LOCALIZE_TIMEOUT_S)
+        except Exception as exc:  # no localiser, a link gone: the reported pose stands
+            log.info("no localiser fix after the goal: %s", exc)
+            return None
+        return fix if fix is not None and fix.is_finite() else None
+
+    def _call_listeners(self, view: RobotView) -> None:
         for listener in list(self._listeners):
             try:
                 listener(view)
@@ -451,13 +525,30 @@ class RobotSession:
             log.debug("final robot view update failed", exc_info=True)
 
     def _compose(
-        self, state: GoalState, reported: Pose2D | None, *, score: bool = True
+        self,
+        state: GoalState,
+        reported: Pose2D | None,
+        *,
+        score: bool = True,
+        localized: bool = False,
+        settled: bool = False,
     ) -> RobotView:
-        """The view of a goal's state; scores the camera at the robot's pose when due."""
+        """The view of a goal's state; scores the camera at the robot's pose when due.
+
+        Args:
+            state: The goal's state.
+            reported: The robot's pose (map frame): the last reported, or the final fix.
+            score: Score the camera there (not on a GUI callback's thread).
+            localized: `reported` is the localiser's final fix.
+            settled: Nothing more will change for this goal.
+        """
         plan = self._plan
         assert plan is not None
-        base_map = state.pose if state.status.terminal and state.pose is not None else reported
-        base_map = base_map or state.pose
+        if localized:
+            base_map = reported
+        else:
+            terminal = state.status.terminal and state.pose is not None
+            base_map = (state.pose if terminal else reported) or state.pose
         camera: CameraPose | None = None
         base: Pose2D | None = None
         observability: float | None = None
@@ -484,6 +575,8 @@ class RobotSession:
             observability=observability,
             refused=None,
             note=note,
+            localized=localized and base is not None,
+            settled=settled,
         )
 
     def _observability(

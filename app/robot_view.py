@@ -37,9 +37,11 @@ FOOTPRINT_INTERVAL_S = 0.25  # the visible floor region is recomputed at most th
 
 
 def robot_label(view: RobotView) -> str:
-    """The label over the robot's camera: "cam2 (robot): 0.412" (… while not yet scored)."""
+    """The label over the robot's camera: "cam2 (robot): 0.412" (… while not yet scored; "robot,
+    localised" once the localiser's final fix is drawn)."""
     value = "…" if view.observability is None else f"{view.observability:.3f}"
-    return f"{view.camera_id} (robot): {value}"
+    where = "robot, localised" if view.localized else "robot"
+    return f"{view.camera_id} ({where}): {value}"
 
 
 class RobotSceneView:

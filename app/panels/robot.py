@@ -67,7 +67,7 @@ class RobotPanel:
             self.camera = gui.add_dropdown("Robot camera", [NO_CAMERA], initial_value=NO_CAMERA)
             self.send = gui.add_button("Send to robot", icon=viser.Icon.SEND)
             self.cancel = gui.add_button("Cancel", color="red", icon=viser.Icon.X, disabled=True)
-            self.status = gui.add_markdown(RobotView().status_line())
+            self.status = gui.add_markdown(status_markdown(RobotView()))
         self.send.on_click(user_event(self.on_send_click))
         self.cancel.on_click(user_event(self.on_cancel_click))
         session.on_change(self.show)
@@ -104,12 +104,7 @@ class RobotPanel:
         """Reflect the session's view (on the session's thread, or a callback's)."""
         try:
             with self._lock, self._server.atomic():
-                lines = [_markdown_text(view.status_line())]
-                if view.observability_line():
-                    lines.append(view.observability_line())
-                if view.note and view.refused is None:
-                    lines.append(f"*note: {_markdown_text(view.note)}*")
-                self.status.content = "  \n".join(lines)
+                self.status.content = status_markdown(view)
                 self.cancel.disabled = not view.running
                 self.send.disabled = view.running
                 self.view.draw(view, self._state.scene)
@@ -127,8 +122,13 @@ class RobotPanel:
         }
 
 
+def status_markdown(view: RobotView) -> str:
+    """The status lines as the panel shows them (one per line, markdown-escaped)."""
+    return "  \n".join(_markdown_text(line) for line in view.lines())
+
+
 def _markdown_text(text: str) -> str:
     return text.replace("|", "\\|").replace("*", "\\*").replace("_", "\\_")
 
 
-__all__ = ["RobotPanel", "robot_panel"]
+__all__ = ["RobotPanel", "robot_panel", "status_markdown"]

@@ -45,6 +45,24 @@ def click_button(page, name: str) -> None:
     page.get_by_role("button", name=name).first.dispatch_event("click")
 
 
+def open_folder(page, title: str, shows) -> None:
+    """Open the GUI folder (or tab) titled `title` until `shows` (a locator inside it) is visible.
+
+    A click can land while viser is still re-rendering the panel (the folder then stays shut or
+    is rebuilt shut), so the click is repeated, each time waiting on the content, not a clock."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    deadline = time.monotonic() + 60.0
+    while not shows.is_visible():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"folder {title!r} did not open within 60 s")
+        page.get_by_text(title, exact=True).first.click()
+        try:
+            shows.wait_for(state="visible", timeout=5_000)
+        except PlaywrightTimeout:
+            continue
+
+
 def summary(page) -> str:
     return page.get_by_text(SUMMARY).first.inner_text()
 
