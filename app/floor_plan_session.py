@@ -235,7 +235,7 @@ class FloorPlanSession:
             raise VantageInputError(
                 name or "upload",
                 FILE_FIELD,
-                f"{size / 2**20:.1f} MB is over the {self.max_bytes / 2**20:g} MB limit",
+                f"{byte_size(size)} is over the {byte_size(self.max_bytes)} limit",
                 "export the plan without raster images, or split it",
             )
 
@@ -386,6 +386,15 @@ class FloorPlanSession:
                 log.exception("floor plan listener failed")
 
 
+def byte_size(n: int) -> str:
+    """A file size as people read it: "812 bytes", "5.0 kB", "52.4 MB" (powers of 1024)."""
+    if n < 1024:
+        return f"{n} bytes"
+    if n < 1024**2:
+        return f"{n / 1024:.1f} kB"
+    return f"{n / 1024**2:.1f} MB"
+
+
 def plan_format(name: str, content: bytes) -> str:
     """ "dxf", "image" or "mesh": the suffix's format, else the content's (module docstring).
 
@@ -441,6 +450,7 @@ def image_size(name: str, content: bytes) -> tuple[int, int]:
 
 __all__ = [
     "DRAWING_UNITS",
+    "byte_size",
     "FloorPlanSession",
     "ImagePlane",
     "ImportOutcome",

@@ -400,6 +400,13 @@ def test_damaged_dxf_is_recovered_or_refused_in_one_line(tmp_path):
         assert "\n" not in str(exc) and "ezdxf.recover" in str(exc)
     else:
         assert any("ezdxf.recover" in w for w in report.warnings)
+    # Cut inside the header (ezdxf's sniffing runs off the end): one line, never a crash.
+    for size in (40, 300, 2000):
+        short = tmp_path / f"short{size}.dxf"
+        short.write_bytes(data[:size])
+        with pytest.raises(VantageInputError) as info:
+            read_dxf(short)
+        assert "\n" not in str(info.value) and str(info.value).startswith(str(short))
     # Random bytes with a DXF header: nothing to recover.
     junk = tmp_path / "junk.dxf"
     junk.write_bytes(b"  0\nSECTION\n" + bytes(range(256)) * 40)

@@ -412,7 +412,17 @@ def _load_document(source: PlanSource, report: ImportReport) -> Drawing:
         info = dxf_stream_info(io.StringIO(source.data[:65536].decode("utf-8", "ignore")))
         text = source.data.decode(info.encoding, errors="surrogateescape")
         return ezdxf.read(io.StringIO(text))
-    except (DXFError, ValueError, IndexError, KeyError, TypeError, UnicodeError, EOFError):
+    # StopIteration: ezdxf's header sniffing runs off the end of a file cut inside its header.
+    except (
+        DXFError,
+        ValueError,
+        IndexError,
+        KeyError,
+        TypeError,
+        UnicodeError,
+        EOFError,
+        StopIteration,
+    ):
         pass
     try:
         doc, auditor = recover.read(io.BytesIO(source.data))
