@@ -30,7 +30,7 @@ import logging
 import math
 import threading
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -41,7 +41,7 @@ from vantage.core.exchange import read_floor_plan, scene_with_floor
 from vantage.core.exchange.image_import import MAX_PIXELS, image_to_floor
 from vantage.core.exchange.sources import FORMAT_OF, MAX_PLAN_BYTES, describe_content, sniff
 from vantage.core.io import VantageInputError
-from vantage.core.model.scene import Scene
+from vantage.core.model.scene import Floor, Scene
 
 log = logging.getLogger(__name__)
 
@@ -167,6 +167,7 @@ class ImportOutcome:
     warnings: tuple[str, ...]  # walks, fixed cameras or zones now outside the floor
     walls: int
     obstacles: int
+    floor: Floor | None = field(default=None, compare=False, repr=False)  # what was put in
 
     def summary(self) -> str:
         text = f"{self.name}: {self.walls} wall segment(s), {self.obstacles} obstacle(s)"
@@ -209,6 +210,14 @@ class FloorPlanSession:
     def last_import(self) -> ImportOutcome | None:
         with self._lock:
             return self._last
+
+    def current_import(self) -> ImportOutcome | None:
+        """The last import while its floor is still the design's (None once another floor,
+        e.g. from an opened scene file, replaced it: its report no longer describes the plan)."""
+        last = self.last_import
+        if last is None or last.floor is None or last.floor != self._state.scene.floor:
+            return None
+        return last
 
     def on_change(self, listener: Listener) -> None:
         """Call `listener()` when the pending image or the last import changed."""
@@ -344,6 +353,7 @@ class FloorPlanSession:
             warnings=tuple(warnings),
             walls=len(floor.walls),
             obstacles=len(floor.obstacles),
+            floor=scene.floor,
         )
         with self._lock:
             self._last = outcome

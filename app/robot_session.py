@@ -96,6 +96,7 @@ class RobotView:
     Attributes:
         camera_id: The camera the last goal was for (None before the first).
         endpoint: Where it was sent (the URL without credentials or query).
+        goal_id: The goal's id (a UUID; the robot's logs name it too).
         status: The goal's status (None before the first goal).
         message: The robot's or the client's words on it (why it failed, ...).
         distance_remaining_m: What the robot reports it still has to go.
@@ -115,6 +116,7 @@ class RobotView:
 
     camera_id: str | None = None
     endpoint: str = ""
+    goal_id: str | None = None
     status: GoalStatus | None = None
     message: str = ""
     distance_remaining_m: float | None = None
@@ -175,8 +177,11 @@ class RobotView:
         return "" if self.refused is None else f"Not sent: {self.refused}"
 
     def lines(self) -> tuple[str, ...]:
-        """What the panel shows: the refusal if any, the goal, the observability, a note."""
+        """What the panel shows: the refusal if any, the goal's status, the observability, where
+        the goal went, the client's last note."""
         lines = [self.refused_line(), self.status_line(), self.observability_line()]
+        if self.goal_id is not None:
+            lines.append(f"Sent to {self.endpoint} (goal {self.goal_id[:8]})")
         if self.note:
             lines.append(f"note: {self.note}")
         return tuple(line for line in lines if line)
@@ -564,6 +569,7 @@ class RobotSession:
         return RobotView(
             camera_id=plan.camera.id,
             endpoint=plan.endpoint,
+            goal_id=state.goal_id,
             status=state.status,
             message=state.message,
             distance_remaining_m=state.distance_remaining_m,

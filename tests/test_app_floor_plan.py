@@ -114,10 +114,19 @@ def test_a_dxf_replaces_the_floor_and_keeps_the_design(session, state) -> None:
     assert "units mm" in text and "layer 'A-WALL'" in text and "layer 'S-COLS'" in text
     assert outcome.summary().startswith(f"room.dxf: {outcome.walls} wall segment(s), 2 obstacle")
     assert session.last_import == outcome and seen
+    assert session.current_import() == outcome
     markdown = report_markdown(outcome)
     assert markdown.startswith("**room.dxf: ") and "```" in markdown
     assert state.wait_idle(60)
     assert state.placements.cameras[0].pose == PLANNED
+
+
+def test_the_report_goes_once_another_floor_replaces_the_import(session, state) -> None:
+    outcome = session.open("room.dxf", room_dxf())
+    assert session.current_import() == outcome
+    state.replace_scene(_scene())  # e.g. "Open scene"
+    assert session.current_import() is None
+    assert session.last_import == outcome
 
 
 def test_walks_outside_the_new_floor_are_named(session, state) -> None:

@@ -247,7 +247,7 @@ class FloorPlanPanel:
             self.apply.disabled = plane is None
             self.pick.disabled = plane is None
             self.view_image.disabled = plane is None
-            last = self.session.last_import
+            last = self.session.current_import()
             self.report.content = report_markdown(last) if last else ""
 
     def handles(self) -> dict[str, object]:

@@ -217,13 +217,13 @@ def test_image_plan_scaled_by_two_clicks_and_a_distance(open_page, design):
     page.get_by_text("Click the first point on the image").first.wait_for(timeout=20_000)
     _close_notifications(page)
     point1, point2 = design.ctx.handles["Point 1 (px)"], design.ctx.handles["Point 2 (px)"]
-    page.mouse.click(60, 200)
+    page.mouse.click(160, 200)  # the image shows left of the panel (the artifact)
     wait_for(lambda: point1.value != (0.0, 0.0), timeout=20)
     page.get_by_text(re.compile(r"Pixel \(.*\); now click the second")).first.wait_for(
         timeout=20_000
     )
     _close_notifications(page)
-    page.mouse.click(200, 200)
+    page.mouse.click(230, 200)
     wait_for(lambda: point2.value != (0.0, 0.0), timeout=20)
     (u1, v1), (u2, v2) = point1.value, point2.value
     assert 0 <= u1 < u2 <= 600 and 0 <= v1 <= 400 and 0 <= v2 <= 400, (point1.value, point2.value)
