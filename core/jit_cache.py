@@ -24,7 +24,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-__all__ = ["configure", "is_warm", "source_digest"]
+__all__ = ["configure", "configure_threads", "is_warm", "source_digest"]
 
 _ROOT = Path(__file__).resolve().parent
 
@@ -100,3 +100,18 @@ def is_warm() -> bool:
     """
     directory = cache_dir()
     return directory.is_dir() and any(directory.rglob("*.nbi"))
+
+
+def configure_threads() -> None:
+    """How the compiled kernels' worker threads wait between parallel regions: passively.
+
+    numba's OpenMP layer (GNU libgomp here) lets an idle worker spin for a while before it
+    sleeps. The optimizer enters thousands of short parallel regions (every compass-search
+    iteration spreads its probes over both cores). When another program takes the cores - in
+    the app, the browser rendering the scene does - the spinning workers steal the time slices
+    the working thread needs: four cameras on the walled benchmark floor took 80-90 s with two
+    busy processes beside it, against 4.5 s with passive waiting (and 10-15 s serial). A user's
+    own `OMP_WAIT_POLICY` is kept. Like the cache directory, this must be set before numba
+    loads its threading layer: libgomp reads the variable once, when it is loaded.
+    """
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")

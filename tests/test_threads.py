@@ -1,5 +1,6 @@
-"""The kernels' worker threads wait passively unless the user says otherwise (core/threads.py):
-spinning workers made the optimizer 20x slower beside a busy browser."""
+"""The kernels' worker threads wait passively unless the user says otherwise
+(`vantage.core.jit_cache.configure_threads`): spinning workers made the optimizer 20x slower
+beside a busy browser."""
 
 from __future__ import annotations
 

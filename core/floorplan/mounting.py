@@ -244,25 +244,24 @@ def mount_lines(outline: np.ndarray, walls: np.ndarray) -> np.ndarray:
     area2 = float(np.sum(outline[:, 0] * np.roll(outline[:, 1], -1)
                          - outline[:, 1] * np.roll(outline[:, 0], -1)))  # fmt: skip
     inward = 1.0 if area2 > 0 else -1.0  # counter-clockwise: the interior is on the left
-    rows = []
-    for i in range(len(outline)):
-        a, b = outline[i], outline[(i + 1) % len(outline)]
-        rows.append(_offset(a, b, inward * WALL_CLEARANCE_M))
-    for ax, ay, bx, by in walls:
-        for side in (1.0, -1.0):
-            rows.append(_offset(np.array([ax, ay]), np.array([bx, by]), side * WALL_CLEARANCE_M))
-    rows = [r for r in rows if r is not None]
-    return np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, 4))
+    edges = np.concatenate([outline, np.roll(outline, -1, axis=0)], axis=1)
+    walls = np.asarray(walls, dtype=np.float64).reshape(-1, 4)
+    # Outline edges inwards, then each wall's left side and its right side, in that order.
+    segments = np.concatenate([edges, np.repeat(walls, 2, axis=0)])
+    side = np.concatenate([np.full(len(edges), inward), np.tile([1.0, -1.0], len(walls))])
+    return _offset(segments, side * WALL_CLEARANCE_M)
 
 
-def _offset(a: np.ndarray, b: np.ndarray, distance: float):
-    """Segment a-b moved `distance` to its left (negative: right); None if it has no length."""
-    d = b - a
-    length = float(np.hypot(d[0], d[1]))
-    if length <= 0.0:
-        return None
-    left = np.array([-d[1], d[0]]) / length * distance
-    return (*(a + left), *(b + left))
+def _offset(segments: np.ndarray, distance: np.ndarray) -> np.ndarray:
+    """Segments (M, 4) each moved its `distance` to its left (negative: right); segments with
+    no length are dropped. Vectorised: a 500-wall floor's lines were 0.4 s as a Python loop."""
+    d = segments[:, 2:] - segments[:, :2]
+    length = np.hypot(d[:, 0], d[:, 1])
+    keep = length > 0.0
+    d, length, segments, distance = d[keep], length[keep], segments[keep], distance[keep]
+    left = np.stack([-d[:, 1], d[:, 0]], axis=1) / length[:, None] * distance[:, None]
+    return np.ascontiguousarray(np.concatenate([segments[:, :2] + left, segments[:, 2:] + left],
+                                               axis=1).reshape(-1, 4))  # fmt: skip
 
 
 def boxes_may_be_allowed(
