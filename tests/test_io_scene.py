@@ -23,6 +23,7 @@ from vantage.core.io import (
     scene_to_dict,
     validate_against_schema,
 )
+from vantage.core.model import limits
 from vantage.core.model.scene import CameraRules, Floor, Scene, Sensor, Subject
 
 EXAMPLE: dict[str, Any] = {
@@ -255,6 +256,15 @@ coordinate = st.floats(min_value=-1e8, max_value=1e8, allow_nan=False)  # reader
 size = st.floats(min_value=1e-3, max_value=1e3)
 positive = st.floats(min_value=0.0, max_value=1e6, exclude_min=True)
 non_negative = st.floats(min_value=0.0, max_value=1e6)
+
+
+def within(allowed: limits.Range) -> st.SearchStrategy[float]:
+    """Any value the reader takes for a field bounded by `vantage.core.model.limits`."""
+    if allowed.whole:
+        return st.integers(int(allowed.low), int(allowed.high))
+    return st.floats(min_value=allowed.low, max_value=allowed.high)
+
+
 json_scalar = (
     st.none()
     | st.booleans()
@@ -282,7 +292,8 @@ def rectangles(draw: st.DrawFn) -> list[list[float]]:
 def walks(draw: st.DrawFn, index: int) -> dict[str, Any]:
     start = [draw(coordinate), draw(coordinate)]
     end = [start[0] + draw(size), start[1] + draw(coordinate.filter(lambda v: abs(v) < 1e6))]
-    walk = {"id": f"p{index}", "start": start, "end": end, "weight": draw(non_negative)}
+    walk = {"id": f"p{index}", "start": start, "end": end,
+            "weight": draw(within(limits.WALK_WEIGHT))}  # fmt: skip
     walk["source"] = draw(st.sampled_from(["user", "video"]))
     return {**walk, **draw(extra_keys)}
 
@@ -306,10 +317,10 @@ def scene_documents(draw: st.DrawFn) -> dict[str, Any]:
     if draw(st.booleans()):
         floor["outline"] = draw(rectangles())
     lens = {
-        "focal_length_mm": draw(positive),
-        "sensor_diagonal_mm": draw(positive),
-        "aspect_ratio": draw(positive),
-        "resolution_px": [draw(st.integers(1, 10**6)), draw(st.integers(1, 10**6))],
+        "focal_length_mm": draw(within(limits.FOCAL_LENGTH_MM)),
+        "sensor_diagonal_mm": draw(within(limits.SENSOR_DIAGONAL_MM)),
+        "aspect_ratio": draw(within(limits.ASPECT_RATIO)),
+        "resolution_px": [draw(within(limits.RESOLUTION_PX)), draw(within(limits.RESOLUTION_PX))],
     }
     fixed = {
         "id": "cam1",
@@ -326,8 +337,8 @@ def scene_documents(draw: st.DrawFn) -> dict[str, Any]:
         "floor": floor,
         "sensor": {**lens, **draw(extra_keys)},
         "cameras": {
-            "count": draw(st.integers(1, 16)),
-            "mount_height_m": draw(non_negative),
+            "count": draw(within(limits.CAMERA_COUNT)),
+            "mount_height_m": draw(within(limits.MOUNT_HEIGHT_M)),
             "mount": draw(st.sampled_from(["anywhere", "walls"])),
             "zones": [draw(rectangles())],
             "fixed": [fixed],
@@ -395,17 +406,17 @@ BAD_CASES = [
     ("paths[0].start[1]", True, "paths[0].start[1]", "boolean"),
     ("paths[0].start[1]", None, "paths[0].start[1]", "expected a number"),
     ("paths[0].end", [2, 3], "paths[0].end", "zero length"),
-    ("paths[0].weight", -1.0, "paths[0].weight", "at least 0"),
+    ("paths[0].weight", -1.0, "paths[0].weight", "from 0 to 1000"),
     ("paths[0].weight", False, "paths[0].weight", "boolean"),
     ("paths[0].source", "drone", "paths[0].source", "unknown value"),
     ("paths[0].start[0]", 10**400, "paths[0].start[0]", "too large"),
     ("sensor", [], "sensor", "expected an object"),
-    ("sensor.focal_length_mm", 0, "sensor.focal_length_mm", "greater than 0"),
-    ("sensor.focal_length_mm", -4.0, "sensor.focal_length_mm", "greater than 0"),
-    ("sensor.sensor_diagonal_mm", 0.0, "sensor.sensor_diagonal_mm", "greater than 0"),
-    ("sensor.aspect_ratio", -1, "sensor.aspect_ratio", "greater than 0"),
+    ("sensor.focal_length_mm", 0, "sensor.focal_length_mm", "from 1 to 50 mm, got 0"),
+    ("sensor.focal_length_mm", -4.0, "sensor.focal_length_mm", "from 1 to 50 mm"),
+    ("sensor.sensor_diagonal_mm", 0.0, "sensor.sensor_diagonal_mm", "from 1 to 50 mm"),
+    ("sensor.aspect_ratio", -1, "sensor.aspect_ratio", "from 0.25 to 4"),
     ("sensor.resolution_px", [1920], "sensor.resolution_px", "2 whole numbers"),
-    ("sensor.resolution_px", [1920, 0], "sensor.resolution_px[1]", "at least 1"),
+    ("sensor.resolution_px", [1920, 0], "sensor.resolution_px[1]", "from 1 to 100000 px"),
     ("sensor.resolution_px", [1920.0, 1080], "sensor.resolution_px[0]", "whole number"),
     ("sensor.resolution_px", [True, 1080], "sensor.resolution_px[0]", "whole number"),
     ("sensor.resolution_px", "1920x1080", "sensor.resolution_px", "expected a list"),
@@ -419,10 +430,13 @@ BAD_CASES = [
     ("floor.obstacles[0].transparent", 1, "floor.obstacles[0].transparent", "true or false"),
     ("floor.obstacles[0].height_m", -0.1, "floor.obstacles[0].height_m", "at least 0"),
     ("floor.obstacles[0].polygon", [[0, 0]], "floor.obstacles[0].polygon", "at least 3"),
-    ("cameras.count", 0, "cameras.count", "at least 1"),
-    ("cameras.count", 17, "cameras.count", "at most 16"),
+    ("cameras.count", 0, "cameras.count", "whole number from 1 to 16"),
+    ("cameras.count", 17, "cameras.count", "from 1 to 16, got 17"),
     ("cameras.count", 2.0, "cameras.count", "whole number"),
-    ("cameras.mount_height_m", -2.7, "cameras.mount_height_m", "at least 0"),
+    ("cameras.mount_height_m", -2.7, "cameras.mount_height_m", "from 0.1 to 20 m"),
+    ("cameras.mount_height_m", 15.5e3, "cameras.mount_height_m", "from 0.1 to 20 m"),
+    ("sensor.focal_length_mm", 51, "sensor.focal_length_mm", "from 1 to 50 mm"),
+    ("paths[0].weight", 1001, "paths[0].weight", "from 0 to 1000"),
     ("cameras.mount", "ceiling", "cameras.mount", "unknown value"),
     ("cameras.zones", [[[0, 0], [1, 0], [2, 0]]], "cameras.zones[0]", "zero area"),
     ("cameras.fixed", [{"id": "c", "position": [1, 2], "yaw_deg": 0}], "cameras.fixed[0].position",

@@ -28,6 +28,7 @@ from vantage.core.io.placements_file import (
 from vantage.core.io.scene_file import (
     SCENE_FORMAT,
     SCENE_VERSION,
+    check_scene,
     load_scene,
     save_scene,
     scene_from_dict,
@@ -48,6 +49,7 @@ __all__ = [
     "SCHEMA_NAMES",
     "VantageInputError",
     "camera_poses_from_dict",
+    "check_scene",
     "load_camera_poses",
     "load_paths",
     "load_placements_input",

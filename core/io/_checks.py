@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from vantage.core.io.errors import VantageInputError
+from vantage.core.model.limits import Range
 
 TOP_LEVEL = "(top level)"
 
@@ -134,6 +135,16 @@ def as_int(node: Node, *, minimum: int | None = None, maximum: int | None = None
         raise node.error(f"must be at least {minimum}, got {value}")
     if maximum is not None and value > maximum:
         raise node.error(f"must be at most {maximum}, got {value}")
+    return value
+
+
+def as_ranged(node: Node, allowed: Range, hint: str | None = None) -> float:
+    """A number within one of `vantage.core.model.limits`' ranges (the app's controls use the
+    same ones); an int for a whole-number range."""
+    value = as_int(node) if allowed.whole else as_number(node, hint=hint)
+    problem = allowed.problem(value)
+    if problem is not None:
+        raise node.error(problem, hint)
     return value
 
 

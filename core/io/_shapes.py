@@ -15,26 +15,34 @@ from vantage.core.io._checks import (
     MIN_WALK_LENGTH_M,
     Node,
     as_choice,
-    as_int,
     as_list,
     as_number,
     as_object,
     as_point,
     as_point2,
+    as_ranged,
     as_string,
     check_unique_ids,
     extras,
     optional,
     required,
 )
+from vantage.core.model import limits
 from vantage.core.model.scene import CameraPose, InstallTolerance, Sensor, Walk
 
 LENS_FIELDS = ("focal_length_mm", "sensor_diagonal_mm", "aspect_ratio", "resolution_px")
 WALK_FIELDS = frozenset({"id", "start", "end", "weight", "source"})
 WALK_SOURCES = ("user", "video")
+LENS_LIMITS = {
+    "focal_length_mm": limits.FOCAL_LENGTH_MM,
+    "sensor_diagonal_mm": limits.SENSOR_DIAGONAL_MM,
+    "aspect_ratio": limits.ASPECT_RATIO,
+}
 POSE_FIELDS = frozenset({"id", "position", "yaw_deg", "pitch_deg", *LENS_FIELDS})
 # What a placements file adds per camera: derived from the pose, so recomputed, never kept.
-POSE_DERIVED_FIELDS = frozenset({"hfov_deg", "vfov_deg", "observability", "paths"})
+POSE_DERIVED_FIELDS = frozenset(
+    {"hfov_deg", "vfov_deg", "observability", "paths", "locked", "adds_nothing"}
+)
 
 
 def with_extras(known: dict[str, Any], extra: Mapping[str, Any]) -> dict[str, Any]:
@@ -71,16 +79,16 @@ def _resolution(node: Node) -> tuple[int, int]:
         raise node.error(
             f"expected [width, height] in pixels (2 whole numbers), got {len(items)} values"
         )
-    width, height = (as_int(item, minimum=1) for item in node.items())
+    width, height = (int(as_ranged(item, limits.RESOLUTION_PX)) for item in node.items())
     return (width, height)
 
 
 def _lens_values(node: Node, base: Sensor) -> dict[str, Any]:
     """Lens fields present in an object, validated; absent ones taken from `base`."""
     values: dict[str, Any] = {}
-    for name in ("focal_length_mm", "sensor_diagonal_mm", "aspect_ratio"):
+    for name, allowed in LENS_LIMITS.items():
         child = optional(node, name)
-        values[name] = getattr(base, name) if child is None else as_number(child, positive=True)
+        values[name] = getattr(base, name) if child is None else float(as_ranged(child, allowed))
     child = optional(node, "resolution_px")
     values["resolution_px"] = base.resolution_px if child is None else _resolution(child)
     return values
@@ -119,7 +127,7 @@ def walk_from_node(node: Node) -> Walk:
     if math.hypot(end[0] - start[0], end[1] - start[1]) < MIN_WALK_LENGTH_M:
         raise node.key("end").error("path has zero length", "start and end must differ")
     weight_node = optional(node, "weight")
-    weight = 1.0 if weight_node is None else as_number(weight_node, minimum=0.0)
+    weight = 1.0 if weight_node is None else float(as_ranged(weight_node, limits.WALK_WEIGHT))
     source_node = optional(node, "source")
     source = "user" if source_node is None else as_choice(source_node, WALK_SOURCES)
     return Walk(ident, start, end, weight, source, extras(node, WALK_FIELDS))
@@ -161,9 +169,7 @@ def pose_from_node(node: Node, default_sensor: Sensor | None) -> CameraPose:
         )
     yaw = as_number(required(node, "yaw_deg"))
     pitch_node = optional(node, "pitch_deg")
-    pitch = 0.0 if pitch_node is None else as_number(pitch_node, minimum=-90.0)
-    if pitch > 90.0:
-        raise node.key("pitch_deg").error(f"must be at most 90, got {pitch!r}")
+    pitch = 0.0 if pitch_node is None else float(as_ranged(pitch_node, limits.PITCH_DEG))
     sensor = None
     if any(name in node.value for name in LENS_FIELDS):
         sensor = Sensor(**_lens_values(node, default_sensor or Sensor()))
@@ -196,24 +202,23 @@ def pose_to_dict(pose: CameraPose) -> dict[str, Any]:
 
 
 # Installation tolerance (`cameras.tolerance` of a scene, `tolerance` of a placements file).
-MAX_TOLERANCE_M = 2.0
-MAX_TOLERANCE_DEG = 20.0
-TOLERANCE_FIELDS = ("position_m", "angle_deg")
+MAX_TOLERANCE_M = limits.TOLERANCE_POSITION_M.high
+MAX_TOLERANCE_DEG = limits.TOLERANCE_ANGLE_DEG.high
+TOLERANCE_LIMITS = {
+    "position_m": limits.TOLERANCE_POSITION_M,
+    "angle_deg": limits.TOLERANCE_ANGLE_DEG,
+}
+TOLERANCE_FIELDS = tuple(TOLERANCE_LIMITS)
 
 
 def tolerance_from_node(node: Node) -> InstallTolerance:
     """{"position_m": S, "angle_deg": A}, each optional (0), non-negative and bounded."""
     as_object(node)
     values = {}
-    for name, top in zip(TOLERANCE_FIELDS, (MAX_TOLERANCE_M, MAX_TOLERANCE_DEG), strict=True):
+    hint = "an installation tolerance is a few centimetres and degrees"
+    for name, allowed in TOLERANCE_LIMITS.items():
         field_node = optional(node, name)
-        value = 0.0 if field_node is None else as_number(field_node, minimum=0.0)
-        if value > top:
-            raise field_node.error(  # type: ignore[union-attr]
-                f"must be at most {top:g}, got {value!r}",
-                "an installation tolerance is a few centimetres and degrees",
-            )
-        values[name] = value
+        values[name] = 0.0 if field_node is None else float(as_ranged(field_node, allowed, hint))
     return InstallTolerance(**values)
 
 

@@ -15,11 +15,11 @@ from vantage.core.io._checks import (
     Node,
     as_bool,
     as_choice,
-    as_int,
     as_number,
     as_object,
     as_point2,
     as_polygon,
+    as_ranged,
     as_string,
     check_header,
     extras,
@@ -43,6 +43,8 @@ from vantage.core.io._shapes import (
     walks_from_node,
     with_extras,
 )
+from vantage.core.io.errors import VantageInputError
+from vantage.core.model import limits
 from vantage.core.model.margins import ToleranceError, check_tolerance
 from vantage.core.model.scene import (
     CameraRules,
@@ -58,6 +60,7 @@ from vantage.core.model.scene import (
 __all__ = [
     "SCENE_FORMAT",
     "SCENE_VERSION",
+    "check_scene",
     "load_scene",
     "save_scene",
     "scene_from_dict",
@@ -66,7 +69,7 @@ __all__ = [
 
 SCENE_FORMAT = "vantage-scene"
 SCENE_VERSION = 1
-MAX_CAMERAS = 16
+MAX_CAMERAS = int(limits.CAMERA_COUNT.high)
 
 _SCENE_FIELDS = frozenset(
     {"format", "version", "name", "floor", "sensor", "cameras", "subject", "view_check",
@@ -120,6 +123,25 @@ def scene_from_dict(data: Any, *, file: str | None = None) -> Scene:
     return scene
 
 
+def check_scene(scene: Scene) -> None:
+    """Refuse an in-memory design that this reader would refuse as a file.
+
+    The app checks every edit with this before the design, the optimizer or the autosave sees
+    it: the edited scene is written and read back, so exactly the reader's checks run (ranges
+    from `vantage.core.model.limits`, ids, polygons, the tolerance's fit) and the message is
+    the reader's, naming the field (`sensor.focal_length_mm: must be ...`). One validation
+    path: a value the app takes, a file may hold, and a saved project always opens again.
+
+    Raises:
+        VantageInputError: the first problem found (no file: the message starts at the field).
+    """
+    try:
+        data = scene_to_dict(scene)
+    except ValueError as exc:  # a NaN or infinity cannot even be written
+        raise VantageInputError(None, "(design)", str(exc).split(":")[0]) from None
+    scene_from_dict(data)
+
+
 def _check_tolerance_fits(doc: Node, scene: Scene) -> None:
     """An installation tolerance whose margin leaves the lens no image is an input error."""
     try:
@@ -165,8 +187,8 @@ def _choice(doc: Node, name: str, choices: tuple[str, ...]) -> str:
     return choices[0] if node is None else as_choice(node, choices)
 
 
-def _height(node: Node | None, default: float) -> float:
-    return default if node is None else as_number(node, minimum=0.0)
+def _mount_height(node: Node | None, default: float) -> float:
+    return default if node is None else float(as_ranged(node, limits.MOUNT_HEIGHT_M))
 
 
 def _floor(node: Node) -> Floor:
@@ -226,8 +248,8 @@ def _camera_rules(node: Node, sensor: Sensor) -> CameraRules:
     return CameraRules(
         count=defaults.count
         if count_node is None
-        else as_int(count_node, minimum=1, maximum=MAX_CAMERAS),
-        mount_height_m=_height(optional(node, "mount_height_m"), defaults.mount_height_m),
+        else int(as_ranged(count_node, limits.CAMERA_COUNT)),
+        mount_height_m=_mount_height(optional(node, "mount_height_m"), defaults.mount_height_m),
         mount=_choice(node, "mount", ("anywhere", "walls")),  # type: ignore[arg-type]
         zones=() if zones_node is None else tuple(as_polygon(n) for n in zones_node.items()),
         fixed=() if fixed_node is None else poses_from_node(fixed_node, sensor),

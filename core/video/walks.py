@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
+from vantage.core.model.limits import WALK_WEIGHT
 from vantage.core.model.scene import Walk
 
 from .tracks import Track
@@ -262,7 +263,8 @@ def merge_pieces(
                 id=f"{id_prefix}{k}",
                 start=(round(float(a[0]), 3), round(float(a[1]), 3)),
                 end=(round(float(b[0]), 3), round(float(b[1]), 3)),
-                weight=float(len(grp)),
+                # Capped at the largest weight a scene file takes (limits.WALK_WEIGHT).
+                weight=float(min(len(grp), WALK_WEIGHT.high)),
                 source=source,
                 extra={"tracks": sorted({g.track_id for g in grp})},
             )
