@@ -132,6 +132,11 @@ def _camera_to_dict(report: CameraReport) -> dict[str, Any]:
             "paths": list(report.walk_ids),
         }
     )
+    # Written only when true, so files without locked or idle cameras read as they always did.
+    if report.locked:
+        known["locked"] = True
+    if report.adds_nothing:
+        known["adds_nothing"] = True
     return with_extras(known, report.pose.extra)
 
 

@@ -20,6 +20,11 @@ class CameraReport:
     vfov_deg: float
     observability: float  # this camera's credited share: sum of w_j q_ij over its walks / sum w
     walk_ids: tuple[str, ...]  # walks credited to this camera (best objective) or seen (sum)
+    # A fixed camera of the scene (the app's "locked"): the optimizer kept it where it is.
+    locked: bool = False
+    # Credited with nothing while there are walks to see: removing it would change no figure
+    # (every walk it sees, another camera sees at least as well), so it is hardware for nothing.
+    adds_nothing: bool = False
 
 
 @dataclass(frozen=True)

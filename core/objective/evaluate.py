@@ -61,6 +61,7 @@ def evaluate(
             )
         )
 
+    fixed_ids = {p.id for p in scene.cameras.fixed}
     camera_reports = []
     for i, pose in enumerate(poses):
         if kind == "best":
@@ -76,6 +77,8 @@ def evaluate(
                 vfov_deg=math.degrees(lens[i].vfov_rad),
                 observability=share / total_weight if total_weight > 0 else 0.0,
                 walk_ids=tuple(scene.walks[j].id for j in credited),
+                locked=pose.id in fixed_ids,
+                adds_nothing=total_weight > 0 and not share > 0,
             )
         )
     return Placements(

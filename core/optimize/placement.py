@@ -352,6 +352,8 @@ def optimize(
             scene, problem, q_fixed, best_poses, height, resolution, check
         )
     best_poses = _legalised(scene, problem, q_fixed, best_poses, height)
+    if free > 1:
+        best_poses = _without_idle(scene, problem, q_fixed, best_poses, height, resolution, check)
     result = evaluate(scene, list(fixed) + list(best_poses), objective=kind)
     return _with_proof(result, first, fixed) if free == 1 else result
 
@@ -557,10 +559,14 @@ def _restart(scene, problem, poses, seeds, rng, height):
 
 
 def _fill(starts, greedy, ids):
-    """Initial poses, topped up from the greedy ones when the user asks for more cameras."""
+    """Initial poses, topped up from the greedy ones when the user asks for more cameras.
+
+    A start whose id is not one of `ids` (renamed cameras) fills a gap; a start already used
+    under its own id is never used twice: two cameras would begin, and usually end, at one
+    pose (the duplicates of issue 14)."""
     by_id = {p.id: p for p in starts}
     out = []
-    pool = iter(starts)
+    pool = iter([p for p in starts if p.id not in set(ids)])
     for i, g in zip(ids, greedy, strict=True):
         if i in by_id:
             out.append(by_id[i])
@@ -571,8 +577,20 @@ def _fill(starts, greedy, ids):
 
 
 def _quick(scene, problem, fixed, starts, ids, height, kind, check):
-    """Local refinement from the current poses only: the fast first answer while editing."""
-    poses = _fill(starts[: len(ids)], [_centre_pose(scene, i) for i in ids], ids)
+    """Local refinement from the current poses only: the fast first answer while editing.
+
+    Cameras beyond the poses on screen (the user asked for more) start at the legal point that
+    scores best for what the others leave; a camera the refinement leaves credited with
+    nothing is moved to such a point and refined once more, so that the quick answer has no
+    duplicates either (issue 14)."""
+    poses = _fill(starts[: len(ids)], [None] * len(ids), ids)
+    for k, pose in enumerate(poses):
+        if pose is None:  # a camera with no pose on screen
+            if kind == "best":
+                others = [p for p in poses if p is not None]
+                poses[k] = _open_spot(scene, problem, fixed, others, ids[k], height)
+            else:
+                poses[k] = _centre_pose(scene, ids[k])
     if kind == "sum":
         return [
             _pose(
@@ -592,6 +610,113 @@ def _quick(scene, problem, fixed, starts, ids, height, kind, check):
         cand = refine(scene, problem, poses[i].position[:2], w, step=0.5, tolerance=1e-3)
         poses[i] = _pose(poses[i].id, cand, height)
         q_all[nf + i] = _q_rows(scene, [poses[i]])[0]
+    for i in _idle(q_all, problem.weight, nf):
+        check()
+        others = poses[:i] + poses[i + 1 :]
+        spot = _open_spot(scene, problem, fixed, others, poses[i].id, height)
+        w = problem.weight * np.maximum(0.0, 1.0 - _others_best(q_all, nf + i))
+        cand = refine(scene, problem, spot.position[:2], w, step=0.5, tolerance=1e-3)
+        trial = q_all.copy()
+        trial[nf + i] = _q_rows(scene, [_pose(poses[i].id, cand, height)])[0]
+        # Moving a camera that adds nothing can only add: the others keep what they see.
+        if _best_value(trial, problem.weight) >= _best_value(q_all, problem.weight):
+            poses[i], q_all = _pose(poses[i].id, cand, height), trial
+    return poses
+
+
+# --- cameras that add nothing ------------------------------------------------------------------
+
+SPREAD_M = 1.0  # a camera moved off a duplicate keeps at least this far from the others
+DUPLICATE_M = 0.05  # two cameras this close (and turned alike) are one camera twice
+DUPLICATE_DEG = 1.0
+
+
+def _credits(q_all: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """Each camera's credited objective: the walks it sees best (ties: the first camera), as
+    `evaluate` credits them."""
+    if q_all.shape[0] == 0:
+        return np.zeros(0)
+    best = np.argmax(q_all, axis=0)
+    top = q_all[best, np.arange(q_all.shape[1])]
+    mask = (np.arange(q_all.shape[0])[:, None] == best[None, :]) & (top[None, :] > 0)
+    return (mask * q_all) @ weight
+
+
+def _idle(q_all: np.ndarray, weight: np.ndarray, nf: int) -> list[int]:
+    """Free cameras (indices after the `nf` fixed rows) credited with nothing."""
+    if not weight.sum() > 0:
+        return []
+    credit = _credits(q_all, weight)
+    return [int(k) for k in np.nonzero(credit[nf:] <= 0)[0]]
+
+
+def _duplicates(pose: CameraPose, others: Sequence[CameraPose]) -> bool:
+    for o in others:
+        if math.dist(pose.position, o.position) > DUPLICATE_M:
+            continue
+        turn = (pose.yaw_deg - o.yaw_deg + 180.0) % 360.0 - 180.0
+        if abs(turn) <= DUPLICATE_DEG and abs(pose.pitch_deg - o.pitch_deg) <= DUPLICATE_DEG:
+            return True
+    return False
+
+
+def _open_spot(scene, problem, fixed, others, cam_id, height) -> CameraPose:
+    """The legal point (`legal_points`) that scores best for the walks `fixed` and `others`
+    leave, at least `SPREAD_M` from every one of them, posed there; the best legal point at
+    all if every one is that close. Cheap (one orientation solve per legal point), so the
+    quick path can afford it."""
+    placed = [*fixed, *others]
+    points = legal_points(scene)
+    if len(points) == 0:
+        return _centre_pose(scene, cam_id)
+    q = _q_rows(scene, placed)
+    seen = q.max(axis=0) if q.shape[0] else np.zeros(problem.count)
+    w = problem.weight * np.maximum(0.0, 1.0 - seen)
+    if not w.sum() > 0:
+        w = problem.weight
+    value, yaw, pitch = problem.best_at(points[:, 0], points[:, 1], w, polish=False)
+    if placed:
+        xy = np.array([p.position[:2] for p in placed], dtype=np.float64)
+        near = np.linalg.norm(points[:, None, :] - xy[None, :, :], axis=2).min(axis=1)
+        if (near >= SPREAD_M).any():
+            value = np.where(near >= SPREAD_M, value, -np.inf)
+    k = int(np.argmax(value))
+    cand = Candidate(float(points[k, 0]), float(points[k, 1]), float(yaw[k]), float(pitch[k]), 0.0)
+    return _pose(cam_id, cand, height)
+
+
+def _without_idle(scene, problem, q_fixed, poses, height, resolution, check):
+    """No camera is left credited with nothing where another spot could use it, and none
+    stays on another camera's pose.
+
+    A camera that adds nothing can move anywhere without losing a walk (the others keep what
+    they see), so each is offered the single-camera optimum of what the rest leave, kept when
+    the objective rises. One that still adds nothing there, and sits on another camera's pose,
+    moves to the best open legal spot (`_open_spot`): a duplicate is hardware for nothing and
+    two labels on top of each other. `evaluate` then reports what is left as `adds_nothing`.
+    On layouts where every camera is credited with some walk this changes nothing.
+    """
+    nf = q_fixed.shape[0]
+    poses = list(poses)
+    for i in range(len(poses)):
+        q_all = np.vstack([q_fixed, _q_rows(scene, poses)])
+        if i not in _idle(q_all, problem.weight, nf):
+            continue
+        check()
+        value = _best_value(q_all, problem.weight)
+        w = problem.weight * np.maximum(0.0, 1.0 - _others_best(q_all, nf + i))
+        if w.sum() > 0:
+            res = max(24, resolution * 3 // 4)
+            cand, _ = best_single_camera(scene, problem, w, resolution=res, peaks=2, check=check)
+            pose = _pose(poses[i].id, cand, height)
+            trial = q_all.copy()
+            trial[nf + i] = _q_rows(scene, [pose])[0]
+            if _best_value(trial, problem.weight) > value * (1.0 + 1e-12):
+                poses[i] = pose
+                continue
+        others = poses[:i] + poses[i + 1 :]
+        if _duplicates(poses[i], [*scene.cameras.fixed, *others]):
+            poses[i] = _open_spot(scene, problem, scene.cameras.fixed, others, poses[i].id, height)
     return poses
 
 
