@@ -15,7 +15,7 @@ from vantage.core.io.errors import VantageInputError
 
 __all__ = ["SCHEMA_NAMES", "load_schema", "validate_against_schema"]
 
-SCHEMA_NAMES = ("vantage-scene", "vantage-placements", "vantage-paths")
+SCHEMA_NAMES = ("vantage-scene", "vantage-placements", "vantage-paths", "vantage-calibration")
 
 
 def _schema_name(name: str) -> str:

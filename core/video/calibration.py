@@ -8,6 +8,12 @@ Three ways to get one, all returning a `Calibration`:
 - `calibrate_from_chessboard`: a flat chessboard of known square size lying on the floor.
 - `calibrate_from_aruco`: ArUco markers of known size lying on the floor at known places.
 
+A calibration may also know its lens (`lens_distortion.py`): then a pixel is undistorted first
+and the homography maps the undistorted image. Camera calibrations users already have are read
+by their own modules and become a `Calibration` too: Tsai's camera model as XML (PETS and many
+surveillance data sets, `tsai.py`) and OpenCV's calibration YAML/XML (`opencv_calibration.py`);
+`load_calibration` tells the formats apart by their content.
+
 Every homography is checked (`check_homography`): finite, not singular, not mirrored, and of a
 plausible scale where it is used. Frames: image u right, v down (pixels); floor x, y right-handed
 seen from above (metres). A camera above the floor therefore maps the image to the floor with a
@@ -29,6 +35,7 @@ import cv2
 import numpy as np
 
 from .errors import CalibrationError
+from .lens_distortion import LensDistortion, distortion_from_dict
 
 __all__ = [
     "CALIBRATION_FORMAT",
@@ -37,6 +44,7 @@ __all__ = [
     "PinholeCamera",
     "calibrate_from_aruco",
     "calibrate_from_chessboard",
+    "calibration_from_bytes",
     "calibration_from_dict",
     "camera_from_homography",
     "check_homography",
@@ -64,6 +72,8 @@ class Calibration:
             inliers, metres; None for a homography given as is.
         points: the number of correspondences the fit used (inliers), 0 for a given homography.
         image_size: (width, height) in pixels if known.
+        distortion: the lens's distortion, undone before the homography (None: a pinhole, the
+            homography maps the pixels as they are).
     """
 
     homography: np.ndarray
@@ -72,29 +82,47 @@ class Calibration:
     points: int = 0
     image_size: tuple[int, int] | None = None
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
+    distortion: LensDistortion | None = None
+
+    def undistorted(self, uv: np.ndarray) -> np.ndarray:
+        """Pixels (N, 2) as a pinhole would have seen them (the homography's input)."""
+        uv = np.atleast_2d(np.asarray(uv, dtype=float))
+        return uv if self.distortion is None else self.distortion.undistort(uv)
 
     def image_to_floor(self, uv: np.ndarray) -> np.ndarray:
         """Pixels (N, 2) -> floor metres (N, 2)."""
-        return _apply(self.homography, uv)
+        return _apply(self.homography, self.undistorted(uv))
 
     def floor_to_image(self, xy: np.ndarray) -> np.ndarray:
         """Floor metres (N, 2) -> pixels (N, 2)."""
-        return _apply(np.linalg.inv(self.homography), xy)
+        uv = _apply(np.linalg.inv(self.homography), xy)
+        return uv if self.distortion is None else self.distortion.distort(uv)
 
     def metres_per_pixel(self, uv: np.ndarray) -> np.ndarray:
         """Local scale sqrt|det J| at pixels (N, 2): how many metres one pixel covers there."""
-        return np.sqrt(np.abs(_jacobian_det(self.homography, np.atleast_2d(uv))))
+        return np.sqrt(np.abs(np.linalg.det(self.jacobian(uv))))
 
     def jacobian(self, uv: np.ndarray) -> np.ndarray:
         """d(floor)/d(pixel) at pixels (N, 2) -> (N, 2, 2); turns pixel noise into floor noise."""
         uv = np.atleast_2d(np.asarray(uv, dtype=float))
         H = self.homography
-        p = np.column_stack([uv, np.ones(len(uv))])
+        p = np.column_stack([self.undistorted(uv), np.ones(len(uv))])
         q = p @ H.T
         w = q[:, 2:3]
         xy = q[:, :2] / w
         # d(q_i / w)/du_j = (H_ij - xy_i * H_2j) / w
-        return (H[None, :2, :2] - xy[:, :, None] * H[None, 2:3, :2]) / w[:, :, None]
+        J = (H[None, :2, :2] - xy[:, :, None] * H[None, 2:3, :2]) / w[:, :, None]
+        return J if self.distortion is None else J @ self.distortion.jacobian(uv)
+
+    def check(self, image_size: tuple[int, int], *, file: str | None = None) -> None:
+        """`check_homography` where the homography is used: along the image's bottom row as
+        the lens maps it (undistorted, when the calibration knows its lens)."""
+        w, h = image_size
+        bottom = np.column_stack([np.linspace(0, w - 1, 9), np.full(9, h - 1.0)])
+        if self.distortion is None:
+            check_homography(self.homography, image_size=image_size, file=file)
+        else:
+            check_homography(self.homography, image_points=self.undistorted(bottom), file=file)
 
     def to_dict(self) -> dict[str, Any]:
         """The `vantage-calibration` v1 file contents (homography form, fit figures kept)."""
@@ -104,6 +132,8 @@ class Calibration:
             "homography": [[float(v) for v in row] for row in self.homography],
             "method": self.method,
         }
+        if self.distortion is not None:
+            d["lens_distortion"] = self.distortion.to_dict()
         if self.reprojection_error_m is not None:
             d["reprojection_error_m"] = float(self.reprojection_error_m)
         if self.image_size is not None:
@@ -311,12 +341,22 @@ def calibration_from_dict(
     if image_size is None and "image_size" in d:
         w, h = _pair(d["image_size"], file, "image_size")
         image_size = (int(w), int(h))
-    extra = {
-        k: v
-        for k, v in d.items()
-        if k not in ("format", "version", "homography", "correspondences", "image_size")
-    }
+    read = ("format", "version", "homography", "correspondences", "image_size", "lens_distortion")
+    extra = {k: v for k, v in d.items() if k not in read}
     if "homography" in d:
+        if "lens_distortion" in d:
+            distortion = distortion_from_dict(d["lens_distortion"], file=file)
+            H = check_homography(d["homography"], file=file, field="homography")
+            cal = Calibration(
+                homography=H,
+                method=str(d.get("method", "homography")),
+                image_size=image_size,
+                extra={k: v for k, v in extra.items() if k != "method"},
+                distortion=distortion,
+            )
+            if image_size is not None:
+                cal.check(image_size, file=file)
+            return cal
         H = check_homography(d["homography"], image_size=image_size, file=file, field="homography")
         return Calibration(homography=H, method="homography", image_size=image_size, extra=extra)
     if "correspondences" in d:
@@ -344,20 +384,68 @@ def calibration_from_dict(
     raise CalibrationError("needs 'homography' or 'correspondences'", file=file, field="homography")
 
 
+MAX_CALIBRATION_BYTES = 1_000_000  # a calibration is a few hundred bytes; refuse anything huge
+
+ACCEPTED_FORMATS = (
+    "a vantage-calibration JSON file, a Tsai camera calibration (XML as PETS ships it, or "
+    "Willson's 19-number text form) or an OpenCV calibration (YAML or XML from cv2.FileStorage "
+    "with camera_matrix, distortion_coefficients, rvec and tvec)"
+)
+
+
 def load_calibration(path: str | Path, *, image_size: tuple[int, int] | None = None) -> Calibration:
-    """Read and check a `vantage-calibration` file."""
+    """Read and check a calibration file in any format `calibration_from_bytes` reads."""
     name = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            content = f.read(MAX_CALIBRATION_BYTES + 1)
     except OSError as e:
         raise CalibrationError(f"cannot read ({e.strerror})", file=name, field="(file)") from None
-    try:
-        d = json.loads(text)
-    except json.JSONDecodeError as e:
+    return calibration_from_bytes(content, file=name, image_size=image_size)
+
+
+def calibration_from_bytes(
+    content: bytes, *, file: str | None = None, image_size: tuple[int, int] | None = None
+) -> Calibration:
+    """A calibration from a file's bytes, whichever of the accepted formats it is.
+
+    The format is told by the content, not the name: JSON (`vantage-calibration`), a Tsai
+    camera (XML with Geometry, Intrinsic and Extrinsic, or 19 numbers), or an OpenCV
+    FileStorage document (`%YAML` or `<opencv_storage>`). Anything else is refused with a
+    message that lists the accepted formats.
+    """
+    from . import opencv_calibration, tsai
+
+    if len(content) > MAX_CALIBRATION_BYTES:
         raise CalibrationError(
-            f"not JSON (line {e.lineno} column {e.colno})", file=name, field="(file)"
+            f"is too large for a calibration file (over {MAX_CALIBRATION_BYTES} bytes)",
+            file=file,
+            field="(file)",
+        )
+    try:
+        text = content.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise CalibrationError(
+            f"is not a text file; expected {ACCEPTED_FORMATS}", file=file, field="(file)"
         ) from None
-    return calibration_from_dict(d, file=name, image_size=image_size)
+    head = text.lstrip()[:2000]
+    if head.startswith("{"):
+        try:
+            d = json.loads(text)
+        except json.JSONDecodeError as e:
+            raise CalibrationError(
+                f"not JSON (line {e.lineno} column {e.colno})", file=file, field="(file)"
+            ) from None
+        return calibration_from_dict(d, file=file, image_size=image_size)
+    if opencv_calibration.looks_like(head):
+        return opencv_calibration.calibration_from_text(text, file=file, image_size=image_size)
+    if tsai.looks_like(head):
+        return tsai.calibration_from_text(text, file=file, image_size=image_size)
+    raise CalibrationError(
+        f"is not a calibration Vantage reads; expected {ACCEPTED_FORMATS}",
+        file=file,
+        field="(file)",
+    )
 
 
 def save_calibration(calibration: Calibration, path: str | Path) -> None:

@@ -20,7 +20,7 @@ import numpy as np
 
 from vantage.core.model.scene import Walk
 
-from .calibration import Calibration, check_homography
+from .calibration import Calibration
 from .detection import DEFAULT_WORKING_WIDTH, Detection, PersonDetector
 from .errors import (
     MAX_VIDEO_BYTES,
@@ -217,7 +217,7 @@ def analyze_frames(
             size = (int(frame.shape[1]), int(frame.shape[0]))
             # Now the image size is known, the homography can be checked where it is used.
             try:
-                check_homography(calibration.homography, image_size=size, field="homography")
+                calibration.check(size)
             except CalibrationError as e:
                 raise e.located(calibration.extra.get("file")) from None
             detector = PersonDetector(
