@@ -3,6 +3,15 @@
 Drawing only: every number comes from core (footprints, camera frames, prisms, scores). Nodes are
 kept by name and updated in place where viser allows, and a layer is redrawn only when what it
 shows has changed, so a camera drag or a slider tick sends a few small messages, not the scene.
+Per camera, each part (frame, frustum, label, lock mark, footprint, credit lines) is keyed by
+what it shows and sent again only when that changed: a re-optimisation that leaves a camera
+where it was sends nothing for it (issue 14 measured the page's cost of every message).
+
+Cameras are shown, not grabbed: only the camera picked in the Cameras panel gets handles, a
+move control (arrows and a square on the floor plane, no rotation) and, apart from it, a larger
+ring that turns it about the vertical. Everywhere else a drag orbits or pans the view and never
+edits (viser's handles would take any mouse button, so a pan over a camera used to turn it).
+A camera keeps its colour as long as it keeps its name (`keep_camera_ids` keeps the names).
 """
 
 from __future__ import annotations
@@ -127,7 +136,14 @@ def draw_tracks(
     )
 
 
-CameraDragHandler = Callable[[str, viser.TransformControlsEvent], Awaitable[None]]
+CameraDragHandler = Callable[[str, str, viser.TransformControlsEvent], Awaitable[None]]
+"""Awaited with (camera id, "move" or "turn", the handle's event)."""
+
+MOVE_HANDLE = "/handles/move"
+TURN_HANDLE = "/handles/turn"
+MOVE_HANDLE_PX = 110  # the handles keep this size on screen (viser's `fixed`), not in metres
+TURN_HANDLE_PX = 190  # larger than the move arrows, so the two never overlap
+LOCK_COLOR = (25, 25, 25)
 
 
 class SceneView:
@@ -135,8 +151,9 @@ class SceneView:
 
     Args:
         server: the viser server whose (shared) scene is drawn; every client sees it.
-        on_camera_drag: awaited on viser's event loop for each transform-controls event of a
-            camera, with the camera id (in order: start, updates, end).
+        on_camera_drag: awaited on viser's event loop for each event of the picked camera's
+            handles, with the camera id and which handle ("move", "turn"), in order: start,
+            updates, end.
     """
 
     def __init__(self, server: viser.ViserServer, *, on_camera_drag: CameraDragHandler):
@@ -148,9 +165,12 @@ class SceneView:
         self._walks_key: object = None
         self._surface_obj: object = None
         self._surface_visible = True
-        self._show_all_labels = False
-        self._cameras: dict[str, dict[str, object]] = {}
+        self._cameras: dict[str, dict[str, object]] = {}  # per camera: its nodes' keys
+        self._colors: dict[str, int] = {}  # camera id -> colour index, kept while it is shown
         self._dragging: set[str] = set()
+        self._picked: str | None = None  # the camera with handles
+        self._handles_key: object = None
+        self._poses: dict[str, object] = {}  # camera id -> the pose drawn
 
     # --- toggles -------------------------------------------------------------------------------
 
@@ -162,12 +182,35 @@ class SceneView:
                 handle.visible = visible
 
     def set_dragging(self, camera_id: str, dragging: bool) -> None:
-        """While a camera is dragged its controls are left alone: re-posing them fights the user."""
+        """While a camera is dragged its handles are left alone: re-posing them fights the user."""
         with self._lock:
             if dragging:
                 self._dragging.add(camera_id)
             else:
                 self._dragging.discard(camera_id)
+                self._handles_key = None  # put the handles on the camera's final pose
+
+    def pick(self, camera_id: str | None) -> None:
+        """Give `camera_id` (None: no camera) the move and turn handles; the next `draw` puts
+        them on it."""
+        with self._lock:
+            if camera_id == self._picked:
+                return
+            self._picked = camera_id
+            self._handles_key = None
+            self._scene.remove_by_name(MOVE_HANDLE)
+            self._scene.remove_by_name(TURN_HANDLE)
+            self._draw_handles()
+
+    @property
+    def picked(self) -> str | None:
+        with self._lock:
+            return self._picked
+
+    def camera_color_of(self, camera_id: str) -> tuple[int, int, int]:
+        """The colour a camera is drawn in (the results table uses the same)."""
+        with self._lock:
+            return camera_color(self._colors.get(camera_id, 0))
 
     # --- drawing -------------------------------------------------------------------------------
 
@@ -257,14 +300,15 @@ class SceneView:
         self._scene.add_arrows(
             "/walks/arrows", points, colors, shaft_radius=0.09, head_radius=0.3, head_length=0.6
         )
-        for w in scene.walks:
-            cx, cy = w.centre
-            visible = self._show_all_labels or w.id == selected
+        # Only the selected walk is labelled: one node, not one per walk (a hidden label is
+        # still a node every page holds and lays out).
+        walk = next((w for w in scene.walks if w.id == selected), None)
+        if walk is not None:
+            cx, cy = walk.centre
             self._scene.add_label(
-                f"/walks/labels/{w.id}",
-                f"{w.id} (weight {w.weight:g}{', video' if w.source == 'video' else ''})",
+                "/walks/label",
+                f"{walk.id} (weight {walk.weight:g}{', video' if walk.source == 'video' else ''})",
                 position=(cx, cy, 0.3),
-                visible=visible,
                 anchor="bottom-center",
             )
 
@@ -295,92 +339,199 @@ class SceneView:
             receive_shadow=False,
         )
 
+    def _color_index(self, shown: list[str]) -> dict[str, int]:
+        """Colour indices by camera id: a camera keeps its colour while it is shown; a new one
+        takes the first colour no shown camera has."""
+        self._colors = {cid: k for cid, k in self._colors.items() if cid in shown}
+        for cid in shown:
+            if cid not in self._colors:
+                used = set(self._colors.values())
+                self._colors[cid] = next(k for k in range(len(shown) + 1) if k not in used)
+        return self._colors
+
     def _draw_cameras(self, snap: Snapshot) -> None:
         scene = snap.scene
         reports = snap.placements.cameras
         locked = {p.id for p in scene.cameras.fixed}
         centres = {w.id: (*w.centre, scene.subject.aim_height_m) for w in scene.walks}
+        colors = self._color_index([r.pose.id for r in reports])
+        floor_key = (scene.outline(), scene.floor, scene.subject, scene.cameras.mount)
         seen_ids = set()
-        for index, report in enumerate(reports):
+        for report in reports:
             pose = report.pose
             cid = pose.id
             seen_ids.add(cid)
-            color = camera_color(index)
+            color = camera_color(colors[cid])
+            is_locked = cid in locked
             nodes = self._cameras.get(cid)
             if nodes is None:
-                nodes = self._cameras[cid] = self._add_camera_nodes(cid)
-            controls: viser.TransformControlsHandle = nodes["controls"]  # type: ignore[assignment]
-            if cid not in self._dragging:
-                controls.position = tuple(float(v) for v in pose.position)
-                controls.wxyz = tuple(rotation_to_wxyz(yaw_rotation(pose.yaw_deg)))
-            nodes["pitch"] = pose.pitch_deg
-            self._scene.add_camera_frustum(
-                f"/cameras/{cid}/frustum",
-                fov=report.sensor.vfov_rad,
-                aspect=report.sensor.aspect_ratio,
-                scale=1.2,
-                color=color,
-                thickness=3.0,
-                thickness_units="screen",
-                wxyz=tuple(rotation_to_wxyz(camera_rotation(0.0, pose.pitch_deg))),
-            )
-            tag = " (locked)" if cid in locked else ""
-            self._scene.add_label(
-                f"/cameras/{cid}/label",
-                f"{cid}{tag}: {report.observability:.3f}",
-                position=(0.0, 0.0, 0.45),
-                anchor="bottom-center",
-            )
-            # What the camera sees of the floor: its footprint inside the outline, minus the
-            # shadows of walls and obstacles (core.floorplan.visible_region).
-            region = visible_floor_region(scene, pose, report.sensor)
-            pts, faces = region_mesh(region, z=0.02)
-            if len(faces):
-                self._scene.add_mesh_simple(
-                    f"/footprints/{cid}",
-                    pts,
-                    faces,
+                nodes = self._cameras[cid] = {}
+            self._poses[cid] = pose
+            frame_key = (pose.position, pose.yaw_deg)
+            if nodes.get("frame") != frame_key:
+                # The camera's frame carries its position and yaw (moved in place: its children
+                # stay), the frustum the pitch.
+                position = tuple(float(v) for v in pose.position)
+                wxyz = tuple(rotation_to_wxyz(yaw_rotation(pose.yaw_deg)))
+                frame = nodes.get("frame_handle")
+                if frame is None:
+                    nodes["frame_handle"] = self._scene.add_frame(
+                        f"/cameras/{cid}", show_axes=False, position=position, wxyz=wxyz
+                    )
+                else:
+                    frame.position = position  # type: ignore[attr-defined]
+                    frame.wxyz = wxyz  # type: ignore[attr-defined]
+                nodes["frame"] = frame_key
+            frustum_key = (report.sensor, pose.pitch_deg, color, is_locked)
+            if nodes.get("frustum") != frustum_key:
+                self._scene.add_camera_frustum(
+                    f"/cameras/{cid}/frustum",
+                    fov=report.sensor.vfov_rad,
+                    aspect=report.sensor.aspect_ratio,
+                    scale=1.2,
                     color=color,
-                    opacity=0.18,
-                    side="double",
-                    cast_shadow=False,
-                    receive_shadow=False,
-                )
-            else:
-                self._scene.remove_by_name(f"/footprints/{cid}")
-            lines = [[pose.position, centres[w]] for w in report.walk_ids if w in centres]
-            if lines:
-                self._scene.add_line_segments(
-                    f"/credits/{cid}",
-                    np.array(lines, dtype=np.float64),
-                    colors=color,
-                    thickness=1.0,
+                    thickness=5.0 if is_locked else 3.0,
                     thickness_units="screen",
+                    wxyz=tuple(rotation_to_wxyz(camera_rotation(0.0, pose.pitch_deg))),
                 )
-            else:
-                self._scene.remove_by_name(f"/credits/{cid}")
+                nodes["frustum"] = frustum_key
+            tag = " (locked)" if is_locked else ""
+            idle = " adds nothing" if report.adds_nothing else ""
+            text = f"{cid}{tag}: {report.observability:.3f}{idle}"
+            if nodes.get("label") != text:
+                label = nodes.get("label_handle")
+                if label is None:
+                    nodes["label_handle"] = self._scene.add_label(
+                        f"/cameras/{cid}/label",
+                        text,
+                        position=(0.0, 0.0, 0.45),
+                        anchor="bottom-center",
+                    )
+                else:
+                    label.text = text  # type: ignore[attr-defined]
+                nodes["label"] = text
+            if nodes.get("lock") != is_locked:
+                # A locked camera carries a dark pin at its centre (and a thicker frustum).
+                if is_locked:
+                    self._scene.add_icosphere(
+                        f"/cameras/{cid}/lock", radius=0.22, color=LOCK_COLOR, subdivisions=1
+                    )
+                else:
+                    self._scene.remove_by_name(f"/cameras/{cid}/lock")
+                nodes["lock"] = is_locked
+            footprint_key = (pose, report.sensor, color, floor_key)
+            if nodes.get("footprint") != footprint_key:
+                nodes["footprint"] = footprint_key
+                # What the camera sees of the floor: its footprint inside the outline, minus
+                # the shadows of walls and obstacles (core.floorplan.visible_region).
+                region = visible_floor_region(scene, pose, report.sensor)
+                pts, faces = region_mesh(region, z=0.02)
+                if len(faces):
+                    self._scene.add_mesh_simple(
+                        f"/footprints/{cid}",
+                        pts,
+                        faces,
+                        color=color,
+                        opacity=0.18,
+                        side="double",
+                        cast_shadow=False,
+                        receive_shadow=False,
+                    )
+                else:
+                    self._scene.remove_by_name(f"/footprints/{cid}")
+            lines = [[pose.position, centres[w]] for w in report.walk_ids if w in centres]
+            credits_key = (tuple(map(tuple, (tuple(p) for line in lines for p in line))), color)
+            if nodes.get("credits") != credits_key:
+                nodes["credits"] = credits_key
+                if lines:
+                    self._scene.add_line_segments(
+                        f"/credits/{cid}",
+                        np.array(lines, dtype=np.float64),
+                        colors=color,
+                        thickness=1.0,
+                        thickness_units="screen",
+                    )
+                else:
+                    self._scene.remove_by_name(f"/credits/{cid}")
         for cid in list(self._cameras):
             if cid not in seen_ids:
                 for name in (f"/cameras/{cid}", f"/footprints/{cid}", f"/credits/{cid}"):
                     self._scene.remove_by_name(name)
                 del self._cameras[cid]
+                self._poses.pop(cid, None)
+        self._draw_handles()
 
-    def _add_camera_nodes(self, camera_id: str) -> dict[str, object]:
-        controls = self._scene.add_transform_controls(
-            f"/cameras/{camera_id}",
-            scale=0.8,
+    def _draw_handles(self) -> None:
+        """The picked camera's move control and turn ring, at its pose (not while dragged)."""
+        cid = self._picked
+        pose = self._poses.get(cid) if cid is not None else None
+        if pose is None:
+            if self._handles_key is not None or cid is not None:
+                self._scene.remove_by_name(MOVE_HANDLE)
+                self._scene.remove_by_name(TURN_HANDLE)
+                self._handles_key = None
+            return
+        if cid in self._dragging:
+            return
+        key = (cid, pose.position, pose.yaw_deg)  # type: ignore[attr-defined]
+        if key == self._handles_key:
+            return
+        position = tuple(float(v) for v in pose.position)  # type: ignore[attr-defined]
+        yaw = tuple(rotation_to_wxyz(yaw_rotation(pose.yaw_deg)))  # type: ignore[attr-defined]
+        if self._handles_key is None or self._handles_key[0] != cid:
+            self._add_handles(cid, position, yaw)
+        else:
+            move = self._scene.get_handle_by_name(MOVE_HANDLE)
+            turn = self._scene.get_handle_by_name(TURN_HANDLE)
+            if move is not None:
+                move.position = position
+            if turn is not None:
+                turn.position = position
+                turn.wxyz = yaw
+        self._handles_key = key
+
+    def _add_handles(
+        self,
+        camera_id: str,
+        position: tuple[float, ...],
+        yaw: tuple[float, ...],
+    ) -> None:
+        # Move: arrows along x and y and the square between them; no rotation, no height.
+        move = self._scene.add_transform_controls(
+            MOVE_HANDLE,
+            scale=MOVE_HANDLE_PX,
+            fixed=True,
+            line_width=4.0,
+            active_axes=(True, True, False),
+            disable_rotations=True,
+            depth_test=False,
+            position=position,
+        )
+        # Turn: only the ring about the vertical (it needs the x and y axes active; the arrows
+        # and squares are off), drawn larger than the move arrows.
+        turn = self._scene.add_transform_controls(
+            TURN_HANDLE,
+            scale=TURN_HANDLE_PX,
+            fixed=True,
+            line_width=5.0,
+            active_axes=(True, True, False),
+            disable_axes=True,
             disable_sliders=True,
             depth_test=False,
+            position=position,
+            wxyz=yaw,
         )
 
-        async def forward(event: viser.TransformControlsEvent) -> None:
-            await self._on_camera_drag(camera_id, event)
+        async def on_move(event: viser.TransformControlsEvent) -> None:
+            await self._on_camera_drag(camera_id, "move", event)
 
-        controls.on_update(forward)
-        return {"controls": controls, "pitch": 0.0}
+        async def on_turn(event: viser.TransformControlsEvent) -> None:
+            await self._on_camera_drag(camera_id, "turn", event)
 
-    def camera_pitch(self, camera_id: str) -> float:
-        """The pitch drawn for a camera: its frustum's tilt inside the yaw-only drag frame."""
+        move.on_update(on_move)
+        turn.on_update(on_turn)
+
+    def camera_pose(self, camera_id: str) -> object | None:
+        """The pose a camera is drawn at (a `CameraPose`), or None."""
         with self._lock:
-            nodes = self._cameras.get(camera_id)
-            return float(nodes["pitch"]) if nodes else 0.0  # type: ignore[arg-type]
+            return self._poses.get(camera_id)

@@ -5,6 +5,18 @@ change the Scene under a lock, autosave it, and hand recomputation to the latest
 Results come back as `Snapshot`s pushed to listeners (the renderer and panels), in order, never
 older than what is already shown. Nothing in this module knows about viser, so tests and the
 benchmark drive it directly.
+
+Three promises the page relies on (issue 14):
+
+- **Nothing the file reader would refuse enters the design.** Every edit is checked with
+  `vantage.core.io.check_scene` (the reader's own checks, its message) before the scene, the
+  optimizer or the autosave sees it, so a saved project always opens again.
+- **Edits can be undone.** A bounded history of designs (`HISTORY_DEPTH`); a run of edits of
+  one control (a slider drag) is one step.
+- **Cameras keep their names and the result never gets worse for the same design.** A new
+  result's cameras take the names of the nearest cameras shown (`keep_camera_ids`), and the
+  global search's answer is kept only if it is at least as good as the best already shown for
+  that design.
 """
 
 from __future__ import annotations
@@ -12,6 +24,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -20,6 +33,8 @@ from typing import Any, Literal
 from threadpoolctl import threadpool_limits
 
 from vantage.app.worker import LatestWinsWorker
+from vantage.core.io import check_scene
+from vantage.core.model.camera_identity import keep_camera_ids
 from vantage.core.model.margins import with_tolerance
 from vantage.core.model.placements import Placements
 from vantage.core.model.scene import CameraPose, Scene, Walk
@@ -30,6 +45,10 @@ Stage = Literal["evaluate", "quick", "global", "drag"]
 
 SURFACE_RESOLUTION = 64  # cells on the floor's long side with the global result
 QUICK_SURFACE_RESOLUTION = 24  # with the quick first result: ~20 ms on the demo
+HISTORY_DEPTH = 100  # designs kept for undo (a design is kilobytes)
+# Consecutive edits of one control within this many seconds are one undo step (a slider drag
+# sends an edit per tick); the step boundary is the only thing that depends on time.
+COALESCE_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -111,7 +130,13 @@ class DesignState:
         self._busy_listeners: list[Callable[[bool], None]] = []
         self._progress_listeners: list[Callable[[str], None]] = []
         self._shown: Snapshot | None = None
-        self._loaded_revision = 0  # bumped when a whole scene is swapped in (upload)
+        self._loaded_revision = 0  # bumped when a whole scene is swapped in (upload, undo)
+        self._undo: deque[Scene] = deque(maxlen=HISTORY_DEPTH)
+        self._redo: list[Scene] = []
+        self._last_edit: tuple[str, float] | None = None  # (key, time) of the last edit
+        self._history_listeners: list[Callable[[bool, bool], None]] = []
+        # The best result shown for the current design (the global search must not end below).
+        self._best: tuple[Scene, Placements] | None = None
         self._worker = LatestWinsWorker(on_busy=self._notify_busy)
 
     # --- reading -------------------------------------------------------------------------------
@@ -166,6 +191,20 @@ class DesignState:
     def add_busy_listener(self, listener: Callable[[bool], None]) -> None:
         self._busy_listeners.append(listener)
 
+    def add_history_listener(self, listener: Callable[[bool, bool], None]) -> None:
+        """`listener(can_undo, can_redo)` hears every change of the undo history."""
+        self._history_listeners.append(listener)
+
+    @property
+    def can_undo(self) -> bool:
+        with self._lock:
+            return bool(self._undo)
+
+    @property
+    def can_redo(self) -> bool:
+        with self._lock:
+            return bool(self._redo)
+
     def add_progress_listener(self, listener: Callable[[str], None]) -> None:
         """`listener(text)` hears the global optimisation's phases (a big floor takes seconds)."""
         self._progress_listeners.append(listener)
@@ -178,34 +217,102 @@ class DesignState:
 
     # --- editing -------------------------------------------------------------------------------
 
-    def edit(self, change: Callable[[Scene], Scene]) -> bool:
+    def edit(self, change: Callable[[Scene], Scene], *, key: str | None = None) -> bool:
         """Apply `change` to the scene; re-run when Live, else re-score the current poses.
 
-        Returns whether the scene changed.
+        Args:
+            change: the edit, old scene -> new scene.
+            key: which control made it; consecutive edits with one key (a slider being
+                dragged) are one undo step. None: always a step of its own.
+
+        Returns:
+            Whether the scene changed.
+
+        Raises:
+            VantageInputError: the edited design is one the file reader refuses (the reader's
+                message, naming the field); nothing changed.
         """
         requested = time.perf_counter()
         with self._lock:
-            new = change(self._scene)
-            if new == self._scene:
+            old = self._scene
+            new = change(old)
+            if new == old:
                 return False
+            check_scene(new)
+            self._remember(old, key)
             self._scene = new
             self._save(new)
             if self._selected_walk not in {w.id for w in new.walks}:
                 self._selected_walk = None
             full = self._live
+        self._notify_history()
         self._submit(full=full, requested=requested)
         return True
 
     def replace_scene(self, scene: Scene) -> None:
-        """Swap in a whole new design (an uploaded file): poses start over, always optimised."""
+        """Swap in a whole new design (an uploaded file): poses start over, always optimised.
+        The design it replaces can be had back with `undo`."""
         requested = time.perf_counter()
         with self._lock:
+            if scene != self._scene:
+                self._remember(self._scene, None)
             self._scene = scene
             self._poses = tuple(scene.cameras.fixed)
             self._selected_walk = None
             self._loaded_revision += 1
             self._save(scene)
+        self._notify_history()
         self._submit(full=True, requested=requested, fresh=True)
+
+    def undo(self) -> bool:
+        """Go back to the design before the last edit (step); False when there is none."""
+        return self._step_history(self._undo, self._redo)
+
+    def redo(self) -> bool:
+        """Re-apply the last undone edit; False when there is none."""
+        return self._step_history(self._redo, self._undo)
+
+    def _step_history(self, source, target) -> bool:
+        requested = time.perf_counter()
+        with self._lock:
+            if not source:
+                return False
+            target.append(self._scene)
+            self._scene = source.pop()
+            self._last_edit = None  # the next edit starts a step of its own
+            if self._selected_walk not in {w.id for w in self._scene.walks}:
+                self._selected_walk = None
+            self._loaded_revision += 1  # the controls follow the design, as after an upload
+            self._save(self._scene)
+            full = self._live
+        self._notify_history()
+        self._submit(full=full, requested=requested)
+        return True
+
+    def _remember(self, scene: Scene, key: str | None) -> None:
+        """Record `scene` as an undo step before an edit replaces it (lock held)."""
+        now = time.monotonic()
+        last = self._last_edit
+        coalesce = (
+            key is not None
+            and last is not None
+            and last[0] == key
+            and now - last[1] < COALESCE_S
+            and self._undo
+        )
+        if not coalesce:
+            self._undo.append(scene)
+        self._redo.clear()
+        self._last_edit = (key, now) if key is not None else None
+
+    def _notify_history(self) -> None:
+        with self._lock:
+            can = (bool(self._undo), bool(self._redo))
+        for listener in list(self._history_listeners):
+            try:
+                listener(*can)
+            except Exception:
+                log.exception("history update failed")
 
     def set_live(self, live: bool) -> None:
         with self._lock:
@@ -238,11 +345,14 @@ class DesignState:
         self.edit(lambda s: replace(s, walks=()))
 
     def set_walk_weight(self, walk_id: str, weight: float) -> None:
-        weight = max(0.0, float(weight))
+        """Set one walk's weight; a weight the file reader refuses (below 0, above the limit)
+        raises `VantageInputError` and changes nothing."""
+        weight = float(weight)
         self.edit(
             lambda s: replace(
                 s, walks=tuple(replace(w, weight=weight) if w.id == walk_id else w for w in s.walks)
-            )
+            ),
+            key=f"weight {walk_id}",
         )
 
     def select_walk(self, walk_id: str | None) -> None:
@@ -301,6 +411,43 @@ class DesignState:
                 self._placements = placements
                 snap = self._snapshot_locked("drag", generation, requested)
             self._push(snap)
+
+    def place_camera(
+        self,
+        camera_id: str,
+        *,
+        position: Sequence[float] | None = None,
+        yaw_deg: float | None = None,
+        pitch_deg: float | None = None,
+    ) -> bool:
+        """Put one camera where the user says (a floor click, typed angles) and lock it there;
+        the others re-optimise around it. Unspecified fields keep the camera's current ones.
+
+        Returns:
+            False when there is no such camera.
+
+        Raises:
+            VantageInputError: a pose the file reader refuses (e.g. a pitch beyond 90°).
+        """
+        with self._lock:
+            pose = next((p for p in self._poses if p.id == camera_id), None)
+        if pose is None:
+            return False
+        x, y, z = pose.position
+        if position is not None:
+            x, y = float(position[0]), float(position[1])
+            z = float(position[2]) if len(position) > 2 else z
+        placed = replace(
+            pose,
+            position=(x, y, z),
+            yaw_deg=pose.yaw_deg if yaw_deg is None else float(yaw_deg),
+            pitch_deg=pose.pitch_deg if pitch_deg is None else float(pitch_deg),
+        )
+        check_scene(_with_fixed(self.scene, placed))  # refused before anything is shown
+        # Shown at once, exactly scored, before the others' re-optimisation comes back.
+        self.drag_camera(camera_id, placed.position, placed.yaw_deg, placed.pitch_deg)
+        self.edit(lambda s: _with_fixed(s, placed), key=f"place {camera_id}")
+        return True
 
     def end_drag(self, camera_id: str) -> None:
         """A camera placed by hand stays put: it is locked, and the others re-optimise around it."""
@@ -370,6 +517,7 @@ class DesignState:
                 )
                 if is_stale():
                     return
+                best = self._no_worse(scene, best)
                 if engine.report is not None:
                     best = engine.report(scene, best)
                 surface = self._surface(scene, coarse=False)
@@ -411,11 +559,41 @@ class DesignState:
             if is_stale():
                 return  # a newer edit is already on its way; never show an older answer
             with self._lock:
+                fixed_ids = {p.id for p in scene.cameras.fixed}
+                placements = keep_camera_ids(self._poses, placements, fixed_ids=fixed_ids)
                 self._placements = placements
                 self._poses = placements.poses
                 self._error = None
+                best = self._best
+                if (
+                    best is None
+                    or best[0] != scene
+                    or (placements.objective_value > best[1].objective_value)
+                ):
+                    self._best = (scene, placements)
                 snap = self._snapshot_locked(stage, self._worker.generation, requested, surface)
             self._push(snap)
+
+    def _no_worse(self, scene: Scene, result: Placements) -> Placements:
+        """The global search's `result`, or the best result already shown for this very design
+        when that scores more (a search from scratch can end in a worse basin than the quick
+        refinement of the cameras on screen: 22.620 after a quick 23.115, issue 14)."""
+        with self._lock:
+            best = self._best
+        if best is None or best[0] != scene:
+            return result
+        shown = best[1]
+        if shown.objective_value > result.objective_value and len(shown.cameras) == len(
+            result.cameras
+        ):
+            log.info(
+                "global search ended at %.6g below the %.6g shown; keeping the shown poses",
+                result.objective_value,
+                shown.objective_value,
+            )
+            # Re-scored as a fresh result: the quick stage's report has no tolerance block.
+            return self._engine.evaluate(scene, shown.poses)
+        return result
 
     def _republish(self) -> None:
         """Push the current state again (selection or error changed, nothing to recompute)."""

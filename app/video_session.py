@@ -29,7 +29,7 @@ import threading
 import time
 import weakref
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Concatenate, Literal, ParamSpec, Protocol, TypeVar
 
@@ -37,6 +37,7 @@ import numpy as np
 
 from vantage.app.state import DesignState
 from vantage.core.model.scene import Scene, Walk
+from vantage.core.model.walk_merge import with_video_walks
 from vantage.core.video import (
     MAX_VIDEO_BYTES,
     TRACK_FORMATS,
@@ -50,7 +51,7 @@ from vantage.core.video import (
     analyze_video,
     calibrate_from_aruco,
     calibrate_from_chessboard,
-    calibration_from_dict,
+    calibration_from_bytes,
     check_video_size,
     homography_from_correspondences,
     load_tracks,
@@ -62,7 +63,6 @@ log = logging.getLogger(__name__)
 
 MAX_VIDEO_MB_ENV = "VANTAGE_MAX_VIDEO_MB"  # overrides the upload limit of `vantage serve` (MiB)
 MAX_TRACK_FILE_BYTES = 50 * 1024 * 1024
-MAX_CALIBRATION_BYTES = 1024 * 1024
 PROGRESS_INTERVAL_S = 0.25  # GUI updates while analysing (the browser shows ~4 a second)
 
 
@@ -169,16 +169,29 @@ class FramePlane:
 
     @classmethod
     def beside(cls, scene: Scene, image_size: tuple[int, int]) -> FramePlane:
-        """To the right (+x) of the floor plan, as tall as the plan (at least 6 m)."""
+        """In front of the floor plan (its -y side, nearest the default view), centred on it,
+        2 m off: as wide as the plan at most and as tall as the plan (at least 6 m).
+
+        Not to the plan's right (+x): the control panel floats over the right of the page, and
+        there the frame was drawn under it (issue 14)."""
         outline = np.asarray(scene.outline(), dtype=np.float64)
         x0, y0 = outline.min(axis=0)
         x1, y1 = outline.max(axis=0)
         w, h = image_size
-        s = max(float(y1 - y0), 6.0) / h
+        s = min(max(float(y1 - y0), 6.0) / h, max(float(x1 - x0), 6.0) / w)
         return cls(
-            centre=(float(x1) + 2.0 + s * w / 2.0, float(y0 + y1) / 2.0, 0.003),
+            centre=(float(x0 + x1) / 2.0, float(y0) - 2.0 - s * h / 2.0, 0.003),
             metres_per_px=s,
             image_size=(int(w), int(h)),
+        )
+
+    @property
+    def corners(self) -> np.ndarray:
+        """The frame's four corners on the floor, (4, 3) metres."""
+        w_m, h_m = self.size_m
+        cx, cy, cz = self.centre
+        return np.array(
+            [[cx + sx * w_m / 2.0, cy + sy * h_m / 2.0, cz] for sx in (-1, 1) for sy in (-1, 1)]
         )
 
     def camera_view(
@@ -373,25 +386,18 @@ class VideoSession:
     # --- calibration ---------------------------------------------------------------------------
 
     def load_calibration(self, name: str, content: bytes) -> Calibration:
-        """A `vantage-calibration` file (homography or correspondences).
+        """A calibration file: `vantage-calibration` JSON (homography or correspondences), a
+        Tsai camera (XML or text, as PETS ships it) or an OpenCV calibration (YAML or XML);
+        core's `calibration_from_bytes` tells them apart by their content.
 
         Raises:
-            CalibrationError: unreadable, malformed or implausible (message names file and field).
+            CalibrationError: unreadable, malformed, implausible, or of another format (the
+                message names the file and field, or lists the formats accepted).
         """
         name = _display_name(name, "calibration.json")
-        if len(content) > MAX_CALIBRATION_BYTES:
-            raise CalibrationError("is too large for a calibration file", file=name, field="(file)")
-        try:
-            data = json.loads(content.decode("utf-8"))
-        except UnicodeDecodeError:
-            raise CalibrationError("is not UTF-8 text", file=name, field="(file)") from None
-        except json.JSONDecodeError as e:
-            raise CalibrationError(
-                f"not JSON (line {e.lineno} column {e.colno})", file=name, field="(file)"
-            ) from None
         video = self.video
         size = (video.width, video.height) if video else None
-        cal = calibration_from_dict(data, file=name, image_size=size)
+        cal = calibration_from_bytes(content, file=name, image_size=size)
         self._set_calibration(cal, f"file {name}")
         return cal
 
@@ -639,28 +645,6 @@ class VideoSession:
                 listener()
             except Exception:
                 log.exception("video panel update failed")
-
-
-def with_video_walks(scene: Scene, walks: Sequence[Walk], *, replace_earlier: bool = True) -> Scene:
-    """`scene` with `walks` added (as source "video"), ids renamed where they collide.
-
-    Args:
-        replace_earlier: drop the scene's earlier video walks first (a re-analysis replaces
-            them rather than doubling them).
-    """
-    kept = [w for w in scene.walks if not (replace_earlier and w.source == "video")]
-    taken = {w.id for w in kept}
-    added = []
-    n = 1
-    for w in walks:
-        ident = w.id
-        if not ident or ident in taken:
-            while f"v{n}" in taken:
-                n += 1
-            ident = f"v{n}"
-        taken.add(ident)
-        added.append(replace(w, id=ident, source="video"))
-    return replace(scene, walks=(*kept, *added))
 
 
 def parse_markers(text: str) -> dict[int, tuple[float, ...]]:

@@ -1,7 +1,7 @@
 """What the app needs from viser 1.1 about uploads that its public API does not offer.
 
 This is the one module that reaches into viser's internals (`_impl`, `_messages`, the GUI's
-upload states and message handlers); everything else uses the public API. Three gaps:
+upload states and message handlers); everything else uses the public API. Five gaps:
 
 - **No upload limit.** viser buffers every part of an upload in memory until the file is
   complete, and `on_upload` runs only then: a 4 GB video would be held whole before the panel
@@ -11,6 +11,12 @@ upload states and message handlers); everything else uses the public API. Three 
   video's bytes would stay in memory until the next upload. `release_upload` drops them.
 - **No public id of a button.** The page names an upload button's hidden file input after it
   and upload messages carry it (`upload_button_id`; browser tests find the input by it).
+- **An upload's own toast.** The page shows "File uploaded successfully" for every upload,
+  beside the app's own outcome ("Scene not opened" in red next to a green success).
+  `UploadToasts` learns each upload's id as it starts and `hide` removes that toast once the
+  app reports the outcome, so only the outcome shows.
+- **No keyboard events.** `run_page_script` runs a script in every page (viser sends its
+  plotly set-up the same way); the History panel's Ctrl+Z is one.
 
 If these internals change in another viser, the functions log and do nothing: the size check
 after arrival (`VideoSession.load_video`) stays as the guard, and the bytes stay until the next
@@ -92,4 +98,61 @@ def refuse_oversize_uploads(
     return True
 
 
-__all__ = ["RefuseUpload", "refuse_oversize_uploads", "release_upload", "upload_button_id"]
+def run_page_script(server: viser.ViserServer, source: str) -> bool:
+    """Run JavaScript in every page, late joiners included (viser's `RunJavascriptMessage`,
+    which its plotly support sends the same way). Returns whether it was sent."""
+    try:
+        from viser import _messages
+
+        server.gui._websock_interface.queue_message(_messages.RunJavascriptMessage(source=source))
+    except (ImportError, AttributeError):
+        log.warning("this viser cannot run page scripts; keyboard shortcuts are off")
+        return False
+    return True
+
+
+class UploadToasts:
+    """The page's own "Uploading ... / File uploaded successfully" toast of each upload, so it
+    can be removed when the app shows the outcome (only the outcome should show).
+
+    The page names that toast `upload-<transfer uuid>` and announces the transfer first
+    (`FileTransferStartUpload`); this remembers the last transfer per (browser, button).
+    """
+
+    def __init__(self, server: viser.ViserServer) -> None:
+        self._server = server
+        self._last: dict[tuple[int, str], str] = {}
+        try:
+            from viser import _messages
+
+            def on_start(client_id: int, message: _messages.FileTransferStartUpload) -> None:
+                self._last[(client_id, message.source_component_uuid)] = message.transfer_uuid
+
+            server.gui._websock_interface.register_handler(
+                _messages.FileTransferStartUpload, on_start
+            )
+        except (ImportError, AttributeError):
+            log.debug("upload toasts cannot be tracked in this viser", exc_info=True)
+
+    def hide(self, client: viser.ClientHandle, button: viser.GuiUploadButtonHandle) -> None:
+        """Remove the page's toast of `button`'s last upload from `client` (if still there)."""
+        try:
+            from viser import _messages
+
+            transfer = self._last.pop((client.client_id, button._impl.uuid), None)
+            if transfer is not None:
+                client._websock_connection.queue_message(
+                    _messages.RemoveNotificationMessage(f"upload-{transfer}")
+                )
+        except Exception:  # a viser without these internals: both toasts show, nothing breaks
+            log.debug("could not remove an upload toast", exc_info=True)
+
+
+__all__ = [
+    "RefuseUpload",
+    "UploadToasts",
+    "refuse_oversize_uploads",
+    "release_upload",
+    "run_page_script",
+    "upload_button_id",
+]

@@ -55,3 +55,70 @@ def test_bad_scene_file_exits_2(tmp_path, capsys):
     bad.write_text('{"format": "vantage-scene", "version": 1}')
     assert run(_args(str(bad), "--save", str(tmp_path / "p.json"))) == 2
     assert "bad.json" in capsys.readouterr().err
+
+
+def test_busy_port_prints_only_our_message(tmp_path, capfd):
+    """viser, left to itself, takes the next port and prints its banner for it before our
+    "already in use" (issue 14): the port is checked before viser starts."""
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        code = run(_args("--port", str(port), "--save", str(tmp_path / "p.json")))
+    out, err = capfd.readouterr()
+    assert code == 2
+    assert "viser" not in out + err and "http://" not in out + err
+    assert err.strip().splitlines() == [
+        f"vantage serve: port {port} on 127.0.0.1 is already in use (try another --port or stop "
+        "the other server)"
+    ]
+
+
+def test_an_unreadable_save_file_is_kept_aside_and_the_session_starts(tmp_path, capsys):
+    """A save file the reader refuses (an older app wrote focal_length_mm: 0) no longer stops
+    `serve`: it is kept as FILE.bad and the scene (or the demo) opens, with a warning."""
+    save = tmp_path / "project.json"
+    save.write_text(
+        '{"format": "vantage-scene", "version": 1, "sensor": {"focal_length_mm": 0.0}, "paths": []}'
+    )
+    warned: list[str] = []
+    scene, origin = choose_scene(None, save, warn=warned.append)
+    assert scene.name == demo_scene().name and origin == "bundled demo"
+    assert not save.exists()
+    kept = tmp_path / "project.json.bad"
+    assert "focal_length_mm" in kept.read_text()
+    assert len(warned) == 1 and "project.json.bad" in warned[0]
+    assert "sensor.focal_length_mm" in warned[0]
+    # A second bad file does not overwrite the first one kept.
+    save.write_text("{not json")
+    choose_scene(None, save, warn=warned.append)
+    assert (tmp_path / "project.json.bad.1").read_text() == "{not json"
+    assert "focal_length_mm" in kept.read_text()
+
+
+def test_serve_starts_on_a_bad_save_file(tmp_path, capsys):
+    import threading
+
+    save = tmp_path / "project.json"
+    save.write_text('{"format": "vantage-scene", "version": 1, "sensor": {}, "paths": 3}')
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    ready, stop = threading.Event(), threading.Event()
+    result: list[int] = []
+
+    def serve() -> None:
+        result.append(run(_args("--port", str(port), "--save", str(save)), ready=ready, stop=stop))
+        ready.set()  # returned early: do not wait for a start that will not come
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    try:
+        assert ready.wait(600), "the server did not start"
+        assert not result, f"serve exited with {result}"
+    finally:
+        stop.set()
+        thread.join(60)
+    assert result == [0]
+    err = capsys.readouterr().err
+    assert "warning: the save file does not read" in err and "project.json.bad" in err

@@ -10,6 +10,7 @@ import pytest
 
 from vantage.app.state import DesignState, Engine, Snapshot
 from vantage.app.worker import LatestWinsWorker
+from vantage.core.io import VantageInputError
 from vantage.core.model.placements import CameraReport, Placements
 from vantage.core.model.scene import CameraPose, CameraRules, Scene, Sensor, Walk
 
@@ -212,8 +213,10 @@ def test_walk_edits(state):
     assert state.selected_walk == "w3"
     state.set_walk_weight("w3", 2.5)
     assert next(w for w in state.scene.walks if w.id == "w3").weight == 2.5
-    state.set_walk_weight("w3", -1)
-    assert next(w for w in state.scene.walks if w.id == "w3").weight == 0.0
+    # Refused as the file reader refuses it (one validation path), not silently clamped.
+    with pytest.raises(VantageInputError, match="weight: must be a number from 0 to 1000"):
+        state.set_walk_weight("w3", -1)
+    assert next(w for w in state.scene.walks if w.id == "w3").weight == 2.5
     state.delete_walk("w3")
     assert [w.id for w in state.scene.walks] == ["w1", "w2"]
     assert state.selected_walk is None

@@ -329,7 +329,7 @@ def test_with_video_walks_renames_colliding_ids() -> None:
 
 def test_frame_plane_maps_clicks_to_pixels() -> None:
     plane = FramePlane.beside(_scene(), (640, 480))
-    assert plane.centre[0] > 4.0  # beside the floor plan, not on it
+    assert plane.centre[1] < 0.0  # in front of the floor plan (its -y side), not on it
     for u, v in [(0.0, 0.0), (639.0, 479.0), (100.5, 300.25)]:
         x, y, _ = plane.point(u, v)
         assert plane.pixel(x, y) == pytest.approx((u, v))

@@ -1,30 +1,74 @@
 #!/usr/bin/env bash
 # Set up Vantage on a fresh machine: the Python packages; with --test also the test extras and
 # Debian's chromium for the real-browser tests. Safe to run again (it skips what is there).
+#
+# Which Python: $PYTHON if set, else python3. If that interpreter is "externally managed"
+# (PEP 668: Debian's and Ubuntu's system Python refuse `pip install` with
+# externally-managed-environment), or a .venv from an earlier run is here, everything goes into
+# the virtual environment ./.venv instead (created if missing). Either way `tools/vantage`
+# runs the installed command, and `source .venv/bin/activate` puts `vantage` on PATH when a
+# .venv is used. Inside an active virtual environment nothing new is created.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+PY="${PYTHON:-python3}"
+if ! command -v "$PY" >/dev/null 2>&1; then
+    echo "error: $PY not found; install Python 3.11 or newer (or set PYTHON=...)" >&2
+    exit 1
+fi
+
+# True when $1 is a system interpreter that refuses pip installs (PEP 668): an
+# EXTERNALLY-MANAGED file in its standard library directory, and not already inside a venv.
+externally_managed() {
+    "$1" - <<'PYCODE'
+import os, sys, sysconfig
+marker = os.path.join(sysconfig.get_path("stdlib"), "EXTERNALLY-MANAGED")
+in_venv = sys.prefix != sys.base_prefix
+sys.exit(0 if os.path.exists(marker) and not in_venv else 1)
+PYCODE
+}
+
+if [[ -x .venv/bin/python ]] || externally_managed "$PY"; then
+    if [[ ! -x .venv/bin/python ]]; then
+        echo "$PY is externally managed (PEP 668): installing into a virtual environment, .venv" >&2
+        if ! "$PY" -m venv .venv; then
+            echo "error: could not create .venv; on Debian/Ubuntu: sudo apt-get install python3-venv" >&2
+            exit 1
+        fi
+    fi
+    PY="$PWD/.venv/bin/python"
+    export PATH="$PWD/.venv/bin:$PATH"
+    export VIRTUAL_ENV="$PWD/.venv"
+fi
 
 # Compile the optimizer's numba kernels now, once, with a word about it: on an empty cache the
 # first optimisation takes about 2 minutes on two cores, which would otherwise look like a hang.
 warm_kernels() {
-    if python3 -c "import sys, vantage.core.jit_cache as j; sys.exit(0 if j.is_warm() else 1)"; then
+    if "$PY" -c "import sys, vantage.core.jit_cache as j; sys.exit(0 if j.is_warm() else 1)"; then
         return
     fi
     echo "compiling the optimizer's kernels (once per install, about 2 minutes on two cores)..." >&2
     local out
     out=$(mktemp)
-    python3 -m vantage.app.cli optimize assets/demo_scene.json -o "$out" >/dev/null 2>&1 \
+    "$PY" -m vantage.app.cli optimize assets/demo_scene.json -o "$out" >/dev/null 2>&1 \
         || echo "warning: the warm-up run failed; kernels will compile on first use" >&2
     rm -f "$out"
 }
 
+where() {
+    if [[ "$PY" == "$PWD/.venv/bin/python" ]]; then
+        echo "installed into .venv: run tools/vantage (or 'source .venv/bin/activate', then vantage)" >&2
+    fi
+}
+
 if [[ "${1:-}" != "--test" ]]; then
-    python3 -m pip install --quiet --disable-pip-version-check -e .
+    "$PY" -m pip install --quiet --disable-pip-version-check -e .
     warm_kernels
+    where
     exit 0
 fi
 
-python3 -m pip install --quiet --disable-pip-version-check -e ".[test]"
+"$PY" -m pip install --quiet --disable-pip-version-check -e ".[test]"
 warm_kernels
 if ! command -v chromium >/dev/null 2>&1; then
     echo "installing Debian's chromium for the browser tests..." >&2
@@ -32,3 +76,4 @@ if ! command -v chromium >/dev/null 2>&1; then
     $SUDO apt-get update -qq
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium >/dev/null
 fi
+where

@@ -3,9 +3,13 @@
     vantage paths VIDEO --calibration CALIB [-o PATHS]
     vantage paths VIDEO --chessboard 9x6 --square-m 0.3 [--board-origin X,Y] [-o PATHS]
     vantage paths TRACKFILE --format eth|ucy|mot [--fps HZ] [-o PATHS]
+    vantage paths ... --into SCENE [--keep-video-walks] [-o SCENE_OUT]
 
-JSON goes to stdout without -o; logs and progress go to stderr. Exit 0 on success, 2 on bad input
-with one line naming the file and field.
+With `--into` the walks are merged into SCENE by the app's rule (`with_video_walks`: earlier
+video walks replaced unless --keep-video-walks, colliding ids renamed) and the output is that
+scene (a vantage-scene file), not a paths file. JSON goes to stdout without -o; logs and
+progress go to stderr. Exit 0 on success, 2 on bad input with one line naming the file and
+field.
 """
 
 from __future__ import annotations
@@ -30,7 +34,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         description="Turn a video (with a floor calibration) or a trajectory file into walks.",
     )
     p.add_argument("input", metavar="VIDEO|TRACKFILE")
-    p.add_argument("--calibration", metavar="CALIB", help="vantage-calibration JSON (for a video)")
+    p.add_argument("--calibration", metavar="CALIB",
+                   help="calibration for a video: vantage-calibration JSON, Tsai camera XML "
+                   "(as PETS ships it) or OpenCV calibration YAML/XML")  # fmt: skip
     p.add_argument("--chessboard", metavar="COLSxROWS",
                    help="calibrate from a chessboard on the floor in the first frame, e.g. 9x6 "
                    "inner corners")  # fmt: skip
@@ -53,6 +59,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--max-video-mb", type=bounded_float(1.0, 1e6, "MB"),
                    default=MAX_VIDEO_BYTES / 1024 / 1024,
                    help="refuse larger videos (default 500)")  # fmt: skip
+    p.add_argument("--into", metavar="SCENE",
+                   help="merge the walks into this scene and write the scene (as the app's "
+                   "Video panel does)")  # fmt: skip
+    p.add_argument("--keep-video-walks", action="store_true",
+                   help="with --into: add to the scene's earlier video walks instead of "
+                   "replacing them")  # fmt: skip
     p.add_argument("-o", "--output", metavar="PATHS", help="output file (default stdout)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=run)
@@ -109,6 +121,19 @@ def _document(walks, source: dict[str, Any], tracks) -> dict[str, Any]:
     return doc
 
 
+def _merged_scene(args: argparse.Namespace, scene, walks) -> dict[str, Any]:
+    """The `--into` scene with the walks merged by the app's rule, as a scene document; it is
+    checked as the reader would check it, so the file written always opens again."""
+    from vantage.core.io import check_scene, scene_to_dict
+    from vantage.core.model.walk_merge import with_video_walks
+
+    merged = with_video_walks(scene, walks, replace_earlier=not args.keep_video_walks)
+    check_scene(merged)
+    kept = sum(1 for w in scene.walks if w in merged.walks)
+    _log(args, f"{args.into}: {kept} walks kept, {len(walks)} added, {len(merged.walks)} in all")
+    return scene_to_dict(merged)
+
+
 def _pair(text: str, name: str) -> tuple[float, float]:
     from vantage.core.video import CalibrationError
 
@@ -159,6 +184,7 @@ def run(args: argparse.Namespace) -> int:
     # OpenCV and the video modules load when the command runs, not at CLI start-up.
     import cv2
 
+    from vantage.core.io import VantageInputError, load_scene
     from vantage.core.video import (
         AnalysisCancelled,
         CalibrationError,
@@ -170,6 +196,13 @@ def run(args: argparse.Namespace) -> int:
         walks_from_tracks,
     )
 
+    if args.keep_video_walks and not args.into:
+        return _bad("--keep-video-walks: only with --into SCENE")
+    try:
+        # The scene is read first: a bad --into must fail before minutes of video analysis.
+        scene = load_scene(args.into) if args.into else None
+    except VantageInputError as e:
+        return _bad(str(e))
     try:
         if args.format:
             tracks = load_tracks(args.input, args.format, fps=args.fps)
@@ -218,9 +251,14 @@ def run(args: argparse.Namespace) -> int:
             merge=not args.no_merge,
         )
         _log(args, f"{len(walks)} walks")
-        doc = _document(walks, source, None if args.no_tracks else tracks)
+        if args.into:
+            doc = _merged_scene(args, scene, walks)
+        else:
+            doc = _document(walks, source, None if args.no_tracks else tracks)
         _write(doc, args.output)
         return 0
+    except VantageInputError as e:
+        return _bad(str(e))
     except CalibrationError as e:
         return _bad(str(e.located(args.calibration)))
     except (TrackFileError, VideoError) as e:

@@ -2,6 +2,15 @@
 
 Which design opens: the save file if it exists (the session you left), else SCENE, else the
 bundled demo. Every change is then saved atomically to the save file.
+
+A save file that does not read (written by an older version that let a bad value through, or
+edited by hand) does not stop the server: it is kept aside as `FILE.bad` (never overwritten:
+`FILE.bad.1`, ... if that exists) and the session starts from SCENE or the demo, saying so.
+
+The page is lit without viser's environment map unless `--env-map` asks for it: in a
+software-rendered browser (headless, a remote desktop, no GPU) the map made every frame
+several times slower (issue 14 measured the page at 150-195 % CPU with nothing changing), and
+the server cannot tell what renders the page. `--no-env-map` is still accepted.
 """
 
 from __future__ import annotations
@@ -46,24 +55,56 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="largest video the Video panel accepts (default 500, or $VANTAGE_MAX_VIDEO_MB)",
     )
     parser.add_argument(
-        "--no-env-map",
+        "--env-map",
+        dest="env_map",
         action="store_true",
-        help="plain lighting (much faster in software-rendered browsers)",
+        default=False,
+        help="light the scene with viser's environment map (nicer on a GPU; several times "
+        "slower in software-rendered browsers, so off by default)",
+    )
+    parser.add_argument(
+        "--no-env-map",
+        dest="env_map",
+        action="store_false",
+        help="plain lighting (the default)",
     )
     parser.set_defaults(func=run)
     return parser
 
 
-def choose_scene(scene_arg: str | None, save: Path):
-    """(scene, where it came from): the save file wins over SCENE, SCENE over the demo."""
-    from vantage.core.io import load_scene
+def choose_scene(scene_arg: str | None, save: Path, *, warn=None):
+    """(scene, where it came from): the save file wins over SCENE, SCENE over the demo.
+
+    An unreadable save file is moved aside (`set_aside`), `warn(text)` is told so, and SCENE or
+    the demo opens instead. A bad SCENE is still an error (`VantageInputError`).
+    """
+    from vantage.core.io import VantageInputError, load_scene
     from vantage.core.io.demo import demo_scene_path
 
     if save.exists():
-        return load_scene(save), f"restored {save}"
+        try:
+            return load_scene(save), f"restored {save}"
+        except VantageInputError as exc:
+            kept = set_aside(save)
+            if warn is not None:
+                warn(
+                    f"the save file does not read ({exc}); kept it as {kept} and started "
+                    f"from {scene_arg or 'the bundled demo'}"
+                )
     if scene_arg:
         return load_scene(scene_arg), scene_arg
     return load_scene(demo_scene_path()), "bundled demo"
+
+
+def set_aside(path: Path) -> Path:
+    """Rename `path` to `path.bad` (or `.bad.1`, `.bad.2`, ... so no earlier one is lost)."""
+    target = path.with_name(path.name + ".bad")
+    k = 0
+    while target.exists():
+        k += 1
+        target = path.with_name(f"{path.name}.bad.{k}")
+    path.rename(target)
+    return target
 
 
 def run(
@@ -83,8 +124,12 @@ def run(
             print(f"vantage serve: --max-video-mb: must be > 0, got {max_mb}", file=sys.stderr)
             return 2
         os.environ["VANTAGE_MAX_VIDEO_MB"] = str(max_mb)  # read by the Video panel
+
+    def warn(text: str) -> None:
+        print(f"vantage serve: warning: {text}", file=sys.stderr)
+
     try:
-        scene, origin = choose_scene(args.scene, save)
+        scene, origin = choose_scene(args.scene, save, warn=warn)
     except VantageInputError as exc:
         print(f"vantage serve: {exc}", file=sys.stderr)
         return 2
@@ -97,7 +142,7 @@ def run(
             host=args.host,
             port=args.port,
             save_path=save,
-            env_map=not getattr(args, "no_env_map", False),
+            env_map=bool(getattr(args, "env_map", False)),
         )
     except PortInUseError as exc:
         print(f"vantage serve: {exc}", file=sys.stderr)

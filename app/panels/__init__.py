@@ -1,9 +1,9 @@
 """The GUI panels: controls that edit the design and views of its results.
 
-Each panel is a function `build(ctx)` in `PANELS`, one module each (`design`, `walks`, `cameras`,
-`results`, `files`, `video`); it adds its controls to the shared GUI (every browser sees and
-edits the same ones) and registers how it follows the state with `ctx.on_snapshot`. A later
-panel is one more function in the list.
+Each panel is a function `build(ctx)` in `PANELS`, one module each (`history`, `design`,
+`walks`, `cameras`, `results`, `files`, `video`); it adds its controls to the shared GUI (every
+browser sees and edits the same ones) and registers how it follows the state with
+`ctx.on_snapshot`. A later panel is one more function in the list.
 
 Callbacks ignore events without a client: those are the panels' own programmatic updates when
 the state changes elsewhere (another browser, an uploaded file), not user edits (`user_event`,
@@ -18,11 +18,13 @@ from vantage.app.panels.cameras import cameras_panel
 from vantage.app.panels.context import AppContext, user_event
 from vantage.app.panels.design import design_panel
 from vantage.app.panels.files import file_panel
+from vantage.app.panels.history import history_panel
 from vantage.app.panels.results import results_panel
 from vantage.app.panels.video import video_panel
 from vantage.app.panels.walks import walks_panel
 
 PANELS: list[Callable[[AppContext], None]] = [
+    history_panel,
     design_panel,
     walks_panel,
     cameras_panel,

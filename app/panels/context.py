@@ -9,6 +9,7 @@ the state changes elsewhere (another browser, an uploaded file), not user edits.
 
 from __future__ import annotations
 
+import html
 import logging
 import threading
 from collections.abc import Callable
@@ -19,10 +20,15 @@ import viser
 
 from vantage.app.render import SceneView
 from vantage.app.state import DesignState, Snapshot
+from vantage.app.viser_workarounds import UploadToasts
+from vantage.core.io import VantageInputError
 
 log = logging.getLogger(__name__)
 
 NOTIFICATION_SECONDS = 5.0  # an error stays until closed
+
+
+FloorAction = Callable[[viser.ClientHandle, tuple[float, float]], bool]
 
 
 @dataclass
@@ -38,11 +44,36 @@ class AppContext:
     # By label, for tests and other panels: GUI handles, and the video panel's session.
     handles: dict[str, object] = field(default_factory=dict)
     walk_drafts: dict[int, tuple[float, float] | None] = field(default_factory=dict)
+    camera_moves: dict[int, str] = field(default_factory=dict)  # browser -> camera to place
     drafts_lock: threading.Lock = field(default_factory=threading.Lock)
+    # What a floor click does, asked in order before it draws a walk or picks one:
+    # `action(client, (x, y))` returns True when it used the click (a camera's Move).
+    floor_actions: list[FloorAction] = field(default_factory=list)
     cold_start: bool = False  # the kernels are not compiled yet: the first result takes minutes
+    upload_toasts: UploadToasts | None = None  # the page's own upload toasts, to remove
 
     def on_snapshot(self, hook: Callable[[Snapshot], None]) -> None:
         self.snapshot_hooks.append(hook)
+
+    def upload_outcome(
+        self,
+        client: viser.ClientHandle | None,
+        button: viser.GuiUploadButtonHandle,
+        title: str,
+        body: str,
+        *,
+        error: bool = False,
+    ) -> None:
+        """Tell the uploading browser what became of its file, in place of the page's own
+        "File uploaded successfully" (which would stand green beside a red refusal)."""
+        if client is None:
+            return
+        if self.upload_toasts is not None:
+            self.upload_toasts.hide(client, button)
+        try:
+            notify(client, title, body, error=error)
+        except Exception:  # the browser may have gone away meanwhile
+            log.debug("notification to a closed client dropped", exc_info=True)
 
     def on_busy(self, hook: Callable[[bool], None]) -> None:
         self.busy_hooks.append(hook)
@@ -96,6 +127,65 @@ def notify(
     )
 
 
+class ProblemNote:
+    """A red line right under a control: why the value last entered there was refused.
+
+    Created right after its control, so that viser draws it beneath that control; hidden while
+    there is nothing to say. The control itself shows the design's value again (the caller
+    reverts it), so the page never displays a number the design does not hold.
+    """
+
+    def __init__(self, gui: viser.GuiApi) -> None:
+        self._html = gui.add_html("", visible=False)
+        self.text = ""
+
+    def show(self, text: str) -> None:
+        self.text = text
+        self._html.content = (
+            '<div role="alert" style="color:#c92a2a;font-size:0.8em;padding:0 0.75em 0.4em">'
+            f"{html.escape(text)}</div>"
+        )
+        self._html.visible = True
+
+    def clear(self) -> None:
+        if self.text:
+            self.text = ""
+            self._html.visible = False
+
+
+def refusal(exc: VantageInputError, kept: str) -> str:
+    """A refused value's note: the file reader's problem (and hint), and what the design kept."""
+    hint = f" ({exc.hint})" if exc.hint else ""
+    return f"Not applied: {exc.problem}{hint}. Kept {kept}."
+
+
+def guarded_edit(
+    note: ProblemNote,
+    edit: Callable[[], object],
+    revert: Callable[[], None],
+    kept: Callable[[], str],
+) -> bool:
+    """Run a design edit; if the design refuses it, put the control back and say why beside it.
+
+    Args:
+        note: the control's problem line.
+        edit: the `DesignState` edit (raises `VantageInputError` when refused).
+        revert: shows the design's value in the control again.
+        kept: the value the design kept, as text for the note.
+
+    Returns:
+        Whether the edit was applied.
+    """
+    try:
+        edit()
+    except VantageInputError as exc:
+        revert()
+        note.show(refusal(exc, kept()))
+        return False
+    note.clear()
+    return True
+
+
 @overload
 def clamp(value: float, lo: int, hi: int) -> int: ...
 @overload
@@ -106,4 +196,13 @@ def clamp(value: float, lo: float, hi: float) -> float:
     return type(lo)(out) if isinstance(lo, int) and not isinstance(lo, bool) else float(out)
 
 
-__all__ = ["AppContext", "ClientEvent", "clamp", "notify", "user_event"]
+__all__ = [
+    "AppContext",
+    "ClientEvent",
+    "ProblemNote",
+    "clamp",
+    "guarded_edit",
+    "notify",
+    "refusal",
+    "user_event",
+]

@@ -3,18 +3,23 @@
 Each group of controls is a small class that adds its controls (in the panel's order) and holds
 the callbacks that turn a browser's edit into a `DesignState` edit, and `show`, which sets the
 controls from the design. viser already mirrors one browser's control changes to the others, so
-`show` runs only when a file replaced the design, or to undo an edit the design refused.
+`show` runs only when a file (or undo) replaced the design, or to undo an edit the design
+refused.
+
+Ranges come from `vantage.core.model.limits`, the file reader's: a slider offers exactly what a
+scene file may hold. A value typed past them (viser's number boxes take any number) is refused
+by the design's check, which is the reader's own (`check_scene`): the control shows the design's
+value again and a red line under it says why (`ProblemNote`).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import replace
 
 import viser
 
-from vantage.app.panels.context import AppContext, clamp, user_event
+from vantage.app.panels.context import AppContext, ProblemNote, clamp, guarded_edit, user_event
 from vantage.app.panels.lens_presets import (
     ASPECT_RATIOS,
     CUSTOM_SENSOR,
@@ -26,15 +31,19 @@ from vantage.app.panels.lens_presets import (
 )
 from vantage.app.render import SceneView, legend_html, surface_peak
 from vantage.app.state import DesignState, Snapshot
-from vantage.core.model.margins import check_tolerance, with_tolerance
+from vantage.core.io import VantageInputError
+from vantage.core.model import limits
+from vantage.core.model.margins import with_tolerance
 from vantage.core.model.scene import CameraRules, InstallTolerance, ObjectiveKind, Sensor
 
 OBJECTIVES: dict[str, ObjectiveKind] = {"best camera": "best", "paper sum": "sum"}
-FOCAL_RANGE_MM = (2.0, 25.0)
-CAMERA_COUNT_RANGE = (1, 8)  # cameras in total, locked ones included
-MOUNT_RANGE_M = (1.0, 10.0)
-TOLERANCE_RANGE_M = (0.0, 0.5)  # installation tolerance sliders (the CLI allows up to 2 m, 20 deg)
-TOLERANCE_RANGE_DEG = (0.0, 10.0)
+# The file reader's ranges (one set everywhere: vantage.core.model.limits).
+FOCAL_RANGE_MM = limits.FOCAL_LENGTH_MM.bounds
+DIAGONAL_RANGE_MM = limits.SENSOR_DIAGONAL_MM.bounds
+CAMERA_COUNT_RANGE = (int(limits.CAMERA_COUNT.low), int(limits.CAMERA_COUNT.high))
+MOUNT_RANGE_M = limits.MOUNT_HEIGHT_M.bounds
+TOLERANCE_RANGE_M = limits.TOLERANCE_POSITION_M.bounds
+TOLERANCE_RANGE_DEG = limits.TOLERANCE_ANGLE_DEG.bounds
 
 # Shown until the first optimised result when the numba kernels were not compiled yet.
 COMPILING_NOTE = (
@@ -55,20 +64,27 @@ class LensControls:
             step=0.1,
             initial_value=clamp(lens.focal_length_mm, *FOCAL_RANGE_MM),
         )
+        self.focal_note = ProblemNote(gui)
         self.sensor = gui.add_dropdown(
             "Sensor",
             [*SENSOR_FORMATS, CUSTOM_SENSOR],
             initial_value=sensor_label(lens.sensor_diagonal_mm),
         )
         self.diagonal = gui.add_number(
-            "Sensor diagonal (mm)", round(lens.sensor_diagonal_mm, 3), min=1.0, max=50.0, step=0.01
+            "Sensor diagonal (mm)",
+            round(lens.sensor_diagonal_mm, 3),
+            min=DIAGONAL_RANGE_MM[0],
+            max=DIAGONAL_RANGE_MM[1],
+            step=0.01,
         )
+        self.diagonal_note = ProblemNote(gui)
         self.aspect = gui.add_dropdown(
             "Aspect ratio", list(ASPECT_RATIOS), initial_value=aspect_label(lens.aspect_ratio)
         )
         self.resolution = gui.add_dropdown(
             "Resolution", list(RESOLUTIONS), initial_value=resolution_label(lens.resolution_px)
         )
+        self.format_note = ProblemNote(gui)
         self.focal.on_update(user_event(self.on_focal_change))
         self.sensor.on_update(user_event(self.on_sensor_change))
         self.diagonal.on_update(user_event(self.on_diagonal_change))
@@ -84,38 +100,64 @@ class LensControls:
 
     def on_focal_change(self, client: viser.ClientHandle) -> None:
         focal_mm = float(self.focal.value)
-        self._edit(lambda lens: replace(lens, focal_length_mm=focal_mm))
+        self._edit(
+            self.focal_note,
+            lambda lens: replace(lens, focal_length_mm=focal_mm),
+            "focal",
+            lambda lens: f"{lens.focal_length_mm:g} mm",
+        )
 
     def on_sensor_change(self, client: viser.ClientHandle) -> None:
         if self.sensor.value == CUSTOM_SENSOR:
             diagonal_mm = float(self.diagonal.value)
         else:
             diagonal_mm = SENSOR_FORMATS[self.sensor.value]
-            self.diagonal.value = diagonal_mm
-        self._edit(lambda lens: replace(lens, sensor_diagonal_mm=diagonal_mm))
+        self._edit(
+            self.diagonal_note,
+            lambda lens: replace(lens, sensor_diagonal_mm=diagonal_mm),
+            "sensor",
+            lambda lens: f"{lens.sensor_diagonal_mm:g} mm",
+        )
+        self.diagonal.value = round(self._state.scene.sensor.sensor_diagonal_mm, 3)
 
     def on_diagonal_change(self, client: viser.ClientHandle) -> None:
         diagonal_mm = float(self.diagonal.value)
-        if not math.isfinite(diagonal_mm) or diagonal_mm <= 0:
-            raise ValueError("the sensor diagonal must be a positive number of millimetres")
-        self.sensor.value = sensor_label(diagonal_mm)
-        self._edit(lambda lens: replace(lens, sensor_diagonal_mm=diagonal_mm))
+        if self._edit(
+            self.diagonal_note,
+            lambda lens: replace(lens, sensor_diagonal_mm=diagonal_mm),
+            "diagonal",
+            lambda lens: f"{lens.sensor_diagonal_mm:g} mm",
+        ):
+            self.sensor.value = sensor_label(diagonal_mm)
 
     def on_image_format_change(self, client: viser.ClientHandle) -> None:
         aspect = ASPECT_RATIOS[self.aspect.value]
         resolution_px = RESOLUTIONS[self.resolution.value][self.aspect.value]
-        self._edit(lambda lens: replace(lens, aspect_ratio=aspect, resolution_px=resolution_px))
+        self._edit(
+            self.format_note,
+            lambda lens: replace(lens, aspect_ratio=aspect, resolution_px=resolution_px),
+            None,
+            lambda lens: (
+                f"{aspect_label(lens.aspect_ratio)}, {resolution_label(lens.resolution_px)}"
+            ),
+        )
 
-    def _edit(self, change: Callable[[Sensor], Sensor]) -> None:
-        scene = self._state.scene
-        try:
-            check_tolerance(replace(scene, sensor=change(scene.sensor)))
-        except ValueError:
-            # A lens too narrow for the design's installation tolerance: change nothing and
-            # show the design's lens again.
-            self.show(scene.sensor)
-            raise
-        self._state.edit(lambda sc: replace(sc, sensor=change(sc.sensor)))
+    def _edit(
+        self,
+        note: ProblemNote,
+        change: Callable[[Sensor], Sensor],
+        key: str | None,
+        kept: Callable[[Sensor], str],
+    ) -> bool:
+        """Apply a lens change; one the design refuses (a value out of range, a lens too narrow
+        for the installation tolerance) changes nothing and shows the design's lens again."""
+        state = self._state
+        return guarded_edit(
+            note,
+            lambda: state.edit(lambda sc: replace(sc, sensor=change(sc.sensor)), key=key),
+            lambda: self.show(state.scene.sensor),
+            lambda: kept(state.scene.sensor),
+        )
 
 
 class CameraRuleControls:
@@ -130,12 +172,14 @@ class CameraRuleControls:
             step=1,
             initial_value=clamp(rules.count, *CAMERA_COUNT_RANGE),
         )
+        self.count_note = ProblemNote(gui)
         self.mount = gui.add_slider(
             "Mount height (m)",
             *MOUNT_RANGE_M,
             step=0.1,
             initial_value=clamp(rules.mount_height_m, *MOUNT_RANGE_M),
         )
+        self.mount_note = ProblemNote(gui)
         self.count.on_update(user_event(self.on_count_change))
         self.mount.on_update(user_event(self.on_mount_height_change))
 
@@ -144,12 +188,37 @@ class CameraRuleControls:
         self.mount.value = clamp(round(rules.mount_height_m, 1), *MOUNT_RANGE_M)
 
     def on_count_change(self, client: viser.ClientHandle) -> None:
-        n = int(self.count.value)
-        self._state.edit(lambda sc: replace(sc, cameras=replace(sc.cameras, count=n)))
+        value = float(self.count.value)
+        state = self._state
+
+        def edit() -> None:
+            # A scene file holds a whole number: 2.5 is refused (with the reader's words), not
+            # rounded, and not passed on as a float the writer would truncate.
+            problem = limits.CAMERA_COUNT.problem(int(value) if value.is_integer() else value)
+            if problem is not None:
+                raise VantageInputError(None, "cameras.count", problem)
+            n = int(value)
+            state.edit(lambda sc: replace(sc, cameras=replace(sc.cameras, count=n)), key="count")
+
+        guarded_edit(
+            self.count_note,
+            edit,
+            lambda: self.show(state.scene.cameras),
+            lambda: f"{state.scene.cameras.count} cameras",
+        )
 
     def on_mount_height_change(self, client: viser.ClientHandle) -> None:
         h = float(self.mount.value)
-        self._state.edit(lambda sc: replace(sc, cameras=replace(sc.cameras, mount_height_m=h)))
+        state = self._state
+        guarded_edit(
+            self.mount_note,
+            lambda: state.edit(
+                lambda sc: replace(sc, cameras=replace(sc.cameras, mount_height_m=h)),
+                key="mount",
+            ),
+            lambda: self.show(state.scene.cameras),
+            lambda: f"{state.scene.cameras.mount_height_m:g} m",
+        )
 
 
 class ToleranceControls:
@@ -165,6 +234,7 @@ class ToleranceControls:
             initial_value=clamp(tolerance.position_m, *TOLERANCE_RANGE_M),
             hint="Cameras may end up this far from the plan: walks count from d0 + this on.",
         )
+        self.position_note = ProblemNote(gui)
         self.angle = gui.add_slider(
             "Install tolerance (°)",
             *TOLERANCE_RANGE_DEG,
@@ -172,6 +242,7 @@ class ToleranceControls:
             initial_value=clamp(tolerance.angle_deg, *TOLERANCE_RANGE_DEG),
             hint="Yaw and pitch may each be this far off: walks keep a margin from the edges.",
         )
+        self.angle_note = ProblemNote(gui)
         self.position.on_update(user_event(self.on_position_change))
         self.angle.on_update(user_event(self.on_angle_change))
 
@@ -180,24 +251,31 @@ class ToleranceControls:
         self.angle.value = clamp(round(tolerance.angle_deg, 1), *TOLERANCE_RANGE_DEG)
 
     # Only the moved slider's field changes: the other keeps the design's value, which a file may
-    # give beyond the slider's range or finer than its step.
+    # give finer than its step.
 
     def on_position_change(self, client: viser.ClientHandle) -> None:
         current = self._state.scene.cameras.tolerance
-        self._edit(replace(current, position_m=float(self.position.value)))
+        self._edit(self.position_note, replace(current, position_m=float(self.position.value)))
 
     def on_angle_change(self, client: viser.ClientHandle) -> None:
         current = self._state.scene.cameras.tolerance
-        self._edit(replace(current, angle_deg=float(self.angle.value)))
+        self._edit(self.angle_note, replace(current, angle_deg=float(self.angle.value)))
 
-    def _edit(self, wanted: InstallTolerance) -> None:
-        try:
-            check_tolerance(self._state.scene, wanted)
-        except ValueError:
-            # A margin wider than the lens: keep the design's tolerance and show it again.
-            self.show(self._state.scene.cameras.tolerance)
-            raise
-        self._state.edit(lambda sc: with_tolerance(sc, wanted))
+    def _edit(self, note: ProblemNote, wanted: InstallTolerance) -> None:
+        # A margin wider than the lens is refused by the design's check (the reader's): the
+        # design keeps its tolerance and the sliders show it again.
+        state = self._state
+
+        def kept() -> str:
+            t = state.scene.cameras.tolerance
+            return f"{t.position_m:g} m / {t.angle_deg:g}°"
+
+        guarded_edit(
+            note,
+            lambda: state.edit(lambda sc: with_tolerance(sc, wanted), key="tolerance"),
+            lambda: self.show(state.scene.cameras.tolerance),
+            kept,
+        )
 
 
 class OptimizeControls:

@@ -1,7 +1,11 @@
 """The File panel: download the placements and the scene; open a scene file.
 
 The bytes are made by `vantage.app.files` (the same writers as the CLI); a file that does not
-read as a scene is reported to the browser that sent it and leaves the design as it was.
+read as a scene is reported to the browser that sent it and leaves the design as it was. Only
+the outcome shows: the page's own "File uploaded successfully" toast is removed first.
+
+One button per file kind, added in the folder's order (`_downloads`, `_uploads`): an importer of
+another kind (a floor plan, a DXF export) is one more button and handler beside these.
 """
 
 from __future__ import annotations
@@ -9,7 +13,7 @@ from __future__ import annotations
 import viser
 
 from vantage.app.files import placements_bytes, scene_bytes, scene_from_upload
-from vantage.app.panels.context import AppContext, notify, user_event
+from vantage.app.panels.context import AppContext, user_event
 from vantage.core.io import VantageInputError
 
 
@@ -17,6 +21,7 @@ class FilePanel:
     """The "File" folder: two downloads and the scene upload."""
 
     def __init__(self, ctx: AppContext) -> None:
+        self._ctx = ctx
         self._state = ctx.state
         gui = ctx.server.gui
         with gui.add_folder("File"):
@@ -42,10 +47,16 @@ class FilePanel:
         try:
             scene = scene_from_upload(uploaded.name, uploaded.content)
         except VantageInputError as exc:
-            notify(client, "Scene not opened", str(exc), error=True)
+            self._ctx.upload_outcome(client, self.upload, "Scene not opened", str(exc), error=True)
             return
         self._state.replace_scene(scene)
-        notify(client, "Scene opened", f"{scene.name}: {len(scene.walks)} walks.")
+        self._ctx.upload_outcome(
+            client,
+            self.upload,
+            "Scene opened",
+            f"{scene.name}: {len(scene.walks)} walks. Undo (Ctrl+Z) goes back to the design "
+            "it replaced.",
+        )
 
 
 def file_panel(ctx: AppContext) -> None:

@@ -1,7 +1,11 @@
 """The Results panel: the objective, per-camera and per-walk figures, a bar chart of walks.
 
-The text is built from a `Snapshot` by plain functions (Markdown tables, an HTML bar chart with
-no plotting dependency), so tests check it without a server.
+The text is built from a `Snapshot` by plain functions (HTML tables and an HTML bar chart with
+no plotting dependency), so tests check it without a server. The tables are HTML, not Markdown,
+so that each column gets a header, a width and a tooltip: in the panel's 24 em the Markdown
+tables ran their columns together and cut walk names off (issue 14). Walk and camera names wrap
+instead of being cut; the full names and units are in each header's tooltip. A part is sent to
+the page only when its text changed.
 """
 
 from __future__ import annotations
@@ -26,14 +30,18 @@ def results_panel(ctx: AppContext) -> None:
     with gui.add_folder("Results"):
         summary = gui.add_markdown("Normalized observability: …")
         chart = gui.add_html("")
-        cameras = gui.add_markdown("")
-        walks = gui.add_markdown("")
+        cameras = gui.add_html("")
+        walks = gui.add_html("")
+
+    def show(handle: object, content: str) -> None:
+        if handle.content != content:  # type: ignore[attr-defined]
+            handle.content = content  # type: ignore[attr-defined]
 
     def show_results(snap: Snapshot) -> None:
-        summary.content = summary_markdown(snap)
-        chart.content = walk_chart_html(snap)
-        cameras.content = camera_table(snap)
-        walks.content = walk_table(snap)
+        show(summary, summary_markdown(snap))
+        show(chart, walk_chart_html(snap))
+        show(cameras, camera_table(snap))
+        show(walks, walk_table(snap))
 
     ctx.on_snapshot(show_results)
     ctx.handles.update({"summary": summary, "chart": chart})
@@ -56,6 +64,14 @@ def summary_markdown(snap: Snapshot) -> str:
         f"Objective ({kind}): {p.objective_value:.3f} · {len(p.cameras)} "
         f"camera{'' if len(p.cameras) == 1 else 's'} · {stage}"
     )
+    idle = [c.pose.id for c in p.cameras if c.adds_nothing]
+    if idle:
+        names = ", ".join(idle)
+        text += (
+            f"  \n**{names} {'adds' if len(idle) == 1 else 'add'} nothing**: every walk "
+            f"{'it sees' if len(idle) == 1 else 'they see'} another camera sees at least as "
+            "well (fewer cameras would do)"
+        )
     block = p.extra.get("tolerance")
     if block:
         inst = block["installed"]
@@ -67,37 +83,103 @@ def summary_markdown(snap: Snapshot) -> str:
     return text
 
 
+TABLE_STYLE = (
+    "width:100%;table-layout:fixed;border-collapse:collapse;font-size:0.75em;"
+    "font-variant-numeric:tabular-nums"
+)
+CELL_STYLE = "padding:1px 3px;border-bottom:1px solid #e4e4e4;vertical-align:top"
+
+
+def _table(caption: str, columns: list[tuple[str, str, str]], rows: list[list[str]]) -> str:
+    """An HTML table: `columns` are (header, tooltip, width); the first column is text (left,
+    wrapping), the others numbers (right). Cells are given as text and escaped here."""
+    cols = "".join(f'<col style="width:{w}">' for _, _, w in columns)
+    head = "".join(
+        f'<th title="{html.escape(tip)}" style="{CELL_STYLE};text-align:'
+        f'{"left" if k == 0 else "right"};font-weight:600">{html.escape(name)}</th>'
+        for k, (name, tip, _) in enumerate(columns)
+    )
+    body = "".join(
+        "<tr>"
+        + "".join(
+            f'<td style="{CELL_STYLE};text-align:{"left" if k == 0 else "right"};'
+            f'overflow-wrap:anywhere">{html.escape(cell)}</td>'
+            for k, cell in enumerate(row)
+        )
+        + "</tr>"
+        for row in rows
+    )
+    return (
+        f'<div style="padding:0 0.5em 0.5em"><div style="font-size:0.8em;font-weight:600">'
+        f"{html.escape(caption)}</div>"
+        f'<table style="{TABLE_STYLE}"><colgroup>{cols}</colgroup><thead><tr>{head}</tr>'
+        f"</thead><tbody>{body}</tbody></table></div>"
+    )
+
+
+CAMERA_COLUMNS = [
+    ("Camera", "Camera id; locked: placed by hand or fixed in the scene", "19%"),
+    ("x, y, z m", "Position in metres", "23%"),
+    ("Yaw°", "Yaw in degrees, counter-clockwise from +x", "10%"),
+    ("Pitch°", "Pitch in degrees (negative looks down)", "11%"),
+    ("hfov°", "Horizontal field of view in degrees", "10%"),
+    ("Obs.", "The camera's credited share of the normalized observability", "11%"),
+    ("Walks", "Walks credited to this camera", "16%"),
+]
+
+
 def camera_table(snap: Snapshot) -> str:
     """One row per camera: position, yaw, pitch, hfov, observability, credited walks."""
-    rows = [
-        "| Camera | x, y, z (m) | Yaw ° | Pitch ° | hfov ° | Obs. | Walks |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    rows = []
     for c in snap.placements.cameras:
         x, y, z = c.pose.position
+        tags = " (locked)" if c.locked else ""
+        tags += " (adds nothing)" if c.adds_nothing else ""
         rows.append(
-            f"| {_cell(c.pose.id)} | {x:.1f}, {y:.1f}, {z:.1f} | {c.pose.yaw_deg:.0f} | "
-            f"{c.pose.pitch_deg:.0f} | {c.hfov_deg:.0f} | {c.observability:.3f} | "
-            f"{_cell(', '.join(c.walk_ids)) or '–'} |"
+            [
+                c.pose.id + tags,
+                f"{x:.1f}, {y:.1f}, {z:.1f}",
+                f"{c.pose.yaw_deg:.0f}",
+                f"{c.pose.pitch_deg:.0f}",
+                f"{c.hfov_deg:.0f}",
+                f"{c.observability:.3f}",
+                str(len(c.walk_ids)) if c.walk_ids else "–",
+            ]
         )
-    return "\n".join(rows)
+    return _table("Cameras", CAMERA_COLUMNS, rows)
+
+
+WALK_COLUMNS = [
+    ("Walk", "Walk id", "17%"),
+    ("Camera", "The camera credited with the walk (the one that sees it best)", "13%"),
+    ("Obs.", "Observability of the walk by that camera (0 to 1)", "10%"),
+    ("Seen", "The share of the walk that camera sees past walls and obstacles", "9%"),
+    ("Dist. m", "Distance from the camera to the walk's centre, metres", "9%"),
+    ("θ°", "Angle between the line of sight and the walk's normal", "7%"),
+    ("φ°", "Angle between the line of sight and the camera's axis", "7%"),
+    ("px/m", "Horizontal pixels per metre at the walk", "9%"),
+    ("EN 62676-4", "The EN 62676-4 class the pixel density reaches", "19%"),
+]
 
 
 def walk_table(snap: Snapshot) -> str:
     """One row per walk: its camera, observability, the share of it seen past walls, distance,
     angles, px/m, EN 62676-4 class."""
     rows = [
-        "| Walk | Camera | Obs. | Seen | Dist. (m) | θ ° | φ ° | px/m | EN 62676-4 |",
-        "|---|---|---|---|---|---|---|---|---|",
+        [
+            w.walk_id,
+            w.camera_id or "–",
+            f"{w.observability:.3f}",
+            f"{_number(100.0 * w.visible_share, 0)} %",
+            _number(w.distance_m, 1),
+            _number(w.theta_deg, 0),
+            _number(w.phi_deg, 0),
+            _number(w.pixels_per_m, 0),
+            w.dori,
+        ]
+        for w in snap.placements.walks
     ]
-    for w in snap.placements.walks:
-        rows.append(
-            f"| {_cell(w.walk_id)} | {_cell(w.camera_id or '–')} | {w.observability:.3f} | "
-            f"{_number(100.0 * w.visible_share, 0)} % | {_number(w.distance_m, 1)} | "
-            f"{_number(w.theta_deg, 0)} | {_number(w.phi_deg, 0)} | "
-            f"{_number(w.pixels_per_m, 0)} | {w.dori} |"
-        )
-    return "\n".join(rows)
+    return _table("Walks", WALK_COLUMNS, rows)
 
 
 def walk_chart_html(snap: Snapshot) -> str:
@@ -120,11 +202,6 @@ def walk_chart_html(snap: Snapshot) -> str:
         + "".join(bars)
         + "</div>"
     )
-
-
-def _cell(text: str) -> str:
-    """Text safe in a Markdown table cell."""
-    return text.replace("|", "\\|")
 
 
 def _number(value: float | None, digits: int) -> str:

@@ -72,6 +72,7 @@ class VideoPanel:
     """The Video panel's behaviour: callbacks into the session, and following it."""
 
     def __init__(self, ctx: AppContext, session: VideoSession) -> None:
+        self._ctx = ctx
         self._server, self._state, self.session = ctx.server, ctx.state, session
         self.controls = VideoControls(ctx.server.gui)
         self.frame = FrameView(ctx.server.scene)
@@ -98,7 +99,13 @@ class VideoPanel:
         try:
             self.session.check_size(name, size)
         except VideoError as e:
-            tell(client, "Video not loaded", f"{e} (nothing was kept)", error=True)
+            self._ctx.upload_outcome(
+                client,
+                self.controls.upload,
+                "Video not loaded",
+                f"{e} (nothing was kept)",
+                error=True,
+            )
 
     def on_video_upload(self, client: viser.ClientHandle) -> None:
         uploaded = self.controls.upload.value
@@ -106,9 +113,16 @@ class VideoPanel:
         try:
             info = self.session.load_video(uploaded.name, uploaded.content)
         except ValueError as e:
-            tell(client, "Video not loaded", str(e), error=True)
+            self._ctx.upload_outcome(
+                client, self.controls.upload, "Video not loaded", str(e), error=True
+            )
             return
-        tell(client, "Video loaded", f"{info.describe()}. Calibrate it, then press Analyze video.")
+        self._ctx.upload_outcome(
+            client,
+            self.controls.upload,
+            "Video loaded",
+            f"{info.describe()}. Calibrate it, then press Analyze video.",
+        )
 
     def on_calibration_upload(self, client: viser.ClientHandle) -> None:
         button = self.controls.calibration.upload
@@ -117,9 +131,11 @@ class VideoPanel:
         try:
             self.session.load_calibration(uploaded.name, uploaded.content)
         except ValueError as e:
-            tell(client, "Calibration not loaded", str(e), error=True)
+            self._ctx.upload_outcome(client, button, "Calibration not loaded", str(e), error=True)
             return
-        tell(client, "Calibration loaded", self.session.calibration_text())
+        self._ctx.upload_outcome(
+            client, button, "Calibration loaded", self.session.calibration_text()
+        )
 
     def on_tracks_upload(self, client: viser.ClientHandle) -> None:
         trajectory = self.controls.trajectory
@@ -132,9 +148,11 @@ class VideoPanel:
                 uploaded.name, uploaded.content, str(trajectory.format.value), fps=rate
             )
         except ValueError as e:
-            tell(client, "Tracks not imported", str(e), error=True)
+            self._ctx.upload_outcome(
+                client, trajectory.upload, "Tracks not imported", str(e), error=True
+            )
             return
-        tell(client, "Tracks imported", outcome.message)
+        self._ctx.upload_outcome(client, trajectory.upload, "Tracks imported", outcome.message)
 
     # --- calibration -----------------------------------------------------------------------------
 

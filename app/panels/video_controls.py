@@ -13,6 +13,10 @@ from vantage.core.video import TRACK_FORMATS
 NO_POINT = "(none)"
 
 
+# What the file picker offers: vantage-calibration JSON, Tsai XML/text, OpenCV YAML/XML.
+CALIBRATION_FILE_TYPES = ".json,.xml,.yaml,.yml,.txt,application/json,text/xml,text/plain"
+
+
 class CalibrationPointControls:
     """The "Points on the frame" folder: a clicked pixel, where it lies on the floor, the points."""
 
@@ -62,7 +66,7 @@ class CalibrationControls:
         with gui.add_folder("Calibration"):
             self.status = gui.add_markdown("Not calibrated")
             self.upload = gui.add_upload_button(
-                "Open calibration", icon=viser.Icon.UPLOAD, mime_type="application/json"
+                "Open calibration", icon=viser.Icon.UPLOAD, mime_type=CALIBRATION_FILE_TYPES
             )
             self.points = CalibrationPointControls(gui)
             self.chessboard = ChessboardControls(gui)

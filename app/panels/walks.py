@@ -2,7 +2,10 @@
 
 "Add walk" is per browser: the next two floor clicks of that browser are the walk's start and
 end (`AppContext.walk_drafts`). Any other click on the floor selects the nearest walk within
-`WALK_PICK_RADIUS_M`.
+`WALK_PICK_RADIUS_M` (unless the Cameras panel is waiting for a camera's new spot).
+
+"Clear walks" asks first (a dialog in that browser only): it removes every walk at once. It and
+every other edit can be undone (the History buttons, Ctrl+Z).
 """
 
 from __future__ import annotations
@@ -13,14 +16,21 @@ import math
 import numpy as np
 import viser
 
-from vantage.app.panels.context import AppContext, clamp, notify, user_event
+from vantage.app.panels.context import (
+    AppContext,
+    ProblemNote,
+    clamp,
+    guarded_edit,
+    notify,
+    user_event,
+)
 from vantage.app.state import DesignState, Snapshot
-from vantage.core.model import distances_to_segments, floor_point
+from vantage.core.model import distances_to_segments, floor_point, limits
 
 log = logging.getLogger(__name__)
 
 WALK_PICK_RADIUS_M = 1.0
-WEIGHT_RANGE = (0.0, 10.0)
+WEIGHT_RANGE = limits.WALK_WEIGHT.bounds  # the file reader's range
 NO_WALK = "(none)"
 
 
@@ -33,9 +43,12 @@ class WalksPanel:
         with gui.add_folder("Walks"):
             self.add = gui.add_button("Add walk", icon=viser.Icon.PLUS)
             self.selected = gui.add_dropdown("Walk", [NO_WALK], initial_value=NO_WALK)
-            self.weight = gui.add_slider(
-                "Weight", *WEIGHT_RANGE, step=0.1, initial_value=1.0, disabled=True
+            # A number box, not a slider: weights run from 0 to 1000 (a video walk's weight is
+            # how many tracks it stands for), too wide a range to drag to 0.1.
+            self.weight = gui.add_number(
+                "Weight", 1.0, min=WEIGHT_RANGE[0], max=WEIGHT_RANGE[1], step=0.1, disabled=True
             )
+            self.weight_note = ProblemNote(gui)
             self.delete = gui.add_button("Delete walk", disabled=True, icon=viser.Icon.TRASH)
             self.clear = gui.add_button("Clear walks", color="red")
         self.add.on_click(user_event(self.on_add_walk_click))
@@ -49,6 +62,7 @@ class WalksPanel:
 
     def on_add_walk_click(self, client: viser.ClientHandle) -> None:
         with self._ctx.drafts_lock:
+            self._ctx.camera_moves.pop(client.client_id, None)  # one floor-click action at a time
             self._ctx.walk_drafts[client.client_id] = None
         notify(client, "Add walk", "Click the walk's start on the floor, then its end.")
 
@@ -57,6 +71,10 @@ class WalksPanel:
             point = floor_point(event.ray_origin, event.ray_direction)
             if point is None:
                 return
+            if event.client is not None and any(
+                action(event.client, point) for action in list(self._ctx.floor_actions)
+            ):
+                return  # used by another panel (a camera's Move)
             if not self._draft_walk(event.client, point):
                 select_walk_near(self._state, point)
         except Exception:
@@ -93,9 +111,24 @@ class WalksPanel:
         self._state.select_walk(None if value == NO_WALK else value)
 
     def on_weight_change(self, client: viser.ClientHandle) -> None:
-        walk_id = self._state.selected_walk
-        if walk_id is not None:
-            self._state.set_walk_weight(walk_id, float(self.weight.value))
+        state = self._state
+        walk_id = state.selected_walk
+        if walk_id is None:
+            return
+        weight = float(self.weight.value)
+
+        def weight_now() -> float:
+            return next((w.weight for w in state.scene.walks if w.id == walk_id), 1.0)
+
+        def revert() -> None:
+            self.weight.value = weight_now()
+
+        guarded_edit(
+            self.weight_note,
+            lambda: state.set_walk_weight(walk_id, weight),
+            revert,
+            lambda: f"weight {weight_now():g}",
+        )
 
     def on_delete_click(self, client: viser.ClientHandle) -> None:
         walk_id = self._state.selected_walk
@@ -103,7 +136,25 @@ class WalksPanel:
             self._state.delete_walk(walk_id)
 
     def on_clear_click(self, client: viser.ClientHandle) -> None:
-        self._state.clear_walks()
+        """Ask first, in this browser only: clearing removes every walk at once."""
+        count = len(self._state.scene.walks)
+        if count == 0:
+            return
+        with client.gui.add_modal("Clear all walks?") as modal:
+            client.gui.add_markdown(
+                f"This removes all **{count}** walks of the design. Undo (Ctrl+Z) brings them back."
+            )
+            confirm = client.gui.add_button("Remove all walks", color="red")
+            cancel = client.gui.add_button("Keep the walks")
+
+        @confirm.on_click
+        def _(_event: object) -> None:
+            modal.close()
+            self._state.clear_walks()
+
+        @cancel.on_click
+        def _(_event: object) -> None:
+            modal.close()
 
     def follow(self, snap: Snapshot) -> None:
         state = self._state
