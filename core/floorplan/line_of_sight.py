@@ -155,20 +155,20 @@ def _build_sight(scene: Scene) -> Sight:
         if wall.transparent or wall.a == wall.b:
             continue
         top = FULL_HEIGHT if wall.height_m is None else float(wall.height_m)
-        rows.append((*map(float, wall.a), *map(float, wall.b), top))
-    tall = []
+        rows.append((float(wall.a[0]), float(wall.a[1]), float(wall.b[0]), float(wall.b[1]), top))
+    tall: list[np.ndarray] = []
     for obstacle in scene.floor.obstacles:
         if obstacle.transparent:
             continue
         top = FULL_HEIGHT if obstacle.height_m is None else float(obstacle.height_m)
-        poly = [tuple(map(float, p)) for p in obstacle.polygon]
-        for i, a in enumerate(poly):
-            b = poly[(i + 1) % len(poly)]
-            if a != b:
-                rows.append((*a, *b, top))
+        poly = np.asarray(obstacle.polygon, dtype=np.float64).reshape(-1, 2)
+        for i in range(len(poly)):
+            a, b = poly[i], poly[(i + 1) % len(poly)]
+            if not np.array_equal(a, b):
+                rows.append((float(a[0]), float(a[1]), float(b[0]), float(b[1]), top))
         if top > scene.subject.aim_height_m:
-            tall.append(np.asarray(poly, dtype=np.float64))
-    walls = np.ascontiguousarray(np.array(rows, dtype=np.float64).reshape(-1, 5))
+            tall.append(poly)
+    walls = np.ascontiguousarray(_joined(np.array(rows, dtype=np.float64).reshape(-1, 5)))
     starts = [0]
     inside: list[tuple[float, float]] = []
     boxes = [(poly.min(axis=0), poly.max(axis=0)) for poly in tall]
@@ -189,6 +189,57 @@ def _build_sight(scene: Scene) -> Sight:
     )
 
 
+JOIN_TOLERANCE_M = 1e-9
+
+
+def _joined(walls: np.ndarray) -> np.ndarray:
+    """Collinear pieces of one wall that touch or overlap, with the same top, joined into one
+    segment: they block exactly what the joined wall blocks, and a CAD floor plan splits walls
+    into many pieces (the benchmark floor: 495 pieces, 153 walls)."""
+    if len(walls) < 2:
+        return walls
+    d = walls[:, [BX, BY]] - walls[:, [AX, AY]]
+    length = np.hypot(d[:, 0], d[:, 1])
+    keep = length > 0
+    walls, d, length = walls[keep], d[keep], length[keep]
+    u = d / length[:, None]
+    flip = (u[:, 0] < -1e-12) | ((np.abs(u[:, 0]) <= 1e-12) & (u[:, 1] < 0))
+    u[flip] *= -1.0
+    normal = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    offset = (normal * walls[:, [AX, AY]]).sum(axis=1)
+    groups: dict[tuple[float, float, float, float], list[int]] = {}
+    for i in range(len(walls)):
+        key = (round(float(u[i, 0]), 9), round(float(u[i, 1]), 9), round(float(offset[i]), 6),
+               float(walls[i, TOP]))  # fmt: skip
+        groups.setdefault(key, []).append(i)
+    out = []
+    for members in groups.values():
+        i0 = members[0]
+        axis = u[i0]
+        spans = []
+        for i in members:
+            t0 = float(axis @ walls[i, [AX, AY]])
+            t1 = float(axis @ walls[i, [BX, BY]])
+            spans.append((min(t0, t1), max(t0, t1), i))
+        spans.sort()
+        cur_lo, cur_hi, first = spans[0]
+        for lo, hi, i in spans[1:]:
+            if lo <= cur_hi + JOIN_TOLERANCE_M:
+                cur_hi = max(cur_hi, hi)
+            else:
+                out.append(_segment_on(walls[first], axis, normal[i0], offset[i0], cur_lo, cur_hi))
+                cur_lo, cur_hi, first = lo, hi, i
+        out.append(_segment_on(walls[first], axis, normal[i0], offset[i0], cur_lo, cur_hi))
+    return np.array(out, dtype=np.float64).reshape(-1, 5)
+
+
+def _segment_on(wall, axis, normal, offset, lo, hi):
+    base = normal * offset
+    a = base + axis * lo
+    b = base + axis * hi
+    return (float(a[0]), float(a[1]), float(b[0]), float(b[1]), float(wall[TOP]))
+
+
 def _inside_intervals(start, end, poly: np.ndarray) -> list[tuple[float, float]]:
     """The t-intervals of the segment start-end inside a simple polygon (even-odd crossings)."""
     s = np.asarray(start, dtype=np.float64)
@@ -207,7 +258,7 @@ def _inside_intervals(start, end, poly: np.ndarray) -> list[tuple[float, float]]
         if 0.0 < t < 1.0 and 0.0 <= u <= 1.0:
             ts.append(float(t))
     ts = sorted(set(ts))
-    out = []
+    out: list[tuple[float, float]] = []
     for t0, t1 in zip(ts[:-1], ts[1:], strict=True):
         mid = s + 0.5 * (t0 + t1) * d
         if _point_in_polygon(mid, poly):
@@ -391,39 +442,8 @@ def box_share_bound(sight, sx, sy, ex, ey, j, x, y, half, h, aim_h, buf):
     return 1.0 - hidden if hidden < 1.0 else 0.0
 
 
-@nb.njit(cache=True, parallel=True)
-def visible_shares(sight, starts, ends, positions, aim_h):
-    """(K, N) visible shares of N walks (starts, ends: (N, 2)) from K cameras (positions (K, 3))."""
-    k_count = positions.shape[0]
-    n = starts.shape[0]
-    out = np.ones((k_count, n))
-    rows = sight.walls.shape[0] + sight.inside.shape[0] + 1
-    for i in nb.prange(k_count):
-        buf = np.empty((rows, 2))
-        x = positions[i, 0]
-        y = positions[i, 1]
-        h = positions[i, 2]
-        for j in range(n):
-            out[i, j] = visible_share(sight, starts[j, 0], starts[j, 1], ends[j, 0], ends[j, 1],
-                                      j, x, y, h, aim_h, buf)  # fmt: skip
-    return out
-
-
 def has_blockers(sight: Sight) -> bool:
     return bool(sight.walls.shape[0] or sight.inside.shape[0])
-
-
-def scene_visible_shares(scene: Scene, positions: np.ndarray, sight: Sight | None = None):
-    """(K, N) visible shares of the scene's walks from cameras at `positions` (K, 3); all ones
-    when nothing blocks the view."""
-    positions = np.ascontiguousarray(np.asarray(positions, dtype=np.float64).reshape(-1, 3))
-    n = len(scene.walks)
-    sight = sight_of(scene) if sight is None else sight
-    if not has_blockers(sight) or n == 0:
-        return np.ones((positions.shape[0], n))
-    starts = np.ascontiguousarray([w.start for w in scene.walks], dtype=np.float64)
-    ends = np.ascontiguousarray([w.end for w in scene.walks], dtype=np.float64)
-    return visible_shares(sight, starts, ends, positions, float(scene.subject.aim_height_m))
 
 
 __all__ = [
@@ -438,10 +458,8 @@ __all__ = [
     "box_share_bound",
     "has_blockers",
     "no_sight",
-    "scene_visible_shares",
     "sight_of",
     "union_length",
     "visible_share",
-    "visible_shares",
     "wall_hidden_interval",
 ]

@@ -37,10 +37,17 @@ from vantage.core.floorplan.line_of_sight import (
     BX,
     BY,
     TOP,
+    Sight,
     blocking_range,
+    has_blockers,
+    sight_of,
     union_length,
+    visible_share,
     wall_hidden_interval,
 )
+from vantage.core.model.scene import Scene
+
+FEW_WALLS = 12  # up to this many walls, clipping every walk against every wall is faster
 
 KEY_TURN = 4.0  # keys run over [0, 4): a whole turn
 RELATIVE_TIE = 1e-12  # relative distance difference treated as a tie (walls meeting at a corner)
@@ -85,6 +92,8 @@ def visibility_work(walls, walks):
         np.empty(walls, dtype=np.int64),  # 8 partial walls in front of the horizon
         np.empty((walls, 3)),  # 9 per wall: normal x, y and n . A (its line, camera at 0)
         np.empty((walls + walks + 8, 2)),  # 10 interval scratch for unions
+        np.empty(walls, dtype=np.int64),  # 11 this ring's walls, nearest first
+        np.empty(walls),  # 12 their distances
     )
 
 
@@ -285,6 +294,7 @@ def build_horizon(sight, work, x, y, h, aim_h, cap):
     distance `cap` (no walk point lies farther). Returns (intervals, partial walls), intervals
     -1 when a buffer overflowed (the caller then uses the reference)."""
     hk, hw, hd, nk, nw, nd, seen, stamp_box, partial, line = work[:10]
+    ring_walls, ring_near = work[11], work[12]
     walls = sight.walls
     hk[0] = 0.0
     hk[1] = KEY_TURN
@@ -307,6 +317,9 @@ def build_horizon(sight, work, x, y, h, aim_h, cap):
                 far = hd[i] if hd[i] > far else far
             if far <= (rho - 1) * g:
                 break
+        # This ring's unseen walls from bins some open (or farther) direction reaches, then
+        # merged nearest first: a far wall met after the near ones is mostly rejected unmerged.
+        count = 0
         for bi in range(ci - rho, ci + rho + 1):
             if bi < 0 or bi >= nx:
                 continue
@@ -314,56 +327,72 @@ def build_horizon(sight, work, x, y, h, aim_h, cap):
             bj = cj - rho
             while bj <= cj + rho:
                 if 0 <= bj < ny:
-                    klo, khi, near = _bin_span(sight.grid_x0 + bi * g - x,
-                                               sight.grid_y0 + bj * g - y, g)  # fmt: skip
                     b = bi * ny + bj
-                    if sight.bin_starts[b + 1] > sight.bin_starts[b] and _span_in_front(
-                        hk, hd, m, klo, khi, near
-                    ):
-                        for k in range(sight.bin_starts[b], sight.bin_starts[b + 1]):
-                            w = sight.bin_walls[k]
-                            if seen[w] == stamp:
-                                continue
-                            seen[w] = stamp
-                            s_lo, s_hi = blocking_range(walls[w, TOP], h, aim_h)
-                            if s_lo > s_hi:
-                                continue  # too low to hide anything from this height
-                            ax = walls[w, AX] - x
-                            ay = walls[w, AY] - y
-                            bx = walls[w, BX] - x
-                            by = walls[w, BY] - y
-                            cross = ax * by - ay * bx
-                            scale = abs(ax) + abs(ay) + abs(bx) + abs(by)
-                            if abs(cross) <= 1e-12 * scale * scale:
-                                continue  # seen edge-on
-                            if cross > 0.0:
-                                wlo, whi = key_of(ax, ay), key_of(bx, by)
-                            else:
-                                wlo, whi = key_of(bx, by), key_of(ax, ay)
-                            near_w = _segment_distance(ax, ay, bx, by)
-                            if not _span_in_front(hk, hd, m, wlo, whi, near_w):
-                                continue  # wholly behind walls already merged
-                            if not (s_lo == 1.0 and s_hi == np.inf):
-                                partial[n_partial] = w
-                                n_partial += 1
-                                continue
-                            lx = by - ay
-                            ly = ax - bx
-                            lc = lx * ax + ly * ay
-                            if lc < 0.0:
-                                lx, ly, lc = -lx, -ly, -lc
-                            line[w, 0] = lx
-                            line[w, 1] = ly
-                            line[w, 2] = lc
-                            if wlo <= whi:
-                                m = _merge(hk, hw, hd, nk, nw, nd, m, line, w, wlo, whi, cap)
-                            else:
-                                m = _merge(hk, hw, hd, nk, nw, nd, m, line, w, wlo, KEY_TURN, cap)
-                                if m >= 0:
-                                    m = _merge(hk, hw, hd, nk, nw, nd, m, line, w, 0.0, whi, cap)
-                            if m < 0:
-                                return -1, 0
+                    if sight.bin_starts[b + 1] > sight.bin_starts[b]:
+                        klo, khi, near = _bin_span(sight.grid_x0 + bi * g - x,
+                                                   sight.grid_y0 + bj * g - y, g)  # fmt: skip
+                        if _span_in_front(hk, hd, m, klo, khi, near):
+                            for k in range(sight.bin_starts[b], sight.bin_starts[b + 1]):
+                                w = sight.bin_walls[k]
+                                if seen[w] == stamp:
+                                    continue
+                                seen[w] = stamp
+                                d = _segment_distance(
+                                    walls[w, AX] - x,
+                                    walls[w, AY] - y,
+                                    walls[w, BX] - x,
+                                    walls[w, BY] - y,
+                                )
+                                # insertion into the ring's list, nearest first
+                                i = count
+                                while i > 0 and ring_near[i - 1] > d:
+                                    ring_walls[i] = ring_walls[i - 1]
+                                    ring_near[i] = ring_near[i - 1]
+                                    i -= 1
+                                ring_walls[i] = w
+                                ring_near[i] = d
+                                count += 1
                 bj += step
+        for r in range(count):
+            w = ring_walls[r]
+            near_w = ring_near[r]
+            s_lo, s_hi = blocking_range(walls[w, TOP], h, aim_h)
+            if s_lo > s_hi:
+                continue  # too low to hide anything from this height
+            ax = walls[w, AX] - x
+            ay = walls[w, AY] - y
+            bx = walls[w, BX] - x
+            by = walls[w, BY] - y
+            cross = ax * by - ay * bx
+            scale = abs(ax) + abs(ay) + abs(bx) + abs(by)
+            if abs(cross) <= 1e-12 * scale * scale:
+                continue  # seen edge-on
+            if cross > 0.0:
+                wlo, whi = key_of(ax, ay), key_of(bx, by)
+            else:
+                wlo, whi = key_of(bx, by), key_of(ax, ay)
+            if not _span_in_front(hk, hd, m, wlo, whi, near_w):
+                continue  # wholly behind walls already merged
+            if not (s_lo == 1.0 and s_hi == np.inf):
+                partial[n_partial] = w
+                n_partial += 1
+                continue
+            lx = by - ay
+            ly = ax - bx
+            lc = lx * ax + ly * ay
+            if lc < 0.0:
+                lx, ly, lc = -lx, -ly, -lc
+            line[w, 0] = lx
+            line[w, 1] = ly
+            line[w, 2] = lc
+            if wlo <= whi:
+                m = _merge(hk, hw, hd, nk, nw, nd, m, line, w, wlo, whi, cap)
+            else:
+                m = _merge(hk, hw, hd, nk, nw, nd, m, line, w, wlo, KEY_TURN, cap)
+                if m >= 0:
+                    m = _merge(hk, hw, hd, nk, nw, nd, m, line, w, 0.0, whi, cap)
+            if m < 0:
+                return -1, 0
     return m, n_partial
 
 
@@ -433,6 +462,9 @@ def horizon_shares(sight, work, m, n_partial, base, sxs, sys_, exs, eys, x, y, h
         dy = qy - py
         ka = key_of(px, py)
         kb = key_of(qx, qy)
+        if not _span_in_front(hk, work[2], m, ka, kb, _segment_distance(px, py, qx, qy)):
+            out[j] = 0.0  # wholly behind the horizon's walls
+            continue
         if ka <= kb:
             count = _range_pieces(hk, hw, m, line, ka, kb, px, py, dx, dy, buf, 0)
         else:
@@ -553,3 +585,58 @@ def _box_clip(walls, w, x, y, half, h, aim_h, sx, sy, dx, dy, buf, count):
     buf[count, 0] = lo
     buf[count, 1] = hi
     return count + 1
+
+
+@nb.njit(cache=True, inline="always")
+def reach_from(sight, x, y):
+    """The farthest any walk point lies from (x, y): a corner of the walks' box."""
+    box = sight.reach_box
+    dx = max(abs(box[0] - x), abs(box[2] - x))
+    dy = max(abs(box[1] - y), abs(box[3] - y))
+    return math.sqrt(dx * dx + dy * dy) * (1.0 + 1e-9) + 1e-9
+
+
+@nb.njit(cache=True, parallel=True)
+def visible_shares(sight, starts, ends, positions, aim_h):
+    """(K, N) visible shares of N walks (starts, ends: (N, 2)) from K cameras (positions (K, 3)):
+    from the horizon past `FEW_WALLS` walls, else (and for walks seen end-on) wall by wall."""
+    k_count = positions.shape[0]
+    n = starts.shape[0]
+    out = np.ones((k_count, n))
+    rows = sight.walls.shape[0] + sight.inside.shape[0] + 1
+    fast = sight.walls.shape[0] > FEW_WALLS
+    sx = np.ascontiguousarray(starts[:, 0])
+    sy = np.ascontiguousarray(starts[:, 1])
+    ex = np.ascontiguousarray(ends[:, 0])
+    ey = np.ascontiguousarray(ends[:, 1])
+    ones = np.ones(n)
+    for i in nb.prange(k_count):
+        buf = np.empty((rows, 2))
+        work = visibility_work(sight.walls.shape[0] if fast else 0, n)
+        x = positions[i, 0]
+        y = positions[i, 1]
+        h = positions[i, 2]
+        m = -1
+        if fast:
+            m, n_partial = build_horizon(sight, work, x, y, h, aim_h, reach_from(sight, x, y))
+            if m > 0:
+                horizon_shares(sight, work, m, n_partial, ones, sx, sy, ex, ey, x, y, h, aim_h,
+                               out[i])  # fmt: skip
+        for j in range(n):
+            if m > 0 and out[i, j] >= 0.0:
+                continue
+            out[i, j] = visible_share(sight, sx[j], sy[j], ex[j], ey[j], j, x, y, h, aim_h, buf)
+    return out
+
+
+def scene_visible_shares(scene: Scene, positions: np.ndarray, sight: Sight | None = None):
+    """(K, N) visible shares of the scene's walks from cameras at `positions` (K, 3); all ones
+    when nothing blocks the view."""
+    positions = np.ascontiguousarray(np.asarray(positions, dtype=np.float64).reshape(-1, 3))
+    n = len(scene.walks)
+    sight = sight_of(scene) if sight is None else sight
+    if not has_blockers(sight) or n == 0:
+        return np.ones((positions.shape[0], n))
+    starts = np.ascontiguousarray([w.start for w in scene.walks], dtype=np.float64)
+    ends = np.ascontiguousarray([w.end for w in scene.walks], dtype=np.float64)
+    return visible_shares(sight, starts, ends, positions, float(scene.subject.aim_height_m))

@@ -6,7 +6,12 @@ writer replaces its target atomically. Formats and fields: DESIGN.md section 4.
 
 from __future__ import annotations
 
-from vantage.core.io._jsonfile import MAX_FILE_BYTES, read_json_file, write_json_atomic
+from vantage.core.io._jsonfile import (
+    MAX_FILE_BYTES,
+    read_json_file,
+    write_bytes_atomic,
+    write_json_atomic,
+)
 from vantage.core.io.errors import VantageInputError
 from vantage.core.io.paths_file import (
     PATHS_FORMAT,
@@ -25,6 +30,7 @@ from vantage.core.io.placements_file import (
     placements_to_dict,
     save_placements,
 )
+from vantage.core.io.robot_settings import RobotSettings, robot_settings
 from vantage.core.io.scene_file import (
     SCENE_FORMAT,
     SCENE_VERSION,
@@ -38,6 +44,7 @@ from vantage.core.io.schema import SCHEMA_NAMES, load_schema, validate_against_s
 
 __all__ = [
     "read_json_file",
+    "write_bytes_atomic",
     "write_json_atomic",
     "MAX_FILE_BYTES",
     "PATHS_FORMAT",
@@ -47,6 +54,7 @@ __all__ = [
     "SCENE_FORMAT",
     "SCENE_VERSION",
     "SCHEMA_NAMES",
+    "RobotSettings",
     "VantageInputError",
     "camera_poses_from_dict",
     "check_scene",
@@ -58,6 +66,7 @@ __all__ = [
     "paths_from_dict",
     "paths_to_dict",
     "placements_to_dict",
+    "robot_settings",
     "save_paths",
     "save_placements",
     "save_scene",

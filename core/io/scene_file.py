@@ -44,6 +44,7 @@ from vantage.core.io._shapes import (
     with_extras,
 )
 from vantage.core.io.errors import VantageInputError
+from vantage.core.io.robot_settings import check_robot_node
 from vantage.core.model import limits
 from vantage.core.model.margins import ToleranceError, check_tolerance
 from vantage.core.model.scene import (
@@ -120,6 +121,9 @@ def scene_from_dict(data: Any, *, file: str | None = None) -> Scene:
         extra=extras(doc, _SCENE_FIELDS),
     )
     _check_tolerance_fits(doc, scene)
+    robot_node = optional(doc, "robot")  # kept as written in scene.extra; checked here
+    if robot_node is not None:
+        check_robot_node(robot_node)
     return scene
 
 
@@ -296,7 +300,7 @@ def _floor_to_dict(floor: Floor) -> dict[str, Any]:
 
 
 def _camera_rules_to_dict(rules: CameraRules) -> dict[str, Any]:
-    known = {
+    known: dict[str, Any] = {
         "count": int(rules.count),
         "mount_height_m": number(rules.mount_height_m),
         "mount": rules.mount,
