@@ -31,7 +31,7 @@ from vantage.core.model import (
     rotation_to_wxyz,
     yaw_rotation,
 )
-from vantage.core.model.scene import Scene, drawn_height
+from vantage.core.model.scene import CameraPose, Scene, drawn_height
 
 # Distinct, colour-blind-friendly camera colours (Okabe-Ito), cycled past eight cameras.
 CAMERA_COLORS: tuple[tuple[int, int, int], ...] = (
@@ -169,8 +169,8 @@ class SceneView:
         self._colors: dict[str, int] = {}  # camera id -> colour index, kept while it is shown
         self._dragging: set[str] = set()
         self._picked: str | None = None  # the camera with handles
-        self._handles_key: object = None
-        self._poses: dict[str, object] = {}  # camera id -> the pose drawn
+        self._handles_key: tuple[str, tuple[float, ...], float] | None = None
+        self._poses: dict[str, CameraPose] = {}  # camera id -> the pose drawn
 
     # --- toggles -------------------------------------------------------------------------------
 
@@ -371,8 +371,8 @@ class SceneView:
             if nodes.get("frame") != frame_key:
                 # The camera's frame carries its position and yaw (moved in place: its children
                 # stay), the frustum the pitch.
-                position = tuple(float(v) for v in pose.position)
-                wxyz = tuple(rotation_to_wxyz(yaw_rotation(pose.yaw_deg)))
+                position = np.asarray(pose.position, dtype=np.float64)
+                wxyz = rotation_to_wxyz(yaw_rotation(pose.yaw_deg))
                 frame = nodes.get("frame_handle")
                 if frame is None:
                     nodes["frame_handle"] = self._scene.add_frame(
@@ -465,7 +465,7 @@ class SceneView:
         """The picked camera's move control and turn ring, at its pose (not while dragged)."""
         cid = self._picked
         pose = self._poses.get(cid) if cid is not None else None
-        if pose is None:
+        if cid is None or pose is None:
             if self._handles_key is not None or cid is not None:
                 self._scene.remove_by_name(MOVE_HANDLE)
                 self._scene.remove_by_name(TURN_HANDLE)
@@ -473,11 +473,11 @@ class SceneView:
             return
         if cid in self._dragging:
             return
-        key = (cid, pose.position, pose.yaw_deg)  # type: ignore[attr-defined]
+        key = (cid, pose.position, pose.yaw_deg)
         if key == self._handles_key:
             return
-        position = tuple(float(v) for v in pose.position)  # type: ignore[attr-defined]
-        yaw = tuple(rotation_to_wxyz(yaw_rotation(pose.yaw_deg)))  # type: ignore[attr-defined]
+        position = np.asarray(pose.position, dtype=np.float64)
+        yaw = rotation_to_wxyz(yaw_rotation(pose.yaw_deg))
         if self._handles_key is None or self._handles_key[0] != cid:
             self._add_handles(cid, position, yaw)
         else:
@@ -493,8 +493,8 @@ class SceneView:
     def _add_handles(
         self,
         camera_id: str,
-        position: tuple[float, ...],
-        yaw: tuple[float, ...],
+        position: np.ndarray,
+        yaw: np.ndarray,
     ) -> None:
         # Move: arrows along x and y and the square between them; no rotation, no height.
         move = self._scene.add_transform_controls(
@@ -531,7 +531,7 @@ class SceneView:
         move.on_update(on_move)
         turn.on_update(on_turn)
 
-    def camera_pose(self, camera_id: str) -> object | None:
+    def camera_pose(self, camera_id: str) -> CameraPose | None:
         """The pose a camera is drawn at (a `CameraPose`), or None."""
         with self._lock:
             return self._poses.get(camera_id)

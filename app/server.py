@@ -154,8 +154,8 @@ class VantageApp:
                 pose = self.view.camera_pose(camera_id)
                 if pose is None:
                     return
-                x, y, z = pose.position  # type: ignore[attr-defined]
-                yaw, pitch = pose.yaw_deg, pose.pitch_deg  # type: ignore[attr-defined]
+                x, y, z = pose.position
+                yaw, pitch = pose.yaw_deg, pose.pitch_deg
                 if kind == "move":
                     x, y = (float(v) for v in event.target.position[:2])
                 else:

@@ -31,7 +31,7 @@ import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Concatenate, Literal, ParamSpec, Protocol, TypeVar
+from typing import Concatenate, Literal, ParamSpec, Protocol, TypeVar, cast
 
 import numpy as np
 
@@ -58,6 +58,7 @@ from vantage.core.video import (
     probe_video,
     walks_from_tracks,
 )
+from vantage.core.video.tracks import TrackFormat
 
 log = logging.getLogger(__name__)
 
@@ -613,7 +614,7 @@ class VideoSession:
         path = folder / _safe_filename(name, "tracks.txt")
         try:
             path.write_bytes(content)
-            tracks = _located(load_tracks, path, name, format, fps=fps)  # type: ignore[arg-type]
+            tracks = _located(load_tracks, path, name, cast(TrackFormat, format), fps=fps)
         finally:
             shutil.rmtree(folder, ignore_errors=True)
         return self._accept(walks_from_tracks(tracks), tracks, name)

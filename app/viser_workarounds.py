@@ -1,7 +1,8 @@
 """What the app needs from viser 1.1 about uploads that its public API does not offer.
 
 This is the one module that reaches into viser's internals (`_impl`, `_messages`, the GUI's
-upload states and message handlers); everything else uses the public API. Five gaps:
+upload states and message handlers); everything else uses the public API. Five gaps, and
+one typing fix:
 
 - **No upload limit.** viser buffers every part of an upload in memory until the file is
   complete, and `on_upload` runs only then: a 4 GB video would be held whole before the panel
@@ -18,6 +19,11 @@ upload states and message handlers); everything else uses the public API. Five g
 - **No keyboard events.** `run_page_script` runs a script in every page (viser sends its
   plotly set-up the same way); the History panel's Ctrl+Z is one.
 
+- **`.value` looks read-only to mypy.** viser 1.1 defines the setter of `_GuiInputHandle.value`
+  apart from its getter (a method sits between them), so mypy takes the property as read-only
+  and rejects every `handle.value = ...`. `set_value` is that assignment, type-checked against
+  the handle's value type, with the one `type: ignore` it needs.
+
 If these internals change in another viser, the functions log and do nothing: the size check
 after arrival (`VideoSession.load_video`) stays as the guard, and the bytes stay until the next
 upload.
@@ -27,10 +33,22 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from typing import TYPE_CHECKING, TypeVar
 
 import viser
 
+if TYPE_CHECKING:
+    from viser._gui_handles import _GuiInputHandle
+
 log = logging.getLogger(__name__)
+
+T = TypeVar("T")
+
+
+def set_value(handle: _GuiInputHandle[T], value: T) -> None:
+    """`handle.value = value` (synced to every page), as mypy cannot see viser's setter."""
+    handle.value = value  # type: ignore[misc]  # the setter exists: see the module docstring
+
 
 RefuseUpload = Callable[[viser.ClientHandle | None, str, int], None]
 """Tells a browser its upload was refused: (that browser if still connected, file name, size)."""
@@ -154,5 +172,6 @@ __all__ = [
     "refuse_oversize_uploads",
     "release_upload",
     "run_page_script",
+    "set_value",
     "upload_button_id",
 ]

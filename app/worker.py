@@ -8,6 +8,7 @@ running one sees `is_stale()` turn true so it can stop early and must not publis
 
 from __future__ import annotations
 
+import functools
 import logging
 import threading
 from collections.abc import Callable
@@ -79,6 +80,9 @@ class LatestWinsWorker:
         if threading.current_thread() is not self._thread:
             self._thread.join(timeout)
 
+    def _is_stale(self, generation: int) -> bool:
+        return not self.is_current(generation)
+
     def _run(self) -> None:
         while True:
             with self._cond:
@@ -92,7 +96,7 @@ class LatestWinsWorker:
             if became_busy:
                 self._notify_busy(True)
             try:
-                job(lambda g=generation: not self.is_current(g))
+                job(functools.partial(self._is_stale, generation))
                 self.completed += 1
             except Exception:  # a bug in a job must not kill the loop the whole app depends on
                 log.exception("background job failed")

@@ -30,7 +30,7 @@ def test_the_readme_test_command_is_the_one_ci_runs():
     assert "bash tools/setup.sh --test" in ci and "bash tools/test.sh" in ci
     assert "pytest" not in ci.split("bash tools/test.sh")[0].split("\n", 5)[-1]  # one place
     script = (REPO / "tools" / "test.sh").read_text()
-    for step in ("ruff check .", "ruff format --check .", "pytest -q"):
+    for step in ("ruff check .", "ruff format --check .", "tools/typecheck.sh", "pytest -q"):
         assert step in script, step
 
 
@@ -75,3 +75,49 @@ def test_setup_detects_an_externally_managed_python():
     # there set-up installs in place and creates nothing.
     if sys.prefix != sys.base_prefix:
         assert not _externally_managed(sys.executable)
+
+
+def test_setup_installs_into_a_venv_on_debians_python(tmp_path):
+    """The script itself, run on Debian's /usr/bin/python3 (which refuses `pip install` with
+    externally-managed-environment): it makes ./.venv, installs there, says so, and a second
+    run reuses it. The project is a stand-in with no dependencies (a legacy setup.py, which
+    the venv's own pip and setuptools install offline); the script is the real one."""
+    debian = Path("/usr/bin/python3")
+    if not debian.exists() or not _externally_managed(str(debian)):
+        pytest.skip("no externally managed /usr/bin/python3 here (Debian's system Python)")
+    if subprocess.run([str(debian), "-c", "import ensurepip, venv"], check=False).returncode:
+        pytest.skip("Debian's python3-venv is not installed")
+    (tmp_path / "tools").mkdir()
+    (tmp_path / "tools" / "setup.sh").write_text((REPO / "tools" / "setup.sh").read_text())
+    (tmp_path / "setup.py").write_text(
+        'from setuptools import setup\nsetup(name="setup-probe", version="0", py_modules=[])\n'
+    )
+    env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "PYTHON": str(debian)}
+    env["PIP_NO_INDEX"] = "1"  # nothing may come from the network
+
+    def setup() -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            ["bash", str(tmp_path / "tools" / "setup.sh")],
+            capture_output=True,
+            text=True,
+            check=False,
+            env=env,
+            cwd=tmp_path,
+            timeout=120,
+        )
+
+    first = setup()
+    assert first.returncode == 0, first.stderr
+    assert "externally managed (PEP 668): installing into a virtual environment, .venv" in (
+        first.stderr
+    )
+    assert "installed into .venv" in first.stderr
+    assert "Traceback" not in first.stderr
+    venv_python = tmp_path / ".venv" / "bin" / "python"
+    listed = subprocess.run(
+        [str(venv_python), "-m", "pip", "list"], capture_output=True, text=True, check=True
+    ).stdout
+    assert "setup-probe" in listed
+    again = setup()
+    assert again.returncode == 0, again.stderr
+    assert "installing into a virtual environment" not in again.stderr  # .venv reused

@@ -44,7 +44,7 @@ fi
 # Compile the optimizer's numba kernels now, once, with a word about it: on an empty cache the
 # first optimisation takes about 2 minutes on two cores, which would otherwise look like a hang.
 warm_kernels() {
-    if "$PY" -c "import sys, vantage.core.jit_cache as j; sys.exit(0 if j.is_warm() else 1)"; then
+    if "$PY" -c "import sys, vantage.core.jit_cache as j; sys.exit(0 if j.is_warm() else 1)" 2>/dev/null; then
         return
     fi
     echo "compiling the optimizer's kernels (once per install, about 2 minutes on two cores)..." >&2

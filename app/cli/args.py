@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
+from typing import NoReturn
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -17,7 +18,7 @@ MAX_CAMERAS = 16
 class OneLineParser(argparse.ArgumentParser):
     """Usage errors in one line (DESIGN.md section 5), pointing at the command's --help."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 

@@ -92,33 +92,11 @@ def _write(doc: dict[str, Any], output: str | None) -> None:
 
 
 def _document(walks, source: dict[str, Any], tracks) -> dict[str, Any]:
+    from vantage.core.io.paths_file import paths_to_dict
     from vantage.core.video import tracks_to_dicts
 
-    try:
-        from vantage.core.io.paths_file import paths_to_dict
-    except ImportError:  # the io package is optional for this command
-        paths_to_dict = None
     tdicts = None if tracks is None else tracks_to_dicts(tracks)
-    if paths_to_dict is not None:
-        return paths_to_dict(walks, source=source, tracks=tdicts)
-    doc: dict[str, Any] = {
-        "format": "vantage-paths",
-        "version": 1,
-        "source": source,
-        "paths": [
-            {
-                "id": w.id,
-                "start": list(w.start),
-                "end": list(w.end),
-                "weight": w.weight,
-                "source": w.source,
-            }  # fmt: skip
-            for w in walks
-        ],
-    }
-    if tdicts is not None:
-        doc["tracks"] = tdicts
-    return doc
+    return paths_to_dict(walks, source=source, tracks=tdicts)
 
 
 def _merged_scene(args: argparse.Namespace, scene, walks) -> dict[str, Any]:

@@ -27,6 +27,7 @@ from vantage.app.panels.context import (
     user_event,
 )
 from vantage.app.state import Snapshot
+from vantage.app.viser_workarounds import set_value
 from vantage.core.model import limits
 
 NO_CAMERA = "(none)"
@@ -159,7 +160,7 @@ class CamerasPanel:
             self.chosen.options = options
             # A camera that is gone is unpicked (and loses its handles); none is picked for
             # the user: with no camera picked there are no handles to grab by accident.
-            self.chosen.value = value if value in ids else NO_CAMERA
+            set_value(self.chosen, value if value in ids else NO_CAMERA)
             if self.chosen.value == NO_CAMERA:
                 self._ctx.view.pick(None)
         pose = next((p for p in poses if p.id == self.chosen.value), None)

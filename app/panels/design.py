@@ -31,6 +31,7 @@ from vantage.app.panels.lens_presets import (
 )
 from vantage.app.render import SceneView, legend_html, surface_peak
 from vantage.app.state import DesignState, Snapshot
+from vantage.app.viser_workarounds import set_value
 from vantage.core.io import VantageInputError
 from vantage.core.model import limits
 from vantage.core.model.margins import with_tolerance
@@ -92,11 +93,11 @@ class LensControls:
         self.resolution.on_update(user_event(self.on_image_format_change))
 
     def show(self, lens: Sensor) -> None:
-        self.focal.value = clamp(round(lens.focal_length_mm, 1), *FOCAL_RANGE_MM)
-        self.diagonal.value = round(lens.sensor_diagonal_mm, 3)
-        self.sensor.value = sensor_label(lens.sensor_diagonal_mm)
-        self.aspect.value = aspect_label(lens.aspect_ratio)
-        self.resolution.value = resolution_label(lens.resolution_px)
+        set_value(self.focal, clamp(round(lens.focal_length_mm, 1), *FOCAL_RANGE_MM))
+        set_value(self.diagonal, round(lens.sensor_diagonal_mm, 3))
+        set_value(self.sensor, sensor_label(lens.sensor_diagonal_mm))
+        set_value(self.aspect, aspect_label(lens.aspect_ratio))
+        set_value(self.resolution, resolution_label(lens.resolution_px))
 
     def on_focal_change(self, client: viser.ClientHandle) -> None:
         focal_mm = float(self.focal.value)
@@ -118,7 +119,7 @@ class LensControls:
             "sensor",
             lambda lens: f"{lens.sensor_diagonal_mm:g} mm",
         )
-        self.diagonal.value = round(self._state.scene.sensor.sensor_diagonal_mm, 3)
+        set_value(self.diagonal, round(self._state.scene.sensor.sensor_diagonal_mm, 3))
 
     def on_diagonal_change(self, client: viser.ClientHandle) -> None:
         diagonal_mm = float(self.diagonal.value)
@@ -128,7 +129,7 @@ class LensControls:
             "diagonal",
             lambda lens: f"{lens.sensor_diagonal_mm:g} mm",
         ):
-            self.sensor.value = sensor_label(diagonal_mm)
+            set_value(self.sensor, sensor_label(diagonal_mm))
 
     def on_image_format_change(self, client: viser.ClientHandle) -> None:
         aspect = ASPECT_RATIOS[self.aspect.value]
@@ -184,8 +185,8 @@ class CameraRuleControls:
         self.mount.on_update(user_event(self.on_mount_height_change))
 
     def show(self, rules: CameraRules) -> None:
-        self.count.value = clamp(rules.count, *CAMERA_COUNT_RANGE)
-        self.mount.value = clamp(round(rules.mount_height_m, 1), *MOUNT_RANGE_M)
+        set_value(self.count, clamp(rules.count, *CAMERA_COUNT_RANGE))
+        set_value(self.mount, clamp(round(rules.mount_height_m, 1), *MOUNT_RANGE_M))
 
     def on_count_change(self, client: viser.ClientHandle) -> None:
         value = float(self.count.value)
@@ -247,8 +248,8 @@ class ToleranceControls:
         self.angle.on_update(user_event(self.on_angle_change))
 
     def show(self, tolerance: InstallTolerance) -> None:
-        self.position.value = clamp(round(tolerance.position_m, 2), *TOLERANCE_RANGE_M)
-        self.angle.value = clamp(round(tolerance.angle_deg, 1), *TOLERANCE_RANGE_DEG)
+        set_value(self.position, clamp(round(tolerance.position_m, 2), *TOLERANCE_RANGE_M))
+        set_value(self.angle, clamp(round(tolerance.angle_deg, 1), *TOLERANCE_RANGE_DEG))
 
     # Only the moved slider's field changes: the other keeps the design's value, which a file may
     # give finer than its step.
@@ -293,8 +294,8 @@ class OptimizeControls:
         self.run.on_click(user_event(self.on_optimize_click))
 
     def show(self, objective: ObjectiveKind, *, live: bool) -> None:
-        self.objective.value = objective_label(objective)
-        self.live.value = live
+        set_value(self.objective, objective_label(objective))
+        set_value(self.live, live)
 
     def on_objective_change(self, client: viser.ClientHandle) -> None:
         kind = OBJECTIVES[self.objective.value]

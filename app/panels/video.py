@@ -29,7 +29,7 @@ from vantage.app.video_session import (
     VideoSession,
     max_video_bytes_from_env,
 )
-from vantage.app.viser_workarounds import refuse_oversize_uploads, release_upload
+from vantage.app.viser_workarounds import refuse_oversize_uploads, release_upload, set_value
 from vantage.core.video import Calibration, VideoError
 
 log = logging.getLogger(__name__)
@@ -172,7 +172,7 @@ class VideoPanel:
         if plane is None:
             tell(client, "No frame", "Upload a video first.", error=True)
             return
-        self.controls.analysis.show_frame.value = True
+        set_value(self.controls.analysis.show_frame, True)
         self._set_frame_visible(True)
         camera = client.camera
         position, look_at = plane.camera_view(float(camera.fov), float(camera.aspect))
@@ -189,7 +189,7 @@ class VideoPanel:
             if pixel is None:
                 return
             u, v = round(pixel[0], 1), round(pixel[1], 1)
-            self.controls.calibration.points.image_point.value = (u, v)
+            set_value(self.controls.calibration.points.image_point, (u, v))
             self.frame.pending = (u, v)
             self.safe_refresh()
             tell(
@@ -320,7 +320,7 @@ class VideoPanel:
         options = (NO_POINT, *(str(i + 1) for i in range(len(points))))
         if tuple(cal.points.chosen.options) != options:
             cal.points.chosen.options = options
-            cal.points.chosen.value = options[-1]
+            set_value(cal.points.chosen, options[-1])
         cal.points.remove.disabled = not points
         cal.points.clear.disabled = not points
         self.frame.show_points(points, visible=bool(self.controls.analysis.show_frame.value))
@@ -334,7 +334,7 @@ class VideoPanel:
         progress = self.session.progress
         analysis.progress_bar.visible = running
         if progress is not None:
-            analysis.progress_bar.value = 100.0 * progress.fraction
+            set_value(analysis.progress_bar, 100.0 * progress.fraction)
             analysis.progress_text.content = progress.describe()
         else:
             last = self.session.last_outcome

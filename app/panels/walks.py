@@ -25,6 +25,7 @@ from vantage.app.panels.context import (
     user_event,
 )
 from vantage.app.state import DesignState, Snapshot
+from vantage.app.viser_workarounds import set_value
 from vantage.core.model import distances_to_segments, floor_point, limits
 
 log = logging.getLogger(__name__)
@@ -121,7 +122,7 @@ class WalksPanel:
             return next((w.weight for w in state.scene.walks if w.id == walk_id), 1.0)
 
         def revert() -> None:
-            self.weight.value = weight_now()
+            set_value(self.weight, weight_now())
 
         guarded_edit(
             self.weight_note,
@@ -164,14 +165,14 @@ class WalksPanel:
         if tuple(self.selected.options) != options:
             self.selected.options = options
         current = state.selected_walk
-        self.selected.value = current if current in ids else NO_WALK
+        set_value(self.selected, current if current in ids else NO_WALK)
         walk = next((w for w in walks if w.id == current), None)
         self.weight.disabled = walk is None
         self.delete.disabled = walk is None
         # The weight slider follows a newly selected walk only, not its own drags (the reason is
         # in DesignPanel.follow).
         if walk is not None and self._shown_walk != (current, state.loaded_revision):
-            self.weight.value = clamp(round(walk.weight, 1), *WEIGHT_RANGE)
+            set_value(self.weight, clamp(round(walk.weight, 1), *WEIGHT_RANGE))
         self._shown_walk = (current, state.loaded_revision)
 
     def handles(self) -> dict[str, object]:

@@ -17,7 +17,8 @@ __all__ = ["clip_to_outline"]
 
 
 def clip_to_outline(
-    polygon: np.ndarray | Sequence[Sequence[float]], outline: Sequence[Sequence[float]]
+    polygon: np.ndarray | Sequence[Sequence[float]],
+    outline: np.ndarray | Sequence[Sequence[float]],
 ) -> list[np.ndarray]:
     """The parts of `polygon` inside `outline`, each an (M, 2) counter-clockwise array without
     the closing repeat; empty when they do not meet (or `polygon` has under 3 points).

@@ -322,8 +322,8 @@ def _trace_walls(
     report.double_line_walls = int(np.count_nonzero(merged.thickness[keep] > 0))
     if not walls:
         return (), None
-    poly, how = outline_from_walls(merged.a[keep], merged.b[keep])
-    if poly is None:
+    boundary, how = outline_from_walls(merged.a[keep], merged.b[keep])
+    if boundary is None:
         return walls, None
     report.outline = how + " (traced)"
-    return walls, polygon_points(poly, tolerance_m=2.0 * s)
+    return walls, polygon_points(boundary, tolerance_m=2.0 * s)

@@ -328,8 +328,8 @@ class RosbridgeClient(RobotClient):
             raise m.MalformedMessage("action_result: 'result' is not a boolean")
         if not ok:
             text = values if isinstance(values, str) else json.dumps(values)
-            status = GoalStatus.REJECTED if "reject" in text.lower() else GoalStatus.FAILED
-            handle.finish(status, f"the robot could not run the goal: {text}")
+            refused = GoalStatus.REJECTED if "reject" in text.lower() else GoalStatus.FAILED
+            handle.finish(refused, f"the robot could not run the goal: {text}")
             return
         code = msg.get("status")
         if code is None and isinstance(values, dict):  # older bridges put it in values

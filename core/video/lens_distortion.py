@@ -126,6 +126,13 @@ class OpenCVDistortion(LensDistortion):
     camera_matrix: tuple[tuple[float, float, float], ...]
     coefficients: tuple[float, ...]
 
+    @classmethod
+    def from_arrays(cls, camera_matrix: np.ndarray, coefficients: np.ndarray) -> OpenCVDistortion:
+        """From a 3x3 K and the coefficients as arrays (or nested lists) of numbers."""
+        K = np.asarray(camera_matrix, dtype=float).reshape(3, 3)
+        rows = tuple((float(r[0]), float(r[1]), float(r[2])) for r in K)
+        return cls(rows, tuple(float(v) for v in np.asarray(coefficients, dtype=float).ravel()))
+
     def _k(self) -> np.ndarray:
         return np.asarray(self.camera_matrix, dtype=float)
 
@@ -199,10 +206,7 @@ def distortion_from_dict(
                 file=file,
                 field=f"{field}.coefficients",
             )
-        return OpenCVDistortion(
-            tuple(tuple(float(v) for v in row) for row in K),
-            tuple(float(v) for v in coefficients),
-        )
+        return OpenCVDistortion.from_arrays(K, coefficients)
     raise CalibrationError(
         f"unknown model {model!r} (expected 'tsai-kappa1' or 'opencv')",
         file=file,

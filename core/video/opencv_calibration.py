@@ -147,10 +147,7 @@ def _read(fs, file: str | None, image_size: tuple[int, int] | None) -> Calibrati
             f"must be one of {', '.join(_UNITS)}, got {stated!r}", file=file, field="world_units"
         )
     distortion = (
-        OpenCVDistortion(
-            tuple(tuple(float(v) for v in row) for row in K),
-            tuple(float(v) for v in coefficients),
-        )
+        OpenCVDistortion.from_arrays(K, coefficients)
         if len(coefficients) and np.any(coefficients)
         else None
     )
