@@ -90,3 +90,63 @@ def test_video_with_chessboard_calibration(tmp_path, capsys) -> None:
     ends = sorted([tuple(w["start"]), tuple(w["end"])])
     assert np.allclose(ends, [(1.0, 2.5), (5.5, 4.0)], atol=0.2)
     assert doc["source"]["calibration_method"] == "chessboard"
+
+
+def _scene_with_walks(tmp_path):
+    """A small scene with a walk drawn by hand ("1", colliding with a track's walk id) and an
+    earlier video walk."""
+    from dataclasses import replace
+
+    from vantage.core.io import save_scene
+    from vantage.core.io.demo import demo_scene
+    from vantage.core.model.scene import Walk
+
+    base = demo_scene()
+    walks = (
+        Walk("1", (1.0, 1.0), (6.0, 1.0), 1.0, "user"),
+        Walk("old-video", (2.0, 5.0), (8.0, 5.0), 3.0, "video"),
+    )
+    path = tmp_path / "scene.json"
+    save_scene(replace(base, walks=walks), path)
+    return path
+
+
+def test_paths_into_a_scene_merges_by_the_apps_rule(tmp_path, capsys) -> None:
+    """`vantage paths ... --into SCENE` writes the scene with the walks merged as the app's
+    Video panel merges them (earlier video walks replaced, colliding ids renamed)."""
+    from vantage.core.io import load_scene
+    from vantage.core.model.walk_merge import with_video_walks
+
+    scene_path = _scene_with_walks(tmp_path)
+    out = tmp_path / "merged.json"
+    rc = main(["paths", str(_ucy(tmp_path)), "--format", "ucy", "--into", str(scene_path),
+               "-o", str(out), "-q"])  # fmt: skip
+    assert rc == 0, capsys.readouterr().err
+    merged = load_scene(out)  # a scene file that opens again
+    ids = [w.id for w in merged.walks]
+    assert "old-video" not in ids and "1" in ids  # replaced; the hand-drawn walk stays
+    assert len(ids) == len(set(ids)) == 3
+    video = [w for w in merged.walks if w.source == "video"]
+    assert len(video) == 2 and "1" not in {w.id for w in video}  # the colliding id renamed
+    # The same walks as the app's merge of the paths file.
+    assert main(["paths", str(_ucy(tmp_path)), "--format", "ucy", "-o",
+                 str(tmp_path / "p.json"), "-q"]) == 0  # fmt: skip
+    from vantage.core.io import load_paths
+
+    app_merge = with_video_walks(load_scene(scene_path), load_paths(tmp_path / "p.json")[0])
+    assert merged.walks == app_merge.walks
+    # --keep-video-walks adds to the earlier video walks.
+    rc = main(["paths", str(_ucy(tmp_path)), "--format", "ucy", "--into", str(scene_path),
+               "--keep-video-walks", "-o", str(out), "-q"])  # fmt: skip
+    assert rc == 0
+    assert "old-video" in {w.id for w in load_scene(out).walks}
+
+
+def test_paths_into_a_bad_scene_exits_2_before_reading_tracks(tmp_path, capsys) -> None:
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "vantage-scene", "version": 1}')
+    rc = main(["paths", "missing.txt", "--format", "eth", "--into", str(bad), "-q"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "bad.json" in err and "\n" not in err
+    rc = main(["paths", str(_ucy(tmp_path)), "--format", "ucy", "--keep-video-walks", "-q"])
+    assert rc == 2 and "--into" in capsys.readouterr().err

@@ -86,3 +86,71 @@ def settled_screenshot(page, path: Path, timeout: float = 30.0) -> None:
 
     wait_for(stable, timeout=timeout, interval=0.5)
     path.write_bytes(last[0])
+
+
+def choose(page, label: str, option: str) -> None:
+    """Pick `option` in the dropdown labelled `label`."""
+    control_input(page, label).click()
+    page.get_by_role("option", name=option, exact=True).first.click()
+
+
+def set_view(client, position, look_at, timeout: float = 30.0) -> None:
+    """Move a browser's 3D view and wait until the browser reports both the position and the
+    look-at point (a click while only one has arrived casts its ray from a half-moved view)."""
+    import threading
+
+    import numpy as np
+
+    applied = threading.Event()
+    target_pos, target_look = np.asarray(position, float), np.asarray(look_at, float)
+
+    def check(cam) -> None:
+        if np.allclose(cam.position, target_pos, atol=0.01) and np.allclose(
+            cam.look_at, target_look, atol=0.01
+        ):
+            applied.set()
+
+    client.camera.on_update(check)
+    # Position first: a look-at sent before it was seen to be undone by the position update.
+    client.camera.position = tuple(target_pos)
+    client.camera.look_at = tuple(target_look)
+    if not applied.wait(timeout):
+        raise AssertionError("the browser did not report the new view")
+
+
+def _view_axes(client, viewport: dict[str, int]):
+    import numpy as np
+
+    cam = client.camera
+    eye, target = np.asarray(cam.position, float), np.asarray(cam.look_at, float)
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(forward, np.array([0.0, 0.0, 1.0]))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    tan_v = np.tan(float(cam.fov) / 2.0)
+    tan_h = tan_v * viewport["width"] / viewport["height"]
+    return eye, forward, right, up, tan_h, tan_v
+
+
+def floor_at(client, viewport: dict[str, int], px: float, py: float) -> tuple[float, float]:
+    """Where the pixel (px, py) of the page's canvas looks on the floor (z = 0), by the pinhole
+    model of the browser's reported view (vertical field of view `fov`)."""
+    eye, forward, right, up, tan_h, tan_v = _view_axes(client, viewport)
+    nx = 2.0 * px / viewport["width"] - 1.0
+    ny = 1.0 - 2.0 * py / viewport["height"]
+    ray = forward + nx * tan_h * right + ny * tan_v * up
+    t = -eye[2] / ray[2]
+    hit = eye + t * ray
+    return float(hit[0]), float(hit[1])
+
+
+def pixel_of(client, viewport: dict[str, int], point) -> tuple[float, float]:
+    """The canvas pixel at which a 3D point appears (the inverse of `floor_at`)."""
+    import numpy as np
+
+    eye, forward, right, up, tan_h, tan_v = _view_axes(client, viewport)
+    d = np.asarray(point, float) - eye
+    depth = float(d @ forward)
+    nx = float(d @ right) / depth / tan_h
+    ny = float(d @ up) / depth / tan_v
+    return ((nx + 1.0) / 2.0 * viewport["width"], (1.0 - ny) / 2.0 * viewport["height"])

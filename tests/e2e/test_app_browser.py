@@ -209,6 +209,9 @@ def test_install_tolerance_sliders_report_simulated_installations(open_page, des
     set_control(page, "Focal length (mm)", 12)
     wait_for(lambda: design.state.scene.sensor.focal_length_mm == 12.0)
     set_control(page, "Install tolerance (°)", 10)
-    wait_for(lambda: page.get_by_text("Could not apply that change").count() > 0)
+    # Beside the slider, in the file reader's words (one validation path).
+    note = page.locator("[role=alert]").filter(has_text="half field of view")
+    wait_for(lambda: note.count() > 0)
+    assert "Not applied" in note.first.inner_text()
     assert design.state.scene.cameras.tolerance.angle_deg == 2.0
     wait_for(lambda: float(control_input(page, "Install tolerance (°)").input_value()) == 2.0)

@@ -92,8 +92,12 @@ def test_clear_walks_asks_first_and_undo_brings_them_back(open_page, design):
     wait_for(lambda: design.state.scene.walks == ())
     # Keys go to the page, not to a text box (a box keeps Ctrl+Z for its own text).
     page.evaluate("() => document.activeElement && document.activeElement.blur()")
+    # The shortcut presses the Undo button, which is enabled once the edit has reached the page.
+    wait_for(lambda: page.get_by_role("button", name="Undo").first.is_enabled())
     page.keyboard.press("Control+z")
     wait_for(lambda: design.state.scene.walks == walks)
+    # The shortcut presses the Redo button, which is enabled once the undo has reached the page.
+    wait_for(lambda: page.get_by_role("button", name="Redo").first.is_enabled())
     page.keyboard.press("Control+Shift+z")
     wait_for(lambda: design.state.scene.walks == ())
     click_button(page, "Undo")

@@ -1,0 +1,78 @@
+"""The Results panel's tables (issue 14: the walk table's columns ran together and cut walk
+names off): every column has a header with a width and a tooltip, names are whole and escaped,
+locked and idle cameras are marked."""
+
+from __future__ import annotations
+
+import html
+import re
+from dataclasses import replace
+
+from vantage.app.panels.results import (
+    CAMERA_COLUMNS,
+    WALK_COLUMNS,
+    camera_table,
+    summary_markdown,
+    walk_table,
+)
+from vantage.app.state import Snapshot
+from vantage.core.model.placements import CameraReport, Placements, WalkReport
+from vantage.core.model.scene import CameraPose, CameraRules, Scene, Sensor, Walk
+
+LONG = "concourse-north-entrance-to-platform-7 <b>&"
+
+
+def _snapshot() -> Snapshot:
+    sensor = Sensor(focal_length_mm=4.0)
+    walks = (Walk(LONG, (0.0, 0.0), (5.0, 0.0)), Walk("w2", (0.0, 4.0), (5.0, 4.0)))
+    fixed = CameraPose("cam1", (1.0, 1.0, 3.0), 10.0, -30.0)
+    scene = Scene(sensor=sensor, walks=walks, cameras=CameraRules(count=2, fixed=(fixed,)))
+    cameras = (
+        CameraReport(fixed, sensor, 60.0, 45.0, 0.4, (LONG,), locked=True),
+        CameraReport(
+            CameraPose("cam2", (9.0, 1.0, 3.0), 170.0, -30.0), sensor, 60.0, 45.0, 0.0, (),
+            adds_nothing=True,
+        ),
+    )  # fmt: skip
+    reports = (
+        WalkReport(LONG, "cam1", 0.4, 4.2, 12.0, 8.0, True, 150.0, "observe", 0.75),
+        WalkReport("w2", None, 0.0, float("nan"), float("nan"), float("nan"), False, 0.0, "none"),
+    )
+    placements = Placements("s", "best", 0.4, 0.4, cameras, reports)
+    return Snapshot(scene, placements, None, "global", 1, None)
+
+
+def _headers(table: str) -> list[str]:
+    return re.findall(r"<th[^>]*>([^<]*)</th>", table)
+
+
+def test_every_column_has_a_header_a_width_and_a_tooltip():
+    snap = _snapshot()
+    for table, columns in ((walk_table(snap), WALK_COLUMNS), (camera_table(snap), CAMERA_COLUMNS)):
+        assert _headers(table) == [name.replace("&", "&amp;") for name, _, _ in columns]
+        assert len(re.findall(r"<col style=\"width:\d+%\">", table)) == len(columns)
+        assert all(f'title="{html.escape(tip)}"' in table for _, tip, _ in columns)
+        widths = sum(float(w.rstrip("%")) for _, _, w in columns)
+        assert widths <= 100.0
+        assert "table-layout:fixed" in table  # the widths hold, whatever the content
+        # Each row has one cell per column.
+        for row in re.findall(r"<tr>(.*?)</tr>", table.split("<tbody>")[1]):
+            assert row.count("<td") == len(columns)
+
+
+def test_walk_names_are_whole_and_escaped():
+    table = walk_table(_snapshot())
+    assert "concourse-north-entrance-to-platform-7 &lt;b&gt;&amp;" in table  # not cut
+    assert "<b>" not in table
+    assert "overflow-wrap:anywhere" in table  # a long name wraps instead of overflowing
+    assert "75 %" in table and "–" in table  # the seen share; nothing to say for an unseen walk
+
+
+def test_locked_and_idle_cameras_are_marked():
+    snap = _snapshot()
+    table = camera_table(snap)
+    assert "cam1 (locked)" in table and "cam2 (adds nothing)" in table
+    assert "cam2 adds nothing" in summary_markdown(snap)
+    assert "adds nothing" not in summary_markdown(
+        replace(snap, placements=replace(snap.placements, cameras=snap.placements.cameras[:1]))
+    )
