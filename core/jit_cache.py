@@ -13,6 +13,13 @@ writable).
 numba itself is not imported here: when it is not loaded yet the directory goes to numba through
 `NUMBA_CACHE_DIR`, which it reads on import, so that the model, the file formats and the CLI's
 parser load without numba's half a second.
+
+The same goes for how numba's parallel kernels wait: `OMP_WAIT_POLICY=PASSIVE` unless the
+environment says otherwise (read once, when the OpenMP runtime loads at the first parallel
+kernel). numba's OpenMP threads otherwise spin between parallel regions, and the optimizer
+launches thousands of tiny ones (the compass search's two halves of a probe set): on a machine
+whose cores are taken by other work the spinning thread stole the working one's core and the
+demo's optimisation took 25 s instead of about 1 s (issue 14, `docs/benchmarks.md`).
 """
 
 from __future__ import annotations
@@ -55,7 +62,9 @@ def _parent() -> Path:
 
 
 def configure() -> Path:
-    """Point numba's cache at this source's directory (before any kernel module is imported)."""
+    """Point numba's cache at this source's directory (before any kernel module is imported),
+    and let its parallel threads sleep rather than spin while they wait."""
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     digest = source_digest()
     for parent in (_parent(), Path(tempfile.gettempdir()) / f"vantage-numba-{os.getuid()}"):
         target = parent / digest

@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import ast
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -224,3 +225,15 @@ def test_the_video_session_loads_no_viser() -> None:
     code = "import sys, vantage.app.video_session\nprint('viser' in sys.modules)\n"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False", "importing vantage.app.video_session loaded viser"
+
+
+def test_parallel_kernels_wait_passively_unless_told_otherwise():
+    """numba's OpenMP threads spun between the optimizer's tiny parallel regions and, on a busy
+    machine, took the working thread's core (the demo: 25 s instead of 1 s, issue 14)."""
+    code = "import os, vantage.core\nprint(os.environ.get('OMP_WAIT_POLICY'))\n"
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.stdout.strip() == "PASSIVE", out.stderr
+    env["OMP_WAIT_POLICY"] = "ACTIVE"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.stdout.strip() == "ACTIVE"  # a user's own choice stands

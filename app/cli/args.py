@@ -10,9 +10,13 @@ import argparse
 from collections.abc import Callable
 from typing import NoReturn
 
+from vantage.core.model import limits
+
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
-MAX_CAMERAS = 16
+# The ranges a scene file may hold (one set everywhere: the reader, the app, the CLI).
+MAX_CAMERAS = int(limits.CAMERA_COUNT.high)
+MIN_CAMERAS = int(limits.CAMERA_COUNT.low)
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -51,11 +55,13 @@ def seed(text: str) -> int:
 
 
 def camera_count(text: str) -> int:
-    """A camera count, 1 to `MAX_CAMERAS`."""
+    """A camera count, `MIN_CAMERAS` to `MAX_CAMERAS` (the file reader's range)."""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1 or value > MAX_CAMERAS:
-        raise argparse.ArgumentTypeError(f"camera count must be 1..{MAX_CAMERAS}, got {value}")
+    if value < MIN_CAMERAS or value > MAX_CAMERAS:
+        raise argparse.ArgumentTypeError(
+            f"camera count must be {MIN_CAMERAS}..{MAX_CAMERAS}, got {value}"
+        )
     return value

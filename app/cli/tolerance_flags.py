@@ -7,6 +7,7 @@ import argparse
 
 from vantage.app.cli.args import bounded_float
 from vantage.app.cli.output import log
+from vantage.core.model import limits
 
 
 def add_tolerance_options(parser: argparse.ArgumentParser, *, evaluate: bool = False) -> None:
@@ -17,7 +18,7 @@ def add_tolerance_options(parser: argparse.ArgumentParser, *, evaluate: bool = F
     )
     parser.add_argument(
         "--tolerance-m",
-        type=bounded_float(0.0, 2.0, "metres"),
+        type=bounded_float(*limits.TOLERANCE_POSITION_M.bounds, "metres"),
         default=None,
         metavar="S",
         help=(
@@ -27,7 +28,7 @@ def add_tolerance_options(parser: argparse.ArgumentParser, *, evaluate: bool = F
     )
     parser.add_argument(
         "--tolerance-deg",
-        type=bounded_float(0.0, 20.0, "degrees"),
+        type=bounded_float(*limits.TOLERANCE_ANGLE_DEG.bounds, "degrees"),
         default=None,
         metavar="A",
         help=(
