@@ -218,7 +218,12 @@ def main() -> int:
                 enter = next(e[1] for e in events if e[0] == "enter")
                 changes = [e for e in events if e[0] == "summary" and e[1] > enter]
                 first = (changes[0][1] - enter) / 1000 if changes else float("nan")
-                last = next(e[1] for e in changes if expected in e[2] and "optimised" in e[2])
+                last = next(
+                    (e[1] for e in changes if expected in e[2] and "optimised" in e[2]), None
+                )
+                if last is None:  # the page showed these figures before the edit: no timing
+                    print(f"focal {focal:4.1f}: the summary did not change; not timed")
+                    continue
                 counts, sizes = counter.take()
                 rows.append(
                     {

@@ -12,13 +12,13 @@ from vantage.core.model import limits
 
 
 def test_the_apps_controls_offer_the_readers_ranges():
-    assert design.CAMERA_COUNT_RANGE == (limits.CAMERA_COUNT.low, limits.CAMERA_COUNT.high)
-    assert design.FOCAL_RANGE_MM == limits.FOCAL_LENGTH_MM.bounds
-    assert design.DIAGONAL_RANGE_MM == limits.SENSOR_DIAGONAL_MM.bounds
-    assert design.MOUNT_RANGE_M == limits.MOUNT_HEIGHT_M.bounds
-    assert design.TOLERANCE_RANGE_M == limits.TOLERANCE_POSITION_M.bounds
-    assert design.TOLERANCE_RANGE_DEG == limits.TOLERANCE_ANGLE_DEG.bounds
-    assert walks.WEIGHT_RANGE == limits.WALK_WEIGHT.bounds
+    assert (limits.CAMERA_COUNT.low, limits.CAMERA_COUNT.high) == design.CAMERA_COUNT_RANGE
+    assert limits.FOCAL_LENGTH_MM.bounds == design.FOCAL_RANGE_MM
+    assert limits.SENSOR_DIAGONAL_MM.bounds == design.DIAGONAL_RANGE_MM
+    assert limits.MOUNT_HEIGHT_M.bounds == design.MOUNT_RANGE_M
+    assert limits.TOLERANCE_POSITION_M.bounds == design.TOLERANCE_RANGE_M
+    assert limits.TOLERANCE_ANGLE_DEG.bounds == design.TOLERANCE_RANGE_DEG
+    assert limits.WALK_WEIGHT.bounds == walks.WEIGHT_RANGE
 
 
 @pytest.mark.parametrize(
