@@ -108,6 +108,8 @@ class VantageApp:
         self.state.add_listener(self._on_snapshot)
         self.state.add_busy_listener(self._on_busy)
         self._framed: set[int] = set()  # clients whose view was framed to their page's size
+        # ... and whose framing has been sent: a view set after this is not overridden by it.
+        self.framed_clients: set[int] = set()
         self._frame_initial_camera(scene)
         self.server.on_client_connect(self._on_client_connect)
         self.state.recompute()
@@ -219,6 +221,8 @@ class VantageApp:
                 camera.look_at = look_at
             except Exception:
                 log.exception("framing the view failed")
+            finally:
+                self.framed_clients.add(client.client_id)
 
         client.camera.on_update(on_camera)
 

@@ -83,11 +83,16 @@ def summary_markdown(snap: Snapshot) -> str:
     return text
 
 
-TABLE_STYLE = (
-    "width:100%;table-layout:fixed;border-collapse:collapse;font-size:0.75em;"
-    "font-variant-numeric:tabular-nums"
+# One style sheet per table, not a style per cell: the walk table of the demo was 40 KB of
+# repeated inline styles, sent to every page on every result (issue 14's message budget).
+TABLE_CSS = (
+    ".vantage-table{width:100%;table-layout:fixed;border-collapse:collapse;font-size:0.75em;"
+    "font-variant-numeric:tabular-nums}"
+    ".vantage-table th,.vantage-table td{padding:1px 3px;border-bottom:1px solid #e4e4e4;"
+    "vertical-align:top;text-align:right;overflow-wrap:anywhere}"
+    ".vantage-table th{font-weight:600}"
+    ".vantage-table th:first-child,.vantage-table td:first-child{text-align:left}"
 )
-CELL_STYLE = "padding:1px 3px;border-bottom:1px solid #e4e4e4;vertical-align:top"
 
 
 def _table(caption: str, columns: list[tuple[str, str, str]], rows: list[list[str]]) -> str:
@@ -95,24 +100,16 @@ def _table(caption: str, columns: list[tuple[str, str, str]], rows: list[list[st
     wrapping), the others numbers (right). Cells are given as text and escaped here."""
     cols = "".join(f'<col style="width:{w}">' for _, _, w in columns)
     head = "".join(
-        f'<th title="{html.escape(tip)}" style="{CELL_STYLE};text-align:'
-        f'{"left" if k == 0 else "right"};font-weight:600">{html.escape(name)}</th>'
-        for k, (name, tip, _) in enumerate(columns)
+        f'<th title="{html.escape(tip)}">{html.escape(name)}</th>' for name, tip, _ in columns
     )
     body = "".join(
-        "<tr>"
-        + "".join(
-            f'<td style="{CELL_STYLE};text-align:{"left" if k == 0 else "right"};'
-            f'overflow-wrap:anywhere">{html.escape(cell)}</td>'
-            for k, cell in enumerate(row)
-        )
-        + "</tr>"
-        for row in rows
+        "<tr>" + "".join(f"<td>{html.escape(cell)}</td>" for cell in row) + "</tr>" for row in rows
     )
     return (
+        f"<style>{TABLE_CSS}</style>"
         f'<div style="padding:0 0.5em 0.5em"><div style="font-size:0.8em;font-weight:600">'
         f"{html.escape(caption)}</div>"
-        f'<table style="{TABLE_STYLE}"><colgroup>{cols}</colgroup><thead><tr>{head}</tr>'
+        f'<table class="vantage-table"><colgroup>{cols}</colgroup><thead><tr>{head}</tr>'
         f"</thead><tbody>{body}</tbody></table></div>"
     )
 

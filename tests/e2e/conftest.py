@@ -91,6 +91,9 @@ def open_page(browser, design):
         page.get_by_text("Normalized observability").first.wait_for(timeout=60_000)
         client_id = wait_for(lambda: set(design.server.get_clients()) - before)
         client = design.server.get_clients()[next(iter(client_id))]
+        # The server frames each page's view to its size once the page reports it; a test that
+        # moves the view waits for that first, or the framing may land after its own view.
+        wait_for(lambda: client.client_id in design.framed_clients)
         return page, client
 
     yield _open

@@ -103,6 +103,11 @@ def set_view(client, position, look_at, timeout: float = 30.0) -> None:
 
     applied = threading.Event()
     target_pos, target_look = np.asarray(position, float), np.asarray(look_at, float)
+    cam = client.camera
+    if np.allclose(cam.position, target_pos, atol=0.01) and np.allclose(
+        cam.look_at, target_look, atol=0.01
+    ):
+        return  # already there (the browser would report nothing new)
 
     def check(cam) -> None:
         if np.allclose(cam.position, target_pos, atol=0.01) and np.allclose(

@@ -103,18 +103,31 @@ def test_dragging_the_move_arrow_slides_the_camera_and_never_tilts_it(open_page,
     wait_for(lambda: design.server.scene.get_handle_by_name("/handles/move") is not None)
     before = _pose(design, "cam1")
     x, y, z = before.position
-    # The red arrow points along +x from the camera: grab it half-way along, drag further.
-    start = pixel_of(client, VIEWPORT, (x, y, z))
-    tip = pixel_of(client, VIEWPORT, (x + 1.0, y, z))
-    direction = np.subtract(tip, start)
-    direction /= np.linalg.norm(direction)
-    grab = np.add(start, 60.0 * direction)
-    page.mouse.move(*grab)
-    page.mouse.down()
-    for k in range(1, 11):
-        page.mouse.move(*(grab + 8.0 * k * direction))
-    page.mouse.up()
-    wait_for(lambda: "cam1" in {p.id for p in design.state.scene.cameras.fixed}, timeout=30)
+
+    def locked() -> bool:
+        return "cam1" in {p.id for p in design.state.scene.cameras.fixed}
+
+    # A grab can miss while the page is still drawing the handles it was just sent; the drag
+    # then orbits the view instead. So each try starts from the same view, until one grabs.
+    for _ in range(5):
+        set_view(client, *VIEW)
+        # The red arrow points along +x from the camera: grab it half-way along, drag further.
+        start = pixel_of(client, VIEWPORT, (x, y, z))
+        tip = pixel_of(client, VIEWPORT, (x + 1.0, y, z))
+        direction = np.subtract(tip, start)
+        direction /= np.linalg.norm(direction)
+        grab = np.add(start, 60.0 * direction)
+        page.mouse.move(*grab)
+        page.mouse.down()
+        for k in range(1, 11):
+            page.mouse.move(*(grab + 8.0 * k * direction))
+        page.mouse.up()
+        try:
+            wait_for(locked, timeout=10)
+            break
+        except AssertionError:
+            assert design.state.scene.cameras.fixed == ()  # a missed grab edits nothing
+    assert locked(), "no drag of the move arrow took"
     after = next(p for p in design.state.scene.cameras.fixed if p.id == "cam1")
     assert after.position[0] > x + 0.5  # slid along +x
     assert after.position[1] == pytest.approx(y, abs=0.3)

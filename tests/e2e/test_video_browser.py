@@ -113,11 +113,13 @@ def test_video_and_calibration_upload_yield_video_walks(open_page, design, clip)
     assert design.server.scene.get_handle_by_name("/video/tracks") is not None
     assert design.state.wait_idle(120)
 
-    # The first frame lies beside the floor plan: look at it and click on it; the click ray
+    # The first frame lies in front of the floor plan: look at it and click on it; the click ray
     # gives a pixel of the frame (the artifact shows the frame, which must read upright).
     open_folder(page, "Points on the frame", page.get_by_role("button", name="View frame").first)
     moved = threading.Event()
-    client.camera.on_update(lambda cam: moved.set() if cam.position[0] > 40.0 else None)
+    # The frame lies in front of the plan (its -y side, clear of the control panel): the view
+    # of it looks at a point there, not on the floor plan.
+    client.camera.on_update(lambda cam: moved.set() if cam.look_at[1] < -1.0 else None)
     click_button(page, "View frame")
     assert moved.wait(30), "the browser did not take the view of the frame"
     assert design.server.scene.get_handle_by_name("/video/frame").visible
