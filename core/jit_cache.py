@@ -13,6 +13,14 @@ writable).
 numba itself is not imported here: when it is not loaded yet the directory goes to numba through
 `NUMBA_CACHE_DIR`, which it reads on import, so that the model, the file formats and the CLI's
 parser load without numba's half a second.
+
+The same goes for how numba's parallel kernels wait: `OMP_WAIT_POLICY=PASSIVE` unless the
+environment says otherwise (read once, when the OpenMP runtime loads at the first parallel
+kernel). numba's OpenMP threads otherwise spin between parallel regions, and the optimizer
+launches thousands of tiny ones (the compass search's two halves of a probe set): on a machine
+whose cores are taken by other work the spinning thread stole the working one's core and the
+demo's optimisation took 25 s instead of about 1 s (issue 14), four cameras on the walled
+benchmark floor 80-90 s instead of 4.5 s beside two busy processes (`docs/benchmarks.md`).
 """
 
 from __future__ import annotations
@@ -24,7 +32,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-__all__ = ["configure", "configure_threads", "is_warm", "source_digest"]
+__all__ = ["configure", "is_warm", "source_digest"]
 
 _ROOT = Path(__file__).resolve().parent
 
@@ -55,7 +63,9 @@ def _parent() -> Path:
 
 
 def configure() -> Path:
-    """Point numba's cache at this source's directory (before any kernel module is imported)."""
+    """Point numba's cache at this source's directory (before any kernel module is imported),
+    and let its parallel threads sleep rather than spin while they wait."""
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     digest = source_digest()
     for parent in (_parent(), Path(tempfile.gettempdir()) / f"vantage-numba-{os.getuid()}"):
         target = parent / digest
@@ -100,18 +110,3 @@ def is_warm() -> bool:
     """
     directory = cache_dir()
     return directory.is_dir() and any(directory.rglob("*.nbi"))
-
-
-def configure_threads() -> None:
-    """How the compiled kernels' worker threads wait between parallel regions: passively.
-
-    numba's OpenMP layer (GNU libgomp here) lets an idle worker spin for a while before it
-    sleeps. The optimizer enters thousands of short parallel regions (every compass-search
-    iteration spreads its probes over both cores). When another program takes the cores - in
-    the app, the browser rendering the scene does - the spinning workers steal the time slices
-    the working thread needs: four cameras on the walled benchmark floor took 80-90 s with two
-    busy processes beside it, against 4.5 s with passive waiting (and 10-15 s serial). A user's
-    own `OMP_WAIT_POLICY` is kept. Like the cache directory, this must be set before numba
-    loads its threading layer: libgomp reads the variable once, when it is loaded.
-    """
-    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")

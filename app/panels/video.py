@@ -29,7 +29,7 @@ from vantage.app.video_session import (
     VideoSession,
     max_video_bytes_from_env,
 )
-from vantage.app.viser_workarounds import refuse_oversize_uploads, release_upload
+from vantage.app.viser_workarounds import refuse_oversize_uploads, release_upload, set_value
 from vantage.core.video import Calibration, VideoError
 
 log = logging.getLogger(__name__)
@@ -72,6 +72,7 @@ class VideoPanel:
     """The Video panel's behaviour: callbacks into the session, and following it."""
 
     def __init__(self, ctx: AppContext, session: VideoSession) -> None:
+        self._ctx = ctx
         self._server, self._state, self.session = ctx.server, ctx.state, session
         self.controls = VideoControls(ctx.server.gui)
         self.frame = FrameView(ctx.server.scene)
@@ -98,7 +99,13 @@ class VideoPanel:
         try:
             self.session.check_size(name, size)
         except VideoError as e:
-            tell(client, "Video not loaded", f"{e} (nothing was kept)", error=True)
+            self._ctx.upload_outcome(
+                client,
+                self.controls.upload,
+                "Video not loaded",
+                f"{e} (nothing was kept)",
+                error=True,
+            )
 
     def on_video_upload(self, client: viser.ClientHandle) -> None:
         uploaded = self.controls.upload.value
@@ -106,9 +113,16 @@ class VideoPanel:
         try:
             info = self.session.load_video(uploaded.name, uploaded.content)
         except ValueError as e:
-            tell(client, "Video not loaded", str(e), error=True)
+            self._ctx.upload_outcome(
+                client, self.controls.upload, "Video not loaded", str(e), error=True
+            )
             return
-        tell(client, "Video loaded", f"{info.describe()}. Calibrate it, then press Analyze video.")
+        self._ctx.upload_outcome(
+            client,
+            self.controls.upload,
+            "Video loaded",
+            f"{info.describe()}. Calibrate it, then press Analyze video.",
+        )
 
     def on_calibration_upload(self, client: viser.ClientHandle) -> None:
         button = self.controls.calibration.upload
@@ -117,9 +131,11 @@ class VideoPanel:
         try:
             self.session.load_calibration(uploaded.name, uploaded.content)
         except ValueError as e:
-            tell(client, "Calibration not loaded", str(e), error=True)
+            self._ctx.upload_outcome(client, button, "Calibration not loaded", str(e), error=True)
             return
-        tell(client, "Calibration loaded", self.session.calibration_text())
+        self._ctx.upload_outcome(
+            client, button, "Calibration loaded", self.session.calibration_text()
+        )
 
     def on_tracks_upload(self, client: viser.ClientHandle) -> None:
         trajectory = self.controls.trajectory
@@ -132,9 +148,11 @@ class VideoPanel:
                 uploaded.name, uploaded.content, str(trajectory.format.value), fps=rate
             )
         except ValueError as e:
-            tell(client, "Tracks not imported", str(e), error=True)
+            self._ctx.upload_outcome(
+                client, trajectory.upload, "Tracks not imported", str(e), error=True
+            )
             return
-        tell(client, "Tracks imported", outcome.message)
+        self._ctx.upload_outcome(client, trajectory.upload, "Tracks imported", outcome.message)
 
     # --- calibration -----------------------------------------------------------------------------
 
@@ -154,7 +172,7 @@ class VideoPanel:
         if plane is None:
             tell(client, "No frame", "Upload a video first.", error=True)
             return
-        self.controls.analysis.show_frame.value = True
+        set_value(self.controls.analysis.show_frame, True)
         self._set_frame_visible(True)
         camera = client.camera
         position, look_at = plane.camera_view(float(camera.fov), float(camera.aspect))
@@ -171,7 +189,7 @@ class VideoPanel:
             if pixel is None:
                 return
             u, v = round(pixel[0], 1), round(pixel[1], 1)
-            self.controls.calibration.points.image_point.value = (u, v)
+            set_value(self.controls.calibration.points.image_point, (u, v))
             self.frame.pending = (u, v)
             self.safe_refresh()
             tell(
@@ -302,7 +320,7 @@ class VideoPanel:
         options = (NO_POINT, *(str(i + 1) for i in range(len(points))))
         if tuple(cal.points.chosen.options) != options:
             cal.points.chosen.options = options
-            cal.points.chosen.value = options[-1]
+            set_value(cal.points.chosen, options[-1])
         cal.points.remove.disabled = not points
         cal.points.clear.disabled = not points
         self.frame.show_points(points, visible=bool(self.controls.analysis.show_frame.value))
@@ -316,7 +334,7 @@ class VideoPanel:
         progress = self.session.progress
         analysis.progress_bar.visible = running
         if progress is not None:
-            analysis.progress_bar.value = 100.0 * progress.fraction
+            set_value(analysis.progress_bar, 100.0 * progress.fraction)
             analysis.progress_text.content = progress.describe()
         else:
             last = self.session.last_outcome

@@ -34,6 +34,7 @@ from vantage.core.io.robot_settings import RobotSettings, robot_settings
 from vantage.core.io.scene_file import (
     SCENE_FORMAT,
     SCENE_VERSION,
+    check_scene,
     load_scene,
     save_scene,
     scene_from_dict,
@@ -56,6 +57,7 @@ __all__ = [
     "RobotSettings",
     "VantageInputError",
     "camera_poses_from_dict",
+    "check_scene",
     "load_camera_poses",
     "load_paths",
     "load_placements_input",
