@@ -108,7 +108,7 @@ class RobotSceneView:
         self._scene.add_frame(
             CAMERA_NODE,
             show_axes=False,
-            position=tuple(float(v) for v in camera.position),
+            position=np.asarray(camera.position, dtype=np.float64),
             wxyz=tuple(rotation_to_wxyz(yaw_rotation(camera.yaw_deg))),
         )
         if sensor is not None:

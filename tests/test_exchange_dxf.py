@@ -12,6 +12,7 @@ import pytest
 from exchange_helpers import lines, new_drawing, room_drawing, room_segments
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from shapely.geometry import Polygon
 
 from vantage.core.exchange.dxf_import import parse_layer_rules, read_dxf
 from vantage.core.exchange.walls import merge_wall_lines
@@ -496,5 +497,16 @@ def test_unit_scaling_commutes_with_the_import(tmp_path_factory, unit, x, y, tur
     assert len(metres.walls) == len(scaled.walls)
     for w0, w1 in zip(metres.walls, scaled.walls, strict=True):
         np.testing.assert_allclose([w0.a, w0.b], [w1.a, w1.b], atol=1e-5)
-    assert len(metres.outline) == len(scaled.outline)
-    np.testing.assert_allclose(metres.outline, scaled.outline, atol=1e-5)
+    if "polygonize" in report.outline:
+        assert len(metres.outline) == len(scaled.outline)
+        np.testing.assert_allclose(metres.outline, scaled.outline, atol=1e-5)
+    else:
+        # The door leaves the outer wall open, so the outline is the morphological closing of
+        # `outline_from_walls` (1 m): its corners come from polygonised arcs (8 segments a
+        # quarter: up to 4.8 mm off the true corner) whose vertices move with the last bits of
+        # the scaled input, and the ring is then simplified within 5 mm (`polygon_points`).
+        # Each outline is within 9.8 mm of the room, so two are within 19.6 mm of each other
+        # (hypothesis found 4.3 mm in inches and 6.0 mm in millimetres). A tolerance applied in
+        # drawing units would be off by whole walls, not millimetres.
+        hausdorff = Polygon(metres.outline).hausdorff_distance(Polygon(scaled.outline))
+        assert hausdorff <= 0.0196

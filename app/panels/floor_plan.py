@@ -33,7 +33,7 @@ from vantage.app.floor_plan_session import (
 from vantage.app.panels.context import AppContext, notify, user_event
 from vantage.app.state import Snapshot
 from vantage.app.underlay_view import UnderlayView
-from vantage.app.viser_workarounds import refuse_oversize_uploads, release_upload
+from vantage.app.viser_workarounds import refuse_oversize_uploads, release_upload, set_value
 from vantage.core.io import VantageInputError
 from vantage.core.model import floor_point
 from vantage.core.model.scene import Scene
@@ -123,7 +123,8 @@ class FloorPlanPanel:
             w, h = result.size_px
             with self._lock:
                 self._picking.pop(client.client_id, None)
-            self.point1.value, self.point2.value = (0.0, 0.0), (0.0, 0.0)
+            set_value(self.point1, (0.0, 0.0))
+            set_value(self.point2, (0.0, 0.0))
             tell(
                 client,
                 "Image plan: give its scale",
@@ -179,7 +180,7 @@ class FloorPlanPanel:
                     self._picking[client.client_id] = 1
                 else:
                     self._picking.pop(client.client_id, None)
-            (self.point1 if which == 0 else self.point2).value = (u, v)
+            set_value(self.point1 if which == 0 else self.point2, (u, v))
             self.safe_refresh()
             more = "now click the second." if which == 0 else "type the distance, Apply scale."
             tell(client, f"Point {which + 1}", f"Pixel ({u:.1f}, {v:.1f}); {more}")

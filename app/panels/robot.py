@@ -28,6 +28,7 @@ from vantage.app.robot_session import (
 )
 from vantage.app.robot_view import RobotSceneView
 from vantage.app.state import Snapshot
+from vantage.app.viser_workarounds import set_value
 
 log = logging.getLogger(__name__)
 
@@ -98,7 +99,7 @@ class RobotPanel:
             if tuple(self.camera.options) != options:
                 value = self.camera.value
                 self.camera.options = options
-                self.camera.value = value if value in ids else options[0]
+                set_value(self.camera, value if value in ids else options[0])
 
     def show(self, view: RobotView) -> None:
         """Reflect the session's view (on the session's thread, or a callback's)."""
