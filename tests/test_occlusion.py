@@ -295,7 +295,7 @@ def test_one_camera_on_a_walled_floor_is_within_its_proof_of_an_exhaustive_searc
 
 
 def test_the_visible_floor_region_leaves_out_the_walls_shadows():
-    from shapely.geometry import Point
+    from shapely.geometry import Point, Polygon
 
     from vantage.core.floorplan.visible_region import region_mesh, visible_floor_region
 
@@ -309,8 +309,9 @@ def test_the_visible_floor_region_leaves_out_the_walls_shadows():
     assert open_floor.contains(Point(8.0, 0.0)) and not region.contains(Point(8.0, 0.0))
     assert region.contains(Point(4.0, 0.0)) and region.contains(Point(8.0, 3.0))
     # Everything drawn is inside the outline, and the mesh covers the region's area.
-    assert region.difference(__import__("shapely").geometry.Polygon(sc.outline())).area < 1e-9
+    assert region.difference(Polygon(sc.outline())).area < 1e-9
     vertices, faces = region_mesh(region)
     tri = vertices[faces][:, :, :2]
-    area = 0.5 * np.abs(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])).sum()
+    u, v = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    area = 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]).sum()
     assert area == pytest.approx(region.area, rel=1e-9)
