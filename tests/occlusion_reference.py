@@ -71,8 +71,17 @@ def visible_mask(scene: Scene, camera, points: np.ndarray) -> np.ndarray:
 
 def sampled_share(scene: Scene, camera, walk, samples: int = 4001) -> float:
     """The visible fraction of a walk's length, by dense sampling (midpoint rule)."""
+    return sampled_share_with_error(scene, camera, walk, samples)[0]
+
+
+def sampled_share_with_error(scene: Scene, camera, walk, samples: int = 4001):
+    """(share, bound on its sampling error): each change between visible and hidden that the
+    samples see puts at most one sample's width (1 / samples) on the wrong side, and a piece
+    shorter than a sample may be missed whole; so (changes + 2) / samples bounds the error."""
     t = (np.arange(samples) + 0.5) / samples
     s = np.asarray(walk.start, float)
     e = np.asarray(walk.end, float)
     pts = s[None] + t[:, None] * (e - s)[None]
-    return float(visible_mask(scene, camera, pts).mean())
+    visible = visible_mask(scene, camera, pts)
+    changes = int(np.count_nonzero(visible[1:] != visible[:-1]))
+    return float(visible.mean()), (changes + 2) / samples

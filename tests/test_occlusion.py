@@ -9,9 +9,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import scenes
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
-from occlusion_reference import sampled_share
+from occlusion_reference import sampled_share, sampled_share_with_error
 
 from vantage.core.floorplan.line_of_sight import sight_of
 from vantage.core.floorplan.visibility import scene_visible_shares
@@ -162,6 +162,7 @@ def test_moving_the_whole_scene_changes_nothing(seed, angle, shift):
 
 @settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 100_000))
+@example(seed=119)  # a sliver in view: the reference's sampling error is larger than 1e-3
 def test_evaluate_matches_the_sampled_reference(seed):
     sc, rng = walled_scene(seed)
     cams = cameras(rng, 3)
@@ -171,9 +172,17 @@ def test_evaluate_matches_the_sampled_reference(seed):
              for i in range(3)]  # fmt: skip
     got = evaluate(sc, poses)
     q = scene_pair_terms(sc, cams, yaw, pitch).q  # the paper's score, walls aside
-    share = np.array([[sampled_share(sc, c, w) for w in sc.walks] for c in cams])
-    want, _ = scene_objective(q * share, np.array([w.weight for w in sc.walks]), "best")
-    assert got.objective_value == pytest.approx(want, rel=1e-3, abs=1e-6)
+    sampled = [[sampled_share_with_error(sc, c, w) for w in sc.walks] for c in cams]
+    share = np.array([[v for v, _ in row] for row in sampled])
+    error = np.array([[e for _, e in row] for row in sampled])
+    weight = np.array([w.weight for w in sc.walks])
+    want, _ = scene_objective(q * share, weight, "best")
+    # To 1e-3, or to the reference's own precision where that is coarser: a walk with a sliver
+    # in view has a share known only to (changes + 2) / samples (hypothesis found seed 119:
+    # objective 0.0038, 1.5e-3 apart). The best camera's score moves at most as much as the
+    # largest of its terms does.
+    sampling = float(weight @ (q * error).max(axis=0))
+    assert abs(got.objective_value - want) <= max(1e-3 * want, sampling) + 1e-6
     for report, walk in zip(got.walks, sc.walks, strict=True):
         assert 0.0 <= report.visible_share <= 1.0
         if report.camera_id is not None:
