@@ -39,27 +39,14 @@ import numpy as np
 from vantage.app.state import DesignState, Snapshot
 from vantage.core.exchange import read_floor_plan, scene_with_floor
 from vantage.core.exchange.image_import import MAX_PIXELS, image_to_floor
-from vantage.core.exchange.sources import FORMAT_OF, MAX_PLAN_BYTES, describe_content, sniff
+from vantage.core.exchange.plan_import import FILE_FIELD, plan_format
+from vantage.core.exchange.sources import MAX_PLAN_BYTES
 from vantage.core.io import VantageInputError
 from vantage.core.model.scene import Floor, Scene
 
 log = logging.getLogger(__name__)
 
-FILE_FIELD = "(file)"
 DRAWING_UNITS = ("mm", "cm", "m", "in", "ft")
-SUFFIX_FORMAT = {
-    "dxf": "dxf",
-    "png": "image",
-    "jpg": "image",
-    "jpeg": "image",
-    "obj": "mesh",
-    "glb": "mesh",
-    "gltf": "mesh",
-    "stl": "mesh",
-    "ply": "mesh",
-}
-FORMAT_WORDS = {"dxf": "a DXF drawing", "image": "a PNG or JPG image", "mesh": "a mesh"}
-FORMAT_SUFFIX = {"dxf": ".dxf", "image": ".png or .jpg", "mesh": ".obj, .glb, .stl or .ply"}
 PREVIEW_GAP_M = 2.0  # between the floor plan and an image waiting for its scale
 MIN_PREVIEW_M = 6.0
 
@@ -403,36 +390,6 @@ def byte_size(n: int) -> str:
     if n < 1024**2:
         return f"{n / 1024:.1f} kB"
     return f"{n / 1024**2:.1f} MB"
-
-
-def plan_format(name: str, content: bytes) -> str:
-    """ "dxf", "image" or "mesh": the suffix's format, else the content's (module docstring).
-
-    Raises:
-        VantageInputError: the content is another known kind than the suffix says, or the
-            format cannot be told at all.
-    """
-    kind = sniff(content)
-    by_content = FORMAT_OF.get(kind)
-    by_name = SUFFIX_FORMAT.get(Path(name).suffix.lower().lstrip("."))
-    if kind == "empty":
-        raise VantageInputError(name, FILE_FIELD, "is empty")
-    if by_name is not None and by_content is not None and by_name != by_content:
-        raise VantageInputError(
-            name,
-            FILE_FIELD,
-            f"is {describe_content(kind)}, not {FORMAT_WORDS[by_name]}",
-            f"name it {FORMAT_SUFFIX[by_content]} to open it as {FORMAT_WORDS[by_content]}",
-        )
-    fmt = by_name or by_content
-    if fmt is None:
-        raise VantageInputError(
-            name,
-            FILE_FIELD,
-            f"is {describe_content(kind)}, not a floor plan",
-            "open a DXF drawing, a PNG or JPG image, or an OBJ, GLB, STL or PLY mesh",
-        )
-    return fmt
 
 
 def image_size(name: str, content: bytes) -> tuple[int, int]:

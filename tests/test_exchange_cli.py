@@ -120,6 +120,17 @@ def test_bad_files_exit_2_with_one_line(tmp_path, capsys, content, name, expecte
     assert not (tmp_path / "o.json").exists()
 
 
+def test_a_png_named_dxf_is_refused_by_name_with_the_way_on(tmp_path, capsys):
+    """Without --format the name is what the user claims: content of another kind is refused
+    (not read as an image that then asks for a scale), naming the suffix and the option."""
+    path = tmp_path / "plan.dxf"
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + b"\0" * 64)
+    assert main(["import", str(path), "-o", str(tmp_path / "o.json")]) == 2
+    line = _err_line(capsys)
+    assert "is a PNG image, not a DXF drawing" in line and "--format image" in line
+    assert not (tmp_path / "o.json").exists()
+
+
 def test_no_wall_layer_lists_the_layers_exit_2(tmp_path, capsys):
     import ezdxf
 

@@ -1,19 +1,27 @@
-"""One entry point for floor plans: the format from the content (or the caller), then the
-reader of that format (`dxf_import`, `image_import`, `mesh_import`)."""
+"""One entry point for floor plans: the format from the file name, else the content (or the
+caller's `format`), then the reader of that format (`dxf_import`, `image_import`, `mesh_import`)."""
 
 from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from pathlib import Path
 
 from vantage.core.exchange.report import ImportReport
-from vantage.core.exchange.sources import FORMAT_OF, Source, read_source, sniff
+from vantage.core.exchange.sources import (
+    FORMAT_OF,
+    Source,
+    describe_content,
+    read_source,
+    sniff,
+)
 from vantage.core.io import VantageInputError
 from vantage.core.model.scene import Floor
 
-__all__ = ["read_floor_plan"]
+__all__ = ["plan_format", "read_floor_plan"]
 
-_SUFFIX_FORMAT = {
+FILE_FIELD = "(file)"
+SUFFIX_FORMAT = {
     "dxf": "dxf",
     "png": "image",
     "jpg": "image",
@@ -24,6 +32,43 @@ _SUFFIX_FORMAT = {
     "stl": "mesh",
     "ply": "mesh",
 }
+FORMAT_WORDS = {"dxf": "a DXF drawing", "image": "a PNG or JPG image", "mesh": "a mesh"}
+FORMAT_SUFFIX = {"dxf": ".dxf", "image": ".png or .jpg", "mesh": ".obj, .glb, .stl or .ply"}
+
+
+def plan_format(name: str, content: bytes, *, format_option: bool = False) -> str:
+    """ "dxf", "image" or "mesh": the suffix's format, else the content's.
+
+    A name is what the user chose, so content of another known kind than the suffix says (a
+    PNG named .dxf) is refused with the suffix to use rather than quietly read as something
+    else. `format_option`: the caller has a `--format` option to name in the hint.
+
+    Raises:
+        VantageInputError: the content is another known kind than the suffix says, or the
+            format cannot be told at all.
+    """
+    kind = sniff(content)
+    by_content = FORMAT_OF.get(kind)
+    by_name = SUFFIX_FORMAT.get(Path(name).suffix.lower().lstrip("."))
+    if kind == "empty":
+        raise VantageInputError(name, FILE_FIELD, "is empty")
+    if by_name is not None and by_content is not None and by_name != by_content:
+        hint = f"name it {FORMAT_SUFFIX[by_content]} to open it as {FORMAT_WORDS[by_content]}"
+        if format_option:
+            hint += f" (or give --format {by_content})"
+        raise VantageInputError(
+            name, FILE_FIELD, f"is {describe_content(kind)}, not {FORMAT_WORDS[by_name]}", hint
+        )
+    fmt = by_name or by_content
+    if fmt is None:
+        raise VantageInputError(
+            name,
+            FILE_FIELD,
+            f"is {describe_content(kind)}: cannot tell what kind of floor plan this is",
+            "open a DXF drawing, a PNG or JPG image, or an OBJ, GLB, STL or PLY mesh"
+            + (" (or give --format dxf, image or mesh)" if format_option else ""),
+        )
+    return fmt
 
 
 def read_floor_plan(
@@ -55,14 +100,7 @@ def read_floor_plan(
     """
     plan = read_source(source, name=name)
     if format is None:
-        format = FORMAT_OF.get(sniff(plan.data)) or _SUFFIX_FORMAT.get(plan.suffix)
-        if format is None:
-            raise VantageInputError(
-                plan.name,
-                "(file)",
-                "cannot tell what kind of floor plan this is",
-                "give --format dxf, image or mesh",
-            )
+        format = plan_format(plan.name, plan.data, format_option=True)
     # Readers take the bytes already read (and the path, for linking an image).
     data: Source = plan.data
     if format == "dxf":
