@@ -25,7 +25,6 @@ is computed there with the placed cameras fixed, as `vantage export` does).
 from __future__ import annotations
 
 import base64
-import io
 import logging
 import math
 import threading
@@ -38,7 +37,7 @@ import numpy as np
 
 from vantage.app.state import DesignState, Snapshot
 from vantage.core.exchange import read_floor_plan, scene_with_floor
-from vantage.core.exchange.image_import import MAX_PIXELS, image_to_floor
+from vantage.core.exchange.image_import import image_size, image_to_floor
 from vantage.core.exchange.plan_import import FILE_FIELD, plan_format
 from vantage.core.exchange.sources import MAX_PLAN_BYTES
 from vantage.core.io import VantageInputError
@@ -255,7 +254,7 @@ class FloorPlanSession:
         self.check_size(name, len(content))
         fmt = plan_format(name, content)
         if fmt == "image":
-            size = image_size(name, content)
+            size = image_size(content, name)
             pending = PendingImage(name, content, ImagePlane.beside(self._state.scene, size))
             with self._lock:
                 self._pending = pending
@@ -390,29 +389,6 @@ def byte_size(n: int) -> str:
     if n < 1024**2:
         return f"{n / 1024:.1f} kB"
     return f"{n / 1024**2:.1f} MB"
-
-
-def image_size(name: str, content: bytes) -> tuple[int, int]:
-    """(width, height) of an image from its header (a decompression bomb stops here)."""
-    from PIL import Image
-
-    try:
-        with Image.open(io.BytesIO(content)) as image:
-            width, height = image.size
-    except Exception as exc:  # Pillow raises several types on broken headers
-        raise VantageInputError(
-            name, FILE_FIELD, f"is not a readable image ({type(exc).__name__})"
-        ) from None
-    if width * height > MAX_PIXELS:
-        raise VantageInputError(
-            name,
-            FILE_FIELD,
-            f"{width} x {height} pixels is over the {MAX_PIXELS / 1e6:g}-megapixel limit",
-            "scale the scan down; 100 dpi is plenty for an underlay",
-        )
-    if width < 1 or height < 1:
-        raise VantageInputError(name, FILE_FIELD, "has no pixels")
-    return int(width), int(height)
 
 
 __all__ = [

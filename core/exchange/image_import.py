@@ -44,7 +44,14 @@ from vantage.core.exchange.walls import merge_wall_lines, outline_from_walls, po
 from vantage.core.io import VantageInputError
 from vantage.core.model.scene import Floor, Wall
 
-__all__ = ["EMBED_LIMIT_BYTES", "MAX_PIXELS", "image_to_floor", "read_image", "underlay_corners"]
+__all__ = [
+    "EMBED_LIMIT_BYTES",
+    "MAX_PIXELS",
+    "image_size",
+    "image_to_floor",
+    "read_image",
+    "underlay_corners",
+]
 
 MAX_PIXELS = 100_000_000  # 10 000 x 10 000: a plan scanned at 600 dpi on A0 is ~ 28 000 x 20 000
 EMBED_LIMIT_BYTES = 1024 * 1024
@@ -120,7 +127,7 @@ def read_image(
             "an image needs a scale",
             "give two pixel points and their distance: --scale-points X1 Y1 X2 Y2 --distance-m D",
         )
-    width, height = _image_size(plan.data, plan.name)
+    width, height = image_size(plan.data, plan.name)
     x1, y1, x2, y2 = (float(v) for v in scale_points)
     pixels = math.hypot(x2 - x1, y2 - y1)
     if not all(math.isfinite(v) for v in (x1, y1, x2, y2)) or pixels < 1.0:
@@ -190,7 +197,7 @@ def read_image(
     return floor, report
 
 
-def _image_size(data: bytes, name: str) -> tuple[int, int]:
+def image_size(data: bytes, name: str) -> tuple[int, int]:
     """Width and height from the header, before decoding (a decompression bomb stops here)."""
     from PIL import Image
 
@@ -208,7 +215,9 @@ def _image_size(data: bytes, name: str) -> tuple[int, int]:
             f"{width} x {height} pixels is over the {MAX_PIXELS / 1e6:g}-megapixel limit",
             "scale the scan down; 100 dpi is plenty for an underlay",
         )
-    return width, height
+    if width < 1 or height < 1:
+        raise VantageInputError(name, FILE_FIELD, "has no pixels")
+    return int(width), int(height)
 
 
 def _decode(data: bytes, name: str, flags: int) -> np.ndarray:
