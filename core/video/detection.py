@@ -32,12 +32,13 @@ person (camera 7 m up). Dropping every such blob lost people walking along the b
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
 
 from .calibration import Calibration, PinholeCamera, camera_from_homography
+from .foot_model import foot_row_below_head, foot_under_body, run_bottom
 
 __all__ = ["DEFAULT_WORKING_WIDTH", "Detection", "PersonDetector"]
 
@@ -63,6 +64,19 @@ class Detection:
     expected_height_px: float | None
 
 
+@dataclass(frozen=True)
+class _Person:
+    """One person found in a blob, working pixels: foot (u, v), column extent, top/bottom rows."""
+
+    u: float
+    v: float
+    left: int
+    width: int
+    top: int
+    bottom: int
+    cut: bool = False  # feet hidden: placed from the head (then only the top is measured)
+
+
 class PersonDetector:
     """Background subtraction that keeps its model across frames; call `detect` frame by frame."""
 
@@ -84,6 +98,20 @@ class PersonDetector:
         foot_offset_m: float = 0.05,
         foot_column: str = "axis",
         bottom_frac: float = 0.5,
+        shadow_geometry: bool = True,
+        upper_frac: float = 0.7,
+        band_half_width: float = 0.6,
+        foot_min_width: float = 0.0,
+        core_whole_ratio: float = 0.7,
+        max_person_height_m: float = 2.0,
+        depth_split_ratio: float = 1.35,
+        max_shadow_share: float = 0.3,
+        min_core_share: float = 0.0,
+        cut_feet: str = "drop",
+        min_person_height_m: float = 1.5,
+        cut_visible_ratio: float = 0.5,
+        core_shape_share: float = 0.3,
+        depth_far: bool = True,
     ):
         self.calibration = calibration
         self.image_size = (int(image_size[0]), int(image_size[1]))
@@ -101,6 +129,22 @@ class PersonDetector:
             raise ValueError(f"foot_column must be 'axis' or 'feet', got {foot_column!r}")
         self.foot_column = foot_column
         self.bottom_frac = bottom_frac
+        self.shadow_geometry = shadow_geometry
+        self.upper_frac = upper_frac
+        self.band_half_width = band_half_width
+        self.foot_min_width = foot_min_width
+        self.core_whole_ratio = core_whole_ratio
+        self.max_person_height_m = max_person_height_m
+        self.depth_split_ratio = depth_split_ratio
+        self.max_shadow_share = max_shadow_share
+        self.min_core_share = min_core_share
+        if cut_feet not in ("head", "drop", "keep"):
+            raise ValueError(f"cut_feet must be 'head', 'drop' or 'keep', got {cut_feet!r}")
+        self.cut_feet = cut_feet
+        self.min_person_height_m = min_person_height_m
+        self.cut_visible_ratio = cut_visible_ratio
+        self.core_shape_share = core_shape_share
+        self.depth_far = depth_far
         self.camera: PinholeCamera | None = camera_from_homography(calibration, self.image_size)
         self._mog = cv2.createBackgroundSubtractorMOG2(
             history=history, varThreshold=var_threshold, detectShadows=True
@@ -139,19 +183,39 @@ class PersonDetector:
         return np.linalg.norm(feet - heads, axis=1)
 
     def foreground(self, frame: np.ndarray) -> np.ndarray:
-        """The cleaned foreground mask at working resolution (uint8 0/255)."""
+        """The cleaned foreground mask at working resolution (uint8 0/255).
+
+        Confident foreground or shadow-labelled pixels when a camera is known (the shadow test
+        is geometric, see `detect`), confident foreground only otherwise.
+        """
+        return self._masks(frame)[0]
+
+    def _masks(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(foreground or shadow, confident foreground), both closed, working resolution."""
         g = self._prepare(frame)
         fg = self._mog.apply(g)
-        _, fg = cv2.threshold(fg, 200, 255, cv2.THRESH_BINARY)  # 127 = shadow
+        core = self._clean(np.where(fg == 255, np.uint8(255), np.uint8(0)))  # 127 = shadow
+        if self.camera is None or not self.shadow_geometry:
+            return core, core
+        shadow = fg == 127
+        if np.count_nonzero(shadow[::4, ::4]) > self.max_shadow_share * shadow[::4, ::4].size:
+            # The model's first frames (everything "shadow") or a sudden lighting change: the
+            # label says nothing about people here.
+            return core, core
+        union = self._clean(np.where(fg >= 127, np.uint8(255), np.uint8(0)))
+        return cv2.bitwise_or(union, core), core
+
+    def _clean(self, mask: np.ndarray) -> np.ndarray:
+        """An optional opening, then a vertical closing (legs and torso join)."""
         if self.open_px:
-            fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, self._open)
-        fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, self._close)
-        return fg
+            mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._open)
+        return cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self._close)
+
 
     def detect(self, frame: np.ndarray) -> list[Detection]:
         """Foot points of the people in this frame (updates the background model)."""
-        fg = self.foreground(frame)
-        n, labels, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=8)
+        union, core = self._masks(frame)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(union, connectivity=8)
         hw, hh = self.work_size
         out: list[Detection] = []
         for i in range(1, n):
@@ -159,53 +223,268 @@ class PersonDetector:
             if area < 12 or h < 4:
                 continue
             sub = labels[y : y + h, x : x + w] == i
-            for u, v, left, width, bottom in self._feet(sub, x, y):
+            sub_core = sub & (core[y : y + h, x : x + w] > 0)
+            for p in self._people(sub, sub_core, x, y):
                 # On the last row the feet may be below the image: only a whole person's height
                 # says they are (about) on that row (module docstring).
-                edge = bottom >= hh - 1
-                out.extend(self._check(u, v, left, width, y, h, area, edge=edge))
+                edge = p.bottom >= hh - 1
+                out.extend(self._check(p, area, edge=edge))
         return out
 
-    def _feet(self, sub: np.ndarray, x0: int, y0: int) -> list[tuple[float, float, int, int, int]]:
-        """(u, v, left, width, lowest row) in working pixels for the person(s) in one blob."""
+    def _expected_work(self, u: float, v: float) -> float | None:
+        """Expected person height in working pixels at working pixel (u, v) taken as the feet."""
+        if self.camera is None:
+            return None
+        e = self.expected_height_px(self._to_floor(np.array([[u, v]])))
+        return float(e[0]) * self.scale if e is not None else None
+
+    def _people(self, sub: np.ndarray, core: np.ndarray, x0: int, y0: int) -> list[_Person]:
+        """The person or people in one blob (working pixels).
+
+        Side by side: the blob's upper part (head and torso: above any cast shadow, which lies on
+        the floor) much wider than one person is cut into equal strips. One behind the other: see
+        `_split_depth`.
+        """
         h, w = sub.shape
-        u0, v0 = x0 + w / 2, y0 + h
-        exp_h = None
-        if self.camera is not None:
-            fl = self._to_floor(np.array([[u0, v0]]))
-            e = self.expected_height_px(fl)
-            exp_h = float(e[0]) * self.scale if e is not None else None
+        exp_h = self._expected_work(x0 + w / 2, y0 + h)
+        if exp_h is None:
+            # No camera: no geometry, the blob's own extent (shadow pixels were already dropped).
+            return self._strips(sub, core, x0, y0, None, 0, w, 1)
+        wp = exp_h * PERSON_WIDTH_M / PERSON_HEIGHT_M
+        # The body's shape (width, axis, top) from the confident pixels unless they are few (a
+        # grey person): shadow-labelled pixels would join neighbours and pull the axis sideways.
+        shape = core if core.sum() >= self.core_shape_share * sub.sum() else sub
+        upper = shape[: max(2, round(self.upper_frac * min(exp_h, h)))]
+        cols = np.flatnonzero(upper.any(axis=0))
+        a, b = (int(cols[0]), int(cols[-1]) + 1) if len(cols) else (0, w)
         k = 1
-        if (
-            exp_h is not None
-            and w > self.max_width_ratio * exp_h * PERSON_WIDTH_M / PERSON_HEIGHT_M
-        ):
-            k = max(1, round(w / (exp_h * PERSON_WIDTH_M / PERSON_HEIGHT_M)))
-        res = []
+        if b - a > self.max_width_ratio * wp:
+            k = max(1, round((b - a) / wp))
+        return self._strips(sub, core, x0, y0, exp_h, a, b, k, shape)
+
+    def _strips(
+        self,
+        sub: np.ndarray,
+        core: np.ndarray,
+        x0: int,
+        y0: int,
+        exp_h: float | None,
+        a: int,
+        b: int,
+        k: int,
+        shape: np.ndarray | None = None,
+    ) -> list[_Person]:
+        out: list[_Person] = []
         for j in range(k):
-            a, b = round(j * w / k), round((j + 1) * w / k)
-            strip = sub[:, a:b]
-            rows = np.flatnonzero(strip.any(axis=1))
+            lo, hi = a + round(j * (b - a) / k), a + round((j + 1) * (b - a) / k)
+            p = self._one(sub, core, x0, y0, exp_h, lo, hi, clip=k > 1, shape=shape)
+            if p is not None:
+                out.extend(self._split_depth(sub, p, x0, y0, lo, hi, clip=k > 1))
+        return out
+
+    def _axis(
+        self, sub: np.ndarray, x0: int, y0: int, rows: slice, lo: int, hi: int, v_ref: float
+    ) -> tuple[float, float, float] | None:
+        """(cu, cv, lean) of the body axis from the blob's pixels in `rows` x [lo, hi)."""
+        ys, xs = np.nonzero(sub[rows, lo:hi])
+        if len(xs) == 0:
+            return None
+        cu, cv = float(xs.mean()) + lo, float(ys.mean()) + (rows.start or 0)
+        return cu, cv, self._lean(x0 + cu + 0.5, y0 + v_ref + 0.5)
+
+    def _band(
+        self,
+        shape: tuple[int, int],
+        axis: tuple[float, float, float],
+        half: float,
+        lo: int,
+        hi: int,
+        clip: bool,
+    ) -> np.ndarray:
+        """The column band of an upright person around its axis (boolean, blob coordinates)."""
+        h, w = shape
+        cu, cv, lean = axis
+        centre = cu + lean * (np.arange(h) - cv)
+        band = np.abs(np.arange(w)[None, :] + 0.5 - (centre[:, None] + 0.5)) <= half
+        if clip:
+            band[:, :lo] = False
+            band[:, hi:] = False
+        return band
+
+    def _one(
+        self,
+        sub: np.ndarray,
+        core: np.ndarray,
+        x0: int,
+        y0: int,
+        exp_h: float | None,
+        lo: int,
+        hi: int,
+        *,
+        clip: bool,
+        shape: np.ndarray | None = None,
+    ) -> _Person | None:
+        """One upright person in the columns [lo, hi) of a blob, or None."""
+        h, w = sub.shape
+        shape = sub if shape is None else shape
+        strip_rows = np.flatnonzero(shape[:, lo:hi].any(axis=1))
+        if len(strip_rows) == 0:
+            return None
+        top = int(strip_rows[0])
+        if exp_h is None:
+            part = np.zeros_like(core)
+            part[:, lo:hi] = core[:, lo:hi]
+            rows = np.flatnonzero(part.any(axis=1))
             if len(rows) == 0:
-                continue
+                return None
             bottom = int(rows[-1])
-            nrows = max(2, int(round(self.foot_rows * (bottom - rows[0] + 1))))
-            ys, xs = np.nonzero(strip[max(0, bottom - nrows + 1) : bottom + 1])
-            u = float(xs.mean())
-            if self.foot_column == "axis":
-                # The body's axis, not the feet: feet swing apart while walking, the torso does
-                # not. The blob's centroid, carried down to the lowest row along the image of a
-                # vertical line (perspective lean from the recovered camera).
-                yy, xx = np.nonzero(strip)
-                cu, cv = float(xx.mean()), float(yy.mean())
-                u = cu + self._lean(x0 + a + cu + 0.5, y0 + bottom + 0.5) * (bottom - cv)
-            # v at the centre of the lowest row by default (`bottom_frac` 0.5): blur and
-            # anti-aliasing make partly covered edge pixels foreground, so the blob reaches about
-            # half a pixel beyond the body. 1.0 = the row's lower edge, a box's bottom.
-            res.append(
-                (x0 + a + u + 0.5, y0 + bottom + self.bottom_frac, x0 + a, b - a, y0 + bottom)
+            ax = self._axis(part, x0, y0, slice(0, h), lo, hi, bottom)
+            if ax is None:
+                return None
+            ax = (ax[0], ax[1], 0.0)
+            return self._person(part, x0, y0, top, bottom, ax)
+        wp = exp_h * PERSON_WIDTH_M / PERSON_HEIGHT_M
+        # Head and torso give the axis: above the feet, so a shadow beside them does not pull it.
+        n_up = max(2, round(self.upper_frac * exp_h))
+        ax = self._axis(shape, x0, y0, slice(top, top + n_up), lo, hi, h - 1)
+        if ax is None:
+            return None
+        band = self._band((h, w), ax, self.band_half_width * wp, lo, hi, clip)
+        min_px = max(1.0, self.foot_min_width * wp)
+        in_core, in_all = (core & band).sum(axis=1), (sub & band).sum(axis=1)
+        if in_core.sum() < self.min_core_share * in_all.sum():
+            return None  # (almost) all "shadow": a shadow on its own, or floor noise
+        b_core = run_bottom(in_core >= min_px, top)
+        b_all = run_bottom(in_all >= min_px, top)
+        if b_all is None:
+            return None
+        bottom = b_all
+        if b_core is not None:
+            e_core = self._expected_work(
+                x0 + ax[0] + ax[2] * (b_core - ax[1]) + 0.5, y0 + b_core + 1
             )
-        return res
+            if e_core is not None and b_core - top + 1 >= self.core_whole_ratio * e_core:
+                bottom = b_core  # the confident pixels already reach the feet: shadow is floor
+            else:
+                bottom = max(b_core, min(b_all, self._feet_cap(x0 + ax[0], y0 + top, y0)))
+        else:
+            bottom = min(b_all, self._feet_cap(x0 + ax[0], y0 + top, y0))
+        if bottom < top:
+            return None
+        p = self._person(sub & band, x0, y0, top, bottom, ax)
+        if self.cut_feet == "keep":
+            return p
+        head_u = x0 + ax[0] + ax[2] * (top - ax[1]) + 0.5
+        if p.bottom + 1 >= self._head_foot(head_u, p.top, self.min_person_height_m):
+            return p
+        # Shorter than any adult: the feet are hidden (by someone in front, or trousers that look
+        # like the floor). Where a `person_height_m` person with this head stands, if enough of
+        # them is visible.
+        if self.cut_feet == "drop":
+            return None
+        v = self._head_foot(head_u, p.top, self.person_height_m)
+        e = self._expected_work(head_u, v)
+        if not np.isfinite(v) or e is None or p.bottom - p.top + 1 < self.cut_visible_ratio * e:
+            return None
+        u = x0 + ax[0] + ax[2] * (v - 0.5 - ax[1]) + 0.5
+        vb = int(np.floor(v))
+        return replace(p, u=u, v=v + self.bottom_frac - 0.5, bottom=vb, cut=True)
+
+    def _head_foot(self, u: float, top: int, height_m: float) -> float:
+        """Working row (continuous) of the feet of a `height_m` person whose top row is `top`."""
+        assert self.camera is not None
+        s = self.scale
+        v = foot_row_below_head(self.camera, np.array([[u / s - 0.5, top / s - 0.5]]), height_m)
+        return float(v[0] + 0.5) * s
+
+    def _feet_cap(self, u_head: float, v_head: float, y0: int) -> int:
+        """Lowest blob row the feet of the tallest person with this head can reach."""
+        v = self._head_foot(u_head, int(v_head), self.max_person_height_m)
+        return int(np.floor(v)) - y0 if np.isfinite(v) else 1 << 30
+
+    def _person(
+        self,
+        mask: np.ndarray,
+        x0: int,
+        y0: int,
+        top: int,
+        bottom: int,
+        ax: tuple[float, float, float],
+    ) -> _Person:
+        """The foot point of a person whose pixels are `mask` (blob coordinates)."""
+        cu, cv, lean = ax
+        u = cu + lean * (bottom - cv)
+        cols = np.flatnonzero(mask[top : bottom + 1].any(axis=0))
+        left = int(cols[0]) if len(cols) else int(cu)
+        width = int(cols[-1]) - left + 1 if len(cols) else 1
+        if self.foot_column == "feet":
+            nrows = max(2, int(round(self.foot_rows * (bottom - top + 1))))
+            _, xs = np.nonzero(mask[max(top, bottom - nrows + 1) : bottom + 1])
+            if len(xs):
+                u = float(xs.mean())
+        # v at the centre of the lowest row by default (`bottom_frac` 0.5): blur and
+        # anti-aliasing make partly covered edge pixels foreground, so the blob reaches about
+        # half a pixel beyond the body. 1.0 = the row's lower edge, a box's bottom.
+        return _Person(
+            u=x0 + u + 0.5,
+            v=y0 + bottom + self.bottom_frac,
+            left=x0 + left,
+            width=width,
+            top=y0 + top,
+            bottom=y0 + bottom,
+        )
+
+    def _split_depth(
+        self, sub: np.ndarray, p: _Person, x0: int, y0: int, lo: int, hi: int, *, clip: bool
+    ) -> list[_Person]:
+        """Two people one behind the other make one tall blob: split it along the depth axis.
+
+        A blob much taller (`depth_split_ratio`) than one person at its foot point is a near person
+        (feet at the blob's bottom) and a far one whose head is the blob's top: their feet are where
+        a `person_height_m` person with that head stands, which must lie between the two.
+        """
+        exp_b = self._expected_work(p.u, p.bottom + 1)
+        if (
+            self.camera is None
+            or exp_b is None
+            or p.bottom - p.top + 1 <= self.depth_split_ratio * exp_b
+        ):
+            return [p]
+        s = self.scale
+        v_far = foot_row_below_head(
+            self.camera, np.array([[p.u / s - 0.5, p.top / s - 0.5]]), self.person_height_m
+        )[0]
+        if not np.isfinite(v_far):
+            return [p]
+        far_bottom = int(np.floor((v_far + 0.5) * s))
+        near_top = int(round(p.bottom + 1 - exp_b))
+        # Consistent: the far person's feet hidden behind the near one (between its head and feet).
+        if not (near_top <= far_bottom <= p.bottom - 0.2 * exp_b):
+            return [p]
+        h = sub.shape[0]
+        exp_far = self._expected_work(p.u, far_bottom + 1) or exp_b
+        n_up = max(2, round(self.upper_frac * exp_far))
+        ax_far = self._axis(
+            sub, x0, y0, slice(p.top - y0, p.top - y0 + n_up), lo, hi, far_bottom - y0
+        )
+        r0 = max(0, near_top - y0)
+        ax_near = self._axis(
+            sub,
+            x0,
+            y0,
+            slice(r0, r0 + max(2, round(self.upper_frac * exp_b))),
+            lo,
+            hi,
+            p.bottom - y0,
+        )
+        if ax_far is None or ax_near is None:
+            return [p]
+        wp = exp_b * PERSON_WIDTH_M / PERSON_HEIGHT_M
+        band_n = self._band(sub.shape, ax_near, self.band_half_width * wp, lo, hi, clip)
+        band_f = self._band(sub.shape, ax_far, self.band_half_width * wp, lo, hi, clip)
+        near = self._person(sub & band_n, x0, y0, min(r0, h - 1), p.bottom - y0, ax_near)
+        far = self._person(sub & band_f, x0, y0, p.top - y0, far_bottom - y0, ax_far)
+        return [near, far] if self.depth_far else [near]
 
     def _lean(self, u: float, v: float) -> float:
         """du/dv of a vertical line's image near working pixel (u, v) (0 without a camera)."""
@@ -221,31 +500,17 @@ class PersonDetector:
         full = (uv_work) / self.scale - 0.5
         return self.calibration.image_to_floor(full)
 
-    def _check(
-        self,
-        u: float,
-        v: float,
-        left: int,
-        width: int,
-        top: int,
-        height: int,
-        area: int,
-        *,
-        edge: bool = False,
-    ) -> list[Detection]:
+    def _check(self, p: _Person, area: int, *, edge: bool = False) -> list[Detection]:
         s = self.scale
-        foot_full = np.array([[u / s - 0.5, v / s - 0.5]])
-        floor = self.calibration.image_to_floor(foot_full)[0]
-        if self.camera is not None and self.foot_offset_m:
-            # The lowest blob row is the near edge of the feet: step back to under the body.
-            away = floor - self.camera.centre[:2]
-            n = float(np.hypot(*away))
-            if n > 1e-6:
-                floor = floor + self.foot_offset_m * away / n
+        foot_full = np.array([[p.u / s - 0.5, p.v / s - 0.5]])
+        # The lowest row is the near edge of the feet: the point under the body axis is the
+        # centre of an upright cylinder of radius `foot_offset_m` whose image bottom is there.
+        nadir = self.camera.centre[:2] if self.camera is not None else None
+        floor = foot_under_body(self.calibration, foot_full, self.foot_offset_m, nadir)[0]
         exp = self.expected_height_px(floor[None, :])
         exp_h = float(exp[0]) if exp is not None else None
-        h_full = height / s
-        if exp_h is not None:
+        h_full = (p.bottom - p.top + 1) / s
+        if exp_h is not None and not p.cut:
             ratio = self.edge_height_ratio if edge else self.min_height_ratio
             if h_full < ratio * exp_h:
                 return []
@@ -255,7 +520,7 @@ class PersonDetector:
             Detection(
                 foot_px=(float(foot_full[0, 0]), float(foot_full[0, 1])),
                 floor=(float(floor[0]), float(floor[1])),
-                bbox=(left / s, top / s, width / s, h_full),
+                bbox=(p.left / s, p.top / s, p.width / s, h_full),
                 expected_height_px=exp_h,
             )
         ]
