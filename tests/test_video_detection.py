@@ -18,12 +18,12 @@ def camera() -> SyntheticCamera:
     )
 
 
-def _detect_person(camera: SyntheticCamera, height_frac: float, bottom: int) -> list:
+def _detect_person(camera: SyntheticCamera, height_frac: float, bottom: int, **kw) -> list:
     """One frame with a red box `height_frac` of a whole person tall, its lowest row `bottom`."""
     cal = Calibration(homography=camera.homography)
     w, h = camera.image_size
     bg = np.full((h, w, 3), 128, np.uint8)
-    det = PersonDetector(cal, (w, h), background=bg, working_width=w)
+    det = PersonDetector(cal, (w, h), background=bg, working_width=w, **kw)
     for _ in range(10):  # MOG2 learns fast over its first frames: settle it on the empty scene
         assert det.detect(bg) == []
     floor = cal.image_to_floor(np.array([[w / 2, bottom]]))
@@ -47,7 +47,16 @@ def test_person_cut_by_the_bottom_edge_is_dropped(camera: SyntheticCamera) -> No
 
 
 def test_short_blob_away_from_the_edge_uses_the_normal_ratio(camera: SyntheticCamera) -> None:
-    # 0.8 of a person: kept inside the image (ratio 0.7), dropped on the edge (ratio 0.9).
+    # 0.8 of a person with the old rule (`cut_feet="keep"`): kept inside the image (ratio 0.7),
+    # dropped on the edge (ratio 0.9).
     h = camera.image_size[1]
-    assert len(_detect_person(camera, 0.8, h - 40)) == 1
-    assert _detect_person(camera, 0.8, h - 1) == []
+    assert len(_detect_person(camera, 0.8, h - 40, cut_feet="keep")) == 1
+    assert _detect_person(camera, 0.8, h - 1, cut_feet="keep") == []
+
+
+def test_blob_shorter_than_any_adult_is_dropped(camera: SyntheticCamera) -> None:
+    # 0.8 of a 1.7 m person = 1.36 m from head to lowest row, under `min_person_height_m` 1.5:
+    # the feet are hidden (the bottom is not the feet), so the foot point would be wrong.
+    h = camera.image_size[1]
+    assert _detect_person(camera, 0.8, h - 40) == []
+    assert len(_detect_person(camera, 0.92, h - 40)) == 1
