@@ -13,7 +13,18 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-__all__ = ["WalkMatch", "match_segments"]
+__all__ = [
+    "SUITE_TARGETS",
+    "ClipScore",
+    "WalkMatch",
+    "match_segments",
+    "meets_suite_targets",
+    "score_clip",
+    "segment_hausdorff",
+    "suite_ratios",
+    "summarize_suite",
+    "walk_spread",
+]
 
 Segment = tuple[Sequence[float], Sequence[float]]
 
@@ -86,3 +97,143 @@ def match_segments(
         flip = (np.linalg.norm(ta[r] - fb[c]) + np.linalg.norm(tb[r] - fa[c])) / 2
         ee.append(min(same, flip))
     return WalkMatch(pairs, ce, ae, np.array(ee), len(pairs) / nt)
+
+
+# --- the issue-18 suite: pieces found, endpoint / angle error, spread of merged walks ----------
+
+SUITE_TARGETS = {
+    "found_share": 0.95,  # >= : truth pieces matched by a found piece
+    "median_endpoint_err_m": 0.10,  # <=
+    "median_angle_err_deg": 1.0,  # <=
+    "worst_spread_m": 0.30,  # <= : no merged walk whose members differ by more
+}
+
+
+def _point_segment_dist(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    L2 = float(ab @ ab)
+    s = 0.0 if L2 <= 1e-18 else float(np.clip((p - a) @ ab / L2, 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + s * ab)))
+
+
+def segment_hausdorff(s1: Segment, s2: Segment) -> float:
+    """Hausdorff distance between two segments (undirected): the distance from a point of one
+    segment to the other is convex along it, so the largest is at an endpoint."""
+    a0, a1 = np.asarray(s1[0], float), np.asarray(s1[1], float)
+    b0, b1 = np.asarray(s2[0], float), np.asarray(s2[1], float)
+    return max(
+        _point_segment_dist(a0, b0, b1),
+        _point_segment_dist(a1, b0, b1),
+        _point_segment_dist(b0, a0, a1),
+        _point_segment_dist(b1, a0, a1),
+    )
+
+
+def walk_spread(members: Sequence[Segment]) -> float:
+    """The largest Hausdorff distance between two of a merged walk's member pieces (0 if < 2)."""
+    return max(
+        (
+            segment_hausdorff(members[i], members[j])
+            for i in range(len(members))
+            for j in range(i + 1, len(members))
+        ),
+        default=0.0,
+    )
+
+
+@dataclass(frozen=True)
+class ClipScore:
+    """One clip scored against its truth pieces (see `score_clip`).
+
+    Attributes:
+        truth: number of true pieces; found: how many were matched by a found piece.
+        endpoint_err_m, angle_err_deg, centre_err_m: per match.
+        spreads_m: per merged walk of >= 2 pieces, its spread (`walk_spread`); empty when the
+            analysis does not say which pieces each walk merges.
+        pieces, walks: counts found; frames_per_s: the pipeline's own rate (nan if unknown).
+    """
+
+    truth: int
+    found: int
+    endpoint_err_m: np.ndarray
+    angle_err_deg: np.ndarray
+    centre_err_m: np.ndarray
+    spreads_m: np.ndarray
+    pieces: int
+    walks: int
+    frames_per_s: float = math.nan
+    spreads_known: bool = True
+
+    def summary(self) -> dict[str, float]:
+        return summarize_suite([self])
+
+
+def score_clip(truth_pieces: Sequence[Sequence], analysis: object) -> ClipScore:
+    """Truth pieces ((start, end[, walker]) rows) vs a `VideoAnalysis`'s unmerged `pieces`
+    (`match_segments`, its gates), and the spread of each merged walk, whose member pieces are
+    `walk.extra["pieces"]` (indices into `analysis.pieces`)."""
+    pieces = list(getattr(analysis, "pieces", []))
+    walks = list(getattr(analysis, "walks", []))
+    m = match_segments([(t[0], t[1]) for t in truth_pieces], [(p.start, p.end) for p in pieces])
+    segs = [(p.start, p.end) for p in pieces]
+    spreads = []
+    known = all("pieces" in (w.extra or {}) for w in walks) or not walks
+    if known:
+        for w in walks:
+            idx = list(w.extra["pieces"])
+            if len(idx) >= 2:
+                spreads.append(walk_spread([segs[i] for i in idx]))
+    fps = getattr(analysis, "frames_per_second", math.nan)
+    return ClipScore(
+        truth=len(truth_pieces),
+        found=len(m.pairs),
+        endpoint_err_m=m.endpoint_err_m,
+        angle_err_deg=m.angle_err_deg,
+        centre_err_m=m.centre_err_m,
+        spreads_m=np.array(spreads, dtype=float),
+        pieces=len(pieces),
+        walks=len(walks),
+        frames_per_s=float(fps),
+        spreads_known=known,
+    )
+
+
+def summarize_suite(scores: Sequence[ClipScore], *, max_spread_m: float = 0.3) -> dict[str, float]:
+    """Pooled over clips: share of truth pieces found, median endpoint / angle / centre error over
+    all matches, worst spread of a merged walk and how many exceed `max_spread_m` (nan when no
+    clip says which pieces its walks merge), median frames/s."""
+    cat = lambda name: np.concatenate([getattr(s, name) for s in scores]) if scores else np.zeros(0)  # noqa: E731
+    med = lambda a: float(np.median(a)) if len(a) else math.nan  # noqa: E731
+    truth = sum(s.truth for s in scores)
+    spreads = cat("spreads_m")
+    known = any(s.spreads_known for s in scores)
+    fps = [s.frames_per_s for s in scores if not math.isnan(s.frames_per_s)]
+    return {
+        "found_share": sum(s.found for s in scores) / truth if truth else math.nan,
+        "truth_pieces": float(truth),
+        "found": float(sum(s.found for s in scores)),
+        "median_endpoint_err_m": med(cat("endpoint_err_m")),
+        "median_angle_err_deg": med(cat("angle_err_deg")),
+        "median_centre_err_m": med(cat("centre_err_m")),
+        "worst_spread_m": (float(spreads.max()) if len(spreads) else 0.0) if known else math.nan,
+        "merged_over_spread": float((spreads > max_spread_m).sum()) if known else math.nan,
+        "pieces": float(sum(s.pieces for s in scores)),
+        "walks": float(sum(s.walks for s in scores)),
+        "frames_per_s": med(np.array(fps)),
+    }
+
+
+def suite_ratios(summary: dict[str, float]) -> dict[str, float]:
+    """Each figure over its target (`SUITE_TARGETS`): >= 1 is good for found, <= 1 for the rest."""
+    return {k: summary[k] / v for k, v in SUITE_TARGETS.items()}
+
+
+def meets_suite_targets(summary: dict[str, float]) -> dict[str, bool]:
+    """Which of the issue's targets a suite summary meets (a spread of nan is not met)."""
+    t = SUITE_TARGETS
+    return {
+        "found_share": summary["found_share"] >= t["found_share"],
+        "median_endpoint_err_m": summary["median_endpoint_err_m"] <= t["median_endpoint_err_m"],
+        "median_angle_err_deg": summary["median_angle_err_deg"] <= t["median_angle_err_deg"],
+        "worst_spread_m": summary["worst_spread_m"] <= t["worst_spread_m"],
+    }
