@@ -12,7 +12,7 @@ how many merged walks spread over 0.3 m; MOTA (motmetrics, 1 m, if installed) fr
 positions; frames/s of the pipeline alone (decode included, rendering and encoding not).
 Targets (issue 18): found >= 95 %, median endpoint <= 10 cm, angle <= 1 deg, spread <= 0.3 m.
 
-Usage: python bench/bench_video_suite.py [--quick] [--seeds 0-11 | 0,3,5]
+Usage: python bench/bench_video_suite.py [--quick] [--seeds 0-11 | 0,3,5] [--no-shadows]
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ import statistics
 import sys
 import tempfile
 import time
+from dataclasses import replace
 
 import cv2
 import numpy as np
@@ -71,8 +72,10 @@ def mota(video: RouteVideo, analysis: VideoAnalysis) -> float:
     return float(s["mota"].iloc[0])
 
 
-def run_clip(seed: int, tmp: str) -> tuple[RouteVideo, VideoAnalysis, ClipScore, str]:
-    video = make_suite_clip(seed)
+def run_clip(
+    seed: int, tmp: str, *, shadows: bool = True
+) -> tuple[RouteVideo, VideoAnalysis, ClipScore, str]:
+    video = replace(make_suite_clip(seed), shadows=shadows)
     path, codec = write_video(video, os.path.join(tmp, f"suite_{seed}.mp4"))
     res = analyze_video(path, Calibration(homography=video.camera.homography), fps=video.fps)
     return video, res, score_clip(video.truth_pieces, res), codec
@@ -86,6 +89,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="the first 4 clips only")
     ap.add_argument("--seeds", help="e.g. 0-11 or 0,3,5 (default: synthetic.SUITE_SEEDS)")
+    ap.add_argument("--no-shadows", action="store_true", help="clips without cast shadows")
     a = ap.parse_args()
     seeds = parse_seeds(a.seeds) if a.seeds else list(SUITE_SEEDS)
     if a.quick:
@@ -100,7 +104,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for seed in seeds:
             t0 = time.perf_counter()
-            video, res, sc, codec = run_clip(seed, tmp)
+            video, res, sc, codec = run_clip(seed, tmp, shadows=not a.no_shadows)
             s = sc.summary()
             mo = mota(video, res)
             motas.append(mo)

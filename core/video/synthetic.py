@@ -579,6 +579,7 @@ class RouteVideo(SyntheticVideo):
     light: tuple[float, float, float] = (0.0, 0.0, 5.0)
     shadow_gain: float = 0.5
     noise_bank: np.ndarray | None = None
+    shadows: bool = True  # False: frames() without cast shadows (to measure what they cost)
 
     @property
     def walks(self) -> list[Walk]:
@@ -662,7 +663,7 @@ class RouteVideo(SyntheticVideo):
         return np.clip(img, 0, 255).astype(np.uint8)
 
     def frame(self, k: int, rng: np.random.Generator | None = None) -> np.ndarray:
-        return self.render(k)
+        return self.render(k, shadows=self.shadows)
 
 
 def write_video(
