@@ -10,7 +10,7 @@ import pytest
 
 from vantage.core.video.errors import TrackFileError
 from vantage.core.video.tracks import load_tracks, tracks_to_dicts
-from vantage.core.video.walks import walks_from_tracks
+from vantage.core.video.walks import pieces_from_tracks, walks_from_tracks
 
 
 def require(rel: str) -> Path:
@@ -87,10 +87,15 @@ def test_real_eth_walking_speed_and_walks() -> None:
         [np.linalg.norm(np.diff(t.xy, axis=0), axis=1) / np.diff(t.points[:, 0]) for t in tracks]
     )
     assert 1.0 < float(np.median(sp)) < 1.8  # people walk ~1.3 m/s: the 2.5 Hz rule holds
+    pieces = pieces_from_tracks(tracks)
     walks = walks_from_tracks(tracks)
-    assert 20 < len(walks) < len(tracks)
+    assert 20 < len(walks) < len(pieces)
     assert all(w.length >= 2.0 and w.source == "video" for w in walks)
-    assert max(w.weight for w in walks) >= 5  # the crowd's main walks merge
+    assert sum(w.weight for w in walks) == len(pieces)  # every piece is in one walk
+    assert max(w.extra.get("spread_m", 0.0) for w in walks) <= 0.3  # repeats, not routes
+    # A coarser merge (the CLI's --merge-spread-m) gives the crowd's main routes, heavier.
+    coarse = walks_from_tracks(tracks, max_spread_m=1.0)
+    assert len(coarse) < len(walks) and max(w.weight for w in coarse) >= 5
 
 
 def test_real_mot_pets_ground_truth() -> None:

@@ -5,12 +5,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vantage.core.video.tracks import Track
 from vantage.core.video.walks import (
+    Piece,
     fit_piece,
+    merge_groups,
     merge_pieces,
     pieces_from_tracks,
+    segment_distances,
     split_points,
     walks_from_tracks,
 )
@@ -59,8 +65,8 @@ def test_near_duplicates_merge_with_weight() -> None:
     tracks = []
     for k in range(3):
         a, b = (
-            np.array([0.0, 2.0]) + rng.normal(0, 0.1, 2),
-            np.array([6.0, 2.5]) + rng.normal(0, 0.1, 2),
+            np.array([0.0, 2.0]) + rng.normal(0, 0.04, 2),
+            np.array([6.0, 2.5]) + rng.normal(0, 0.04, 2),
         )
         if k == 1:
             a, b = b, a  # walked the other way: same walk for placement purposes
@@ -84,6 +90,74 @@ def test_merge_rejects_crossing_lines() -> None:
     p1 = fit_piece(np.column_stack([np.arange(30.0), _line((0, 0), (4, 0), 30)]), "a")
     p2 = fit_piece(np.column_stack([np.arange(30.0), _line((2, -2), (2, 2), 30)]), "b")
     assert len(merge_pieces([p1, p2])) == 2  # same centre, perpendicular
+
+
+def _piece(a, b, tid: str = "p") -> Piece:
+    return Piece(tid, (float(a[0]), float(a[1])), (float(b[0]), float(b[1])), 2, 0.0, 1.0, 0.0)
+
+
+def _sampled_hausdorff(p: Piece, q: Piece, n: int = 201) -> float:
+    """Brute force: dense points on each segment, nearest dense point on the other."""
+    s = np.linspace(0, 1, n)[:, None]
+    P = np.asarray(p.start) + s * (np.asarray(p.end) - np.asarray(p.start))
+    Q = np.asarray(q.start) + s * (np.asarray(q.end) - np.asarray(q.start))
+    d = np.linalg.norm(P[:, None] - Q[None], axis=2)
+    return float(max(d.min(axis=1).max(), d.min(axis=0).max()))
+
+
+def test_pieces_fanning_out_do_not_chain_into_one_walk() -> None:
+    # Seven 6 m pieces about one centre, 6 degrees apart: neighbours are 0.31 m apart at the
+    # ends, the fan's outer pair 1.9 m. A running mean absorbed them all into one walk.
+    pieces = []
+    for k in range(7):
+        a = math.radians(6 * k)
+        d = np.array([math.cos(a), math.sin(a)]) * 3
+        pieces.append(_piece(-d, d, f"p{k}"))
+    for g in merge_groups(pieces, max_spread_m=0.3):
+        for i in g:
+            for j in g:
+                assert _sampled_hausdorff(pieces[i], pieces[j]) <= 0.3 + 6 / 200 / 2
+
+
+def test_side_by_side_routes_stay_apart_and_one_route_both_ways_merges() -> None:
+    there = _piece((0, 0), (6, 0), "a")
+    back = _piece((6, 0.05), (0, 0.05), "b")  # the same route walked the other way
+    beside = _piece((0, 0.6), (6, 0.6), "c")  # someone walking beside, 0.6 m off
+    groups = merge_groups([there, back, beside])
+    assert sorted(map(sorted, groups)) == [[0, 1], [2]]
+    w = merge_pieces([there, back, beside])
+    assert sorted(x.weight for x in w) == [1.0, 2.0]
+    two = next(x for x in w if x.weight == 2.0)
+    assert two.extra["spread_m"] == pytest.approx(0.05, abs=1e-3)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(*[st.floats(-5, 5)] * 4), min_size=1, max_size=12))
+def test_segment_distances_are_the_hausdorff_distance(ends) -> None:
+    pieces = [_piece((x0, y0), (x1, y1)) for x0, y0, x1, y1 in ends]
+    D = segment_distances(pieces)
+    for i, p in enumerate(pieces):
+        for j, q in enumerate(pieces):
+            # Dense sampling lands within half a sample step of the true value.
+            step = max(p.length, q.length) / 200
+            assert abs(D[i, j] - _sampled_hausdorff(p, q)) <= step / 2 + 1e-9
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.lists(st.tuples(*[st.floats(-3, 3)] * 4), min_size=1, max_size=15),
+    st.floats(0.05, 1.0),
+)
+def test_no_group_is_wider_than_the_spread(ends, spread) -> None:
+    pieces = [_piece((x0, y0), (x1, y1)) for x0, y0, x1, y1 in ends]
+    groups = merge_groups(pieces, max_spread_m=spread)
+    assert sorted(i for g in groups for i in g) == list(range(len(pieces)))
+    for g in groups:
+        for i in g:
+            for j in g:
+                p, q = pieces[i], pieces[j]
+                slack = max(p.length, q.length) / 200 / 2  # the sampling's own error
+                assert _sampled_hausdorff(p, q) <= spread + slack + 1e-9
 
 
 def test_segment_track_puts_the_break_at_a_noisy_corner() -> None:

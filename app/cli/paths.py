@@ -55,6 +55,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--tolerance-m", type=bounded_float(0.01, 100.0, "metres"), default=0.3,
                    help="split a track where it strays this far from straight (0.3 m)")  # fmt: skip
     p.add_argument("--no-merge", action="store_true", help="keep every straight piece")
+    p.add_argument("--merge-spread-m", type=bounded_float(0.0, 100.0, "metres"), default=0.3,
+                   help="merge repeated walks whose pieces are all within this of each other "
+                   "(0.3 m; larger gives fewer, coarser walks for crowds)")  # fmt: skip
     p.add_argument("--no-tracks", action="store_true", help="do not keep the raw tracks")
     p.add_argument("--max-video-mb", type=bounded_float(1.0, 1e6, "MB"),
                    default=MAX_VIDEO_BYTES / 1024 / 1024,
@@ -227,6 +230,7 @@ def run(args: argparse.Namespace) -> int:
             min_length_m=args.min_length_m,
             tolerance_m=args.tolerance_m,
             merge=not args.no_merge,
+            max_spread_m=args.merge_spread_m,
         )
         _log(args, f"{len(walks)} walks")
         if args.into:

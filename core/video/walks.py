@@ -12,9 +12,10 @@ ends is split by Douglas-Peucker (`split_points`; a walk out and back fits one l
 its far end is far from the short chord, so reversals split; the check runs on points smoothed over
 0.5 s so that single-point jitter does not split). Each piece is fitted by total least squares (PCA;
 y-on-x regression fails on walks along y), its endpoints are the projections of its extreme points,
-and pieces shorter than `min_length_m` are dropped. Pieces that are really the same walk (close
-centres, similar undirected direction, similar length) merge into one walk whose weight is how many
-pieces it stands for.
+and pieces shorter than `min_length_m` are dropped. Pieces that are really the same walk merge
+into one walk whose weight is how many pieces it stands for: complete linkage on the segments'
+undirected Hausdorff distance, so every two members are within the accuracy target (0.3 m) and no
+merged walk averages different routes (`merge_groups`).
 """
 
 from __future__ import annotations
@@ -35,9 +36,13 @@ __all__ = [
     "DEFAULT_MIN_LENGTH_M",
     "DEFAULT_TOLERANCE_M",
     "Piece",
+    "DEFAULT_MERGE_SPREAD_M",
     "fit_piece",
+    "group_spread",
+    "merge_groups",
     "merge_pieces",
     "pieces_from_tracks",
+    "segment_distances",
     "segment_track",
     "split_points",
     "walks_from_tracks",
@@ -215,58 +220,98 @@ def pieces_from_tracks(
     return out
 
 
-def _undirected_angle_deg(d1: np.ndarray, d2: np.ndarray) -> float:
-    c = abs(float(np.clip(d1 @ d2, -1.0, 1.0)))
-    return math.degrees(math.acos(min(1.0, c)))
+DEFAULT_MERGE_SPREAD_M = 0.3  # the accuracy target: pieces merge only when this close everywhere
+
+
+def segment_distances(pieces: Sequence[Piece]) -> np.ndarray:
+    """(n, n) undirected Hausdorff distances between the pieces as segments (metres).
+
+    The distance from a segment to a convex set is convex along the segment, so its largest value
+    is at an endpoint: four point-to-segment distances per pair. Direction plays no part, so one
+    route walked both ways is near zero, and two routes side by side are their offset apart.
+    """
+    a = np.array([p.start for p in pieces], dtype=float).reshape(-1, 2)
+    b = np.array([p.end for p in pieces], dtype=float).reshape(-1, 2)
+    ab = b - a
+    L2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+
+    def to_segments(q: np.ndarray) -> np.ndarray:  # (n points, n segments)
+        s = np.clip(np.einsum("pkj,kj->pk", q[:, None] - a[None], ab) / L2, 0.0, 1.0)
+        return np.linalg.norm(q[:, None] - (a[None] + s[..., None] * ab[None]), axis=2)
+
+    one_way = np.maximum(to_segments(a), to_segments(b))  # [i, j]: piece i's ends to segment j
+    return np.maximum(one_way, one_way.T)
+
+
+def merge_groups(
+    pieces: Sequence[Piece], *, max_spread_m: float = DEFAULT_MERGE_SPREAD_M
+) -> list[list[int]]:
+    """Groups of piece indices that are one walk: complete linkage on `segment_distances`.
+
+    Complete linkage: every two members of a group are within `max_spread_m` of each other (as
+    segments), so no group averages pieces further apart than the accuracy target. A running
+    mean (the former rule) let pieces 18 degrees apart pairwise chain into one group through a
+    mean that moved with each addition. Groups are ordered by their longest piece, longest first.
+    """
+    n = len(pieces)
+    if n == 0:
+        return []
+    if n == 1:
+        return [[0]]
+    from scipy.cluster.hierarchy import fcluster, linkage
+    from scipy.spatial.distance import squareform
+
+    D = segment_distances(pieces)
+    Z = linkage(squareform(D, checks=False), method="complete")
+    labels = fcluster(Z, t=max_spread_m, criterion="distance")
+    groups: dict[int, list[int]] = {}
+    for i, g in enumerate(labels):
+        groups.setdefault(int(g), []).append(i)
+    out = [sorted(g, key=lambda i: -pieces[i].length) for g in groups.values()]
+    out.sort(key=lambda g: -pieces[g[0]].length)
+    return out
+
+
+def group_spread(pieces: Sequence[Piece], group: Sequence[int]) -> float:
+    """Largest segment distance between two members of a group (0 for one piece), metres."""
+    if len(group) < 2:
+        return 0.0
+    D = segment_distances([pieces[i] for i in group])
+    return float(D.max())
 
 
 def merge_pieces(
     pieces: Sequence[Piece],
     *,
-    centre_tol_m: float = 1.0,
-    angle_tol_deg: float = 15.0,
-    length_ratio: float = 0.7,
+    max_spread_m: float = DEFAULT_MERGE_SPREAD_M,
     id_prefix: str = "v",
     source: str = "video",
 ) -> list[Walk]:
-    """Merge near-duplicate pieces into weighted walks (weight = number of pieces merged).
+    """Merge repeated walks into weighted walks (weight = number of pieces merged).
 
-    Two pieces are the same walk when their centres are within `centre_tol_m`, their undirected
-    directions within `angle_tol_deg` and the shorter is at least `length_ratio` of the longer.
-    Greedy, longest first, against each group's running mean; the merged walk has the mean centre,
-    the mean undirected direction (angle doubling) and the mean length.
+    Pieces are one walk when every two of them are within `max_spread_m` as segments
+    (`merge_groups`); the merged walk has the mean centre, the mean undirected direction (angle
+    doubling, length-weighted, in the longest piece's walking direction) and the mean length.
+    Each walk's `extra` names its tracks and, when it merges several pieces, `spread_m`: how far
+    apart its members were (at most `max_spread_m`).
     """
-    groups: list[list[Piece]] = []
-    means: list[tuple[np.ndarray, np.ndarray, float]] = []
-    for p in sorted(pieces, key=lambda q: -q.length):
-        best, best_d = -1, math.inf
-        for g, (c, d, L) in enumerate(means):
-            dist = float(np.linalg.norm(p.centre - c))
-            if (
-                dist <= centre_tol_m
-                and _undirected_angle_deg(p.direction, d) <= angle_tol_deg
-                and min(p.length, L) >= length_ratio * max(p.length, L)
-                and dist < best_d
-            ):
-                best, best_d = g, dist
-        if best < 0:
-            groups.append([p])
-            means.append((p.centre, p.direction, p.length))
-        else:
-            groups[best].append(p)
-            means[best] = _mean_line(groups[best])
     walks = []
-    for k, (grp, (c, d, L)) in enumerate(zip(groups, means, strict=True), start=1):
+    for k, grp in enumerate(merge_groups(pieces, max_spread_m=max_spread_m), start=1):
+        members = [pieces[i] for i in grp]
+        c, d, L = _mean_line(members)
         a, b = c - d * L / 2, c + d * L / 2
+        extra: dict[str, object] = {"tracks": sorted({g.track_id for g in members})}
+        if len(members) > 1:
+            extra["spread_m"] = round(group_spread(pieces, grp), 3)
         walks.append(
             Walk(
                 id=f"{id_prefix}{k}",
                 start=(round(float(a[0]), 3), round(float(a[1]), 3)),
                 end=(round(float(b[0]), 3), round(float(b[1]), 3)),
                 # Capped at the largest weight a scene file takes (limits.WALK_WEIGHT).
-                weight=float(min(len(grp), WALK_WEIGHT.high)),
+                weight=float(min(len(members), WALK_WEIGHT.high)),
                 source=source,
-                extra={"tracks": sorted({g.track_id for g in grp})},
+                extra=extra,
             )
         )
     return walks
@@ -289,9 +334,7 @@ def walks_from_tracks(
     min_length_m: float = DEFAULT_MIN_LENGTH_M,
     tolerance_m: float = DEFAULT_TOLERANCE_M,
     merge: bool = True,
-    centre_tol_m: float = 1.0,
-    angle_tol_deg: float = 15.0,
-    length_ratio: float = 0.7,
+    max_spread_m: float = DEFAULT_MERGE_SPREAD_M,
     id_prefix: str = "v",
     source: str = "video",
 ) -> list[Walk]:
@@ -300,9 +343,7 @@ def walks_from_tracks(
     if merge:
         return merge_pieces(
             pieces,
-            centre_tol_m=centre_tol_m,
-            angle_tol_deg=angle_tol_deg,
-            length_ratio=length_ratio,
+            max_spread_m=max_spread_m,
             id_prefix=id_prefix,
             source=source,
         )
