@@ -38,7 +38,7 @@ from vantage.core.video.pipeline import analyze_frames, analyze_video
 from vantage.core.video.synthetic import make_synthetic_video
 from vantage.core.video.tracking import TrackerSettings
 from vantage.core.video.tracks import load_tracks
-from vantage.core.video.walks import pieces_from_tracks
+from vantage.core.video.walks import fit_piece, pieces_from_tracks
 
 
 def shared_data(arg: str | None) -> Path:
@@ -60,6 +60,48 @@ def walk_scores(gt_pieces, pieces) -> dict[str, float]:
         "walk_centre_err_m": s["median_centre_err_m"],
         "walk_angle_err_deg": s["median_angle_err_deg"],
     }
+
+
+def turn_pieces(tracks, *, turn_deg: float = 30.0, window_s: float = 1.0, min_length_m=2.0):
+    """The gt tracks cut at their own turns (the second matcher's truth), as straight pieces.
+
+    A turn is where the walking direction over the second before and the second after a point
+    differ by >= `turn_deg` (a local maximum of that angle; positions lightly smoothed, 0.3 s,
+    against the annotation's jitter); each stretch between turns is fitted by total least squares.
+    Unlike the shared split rule this does not cut a gently curving walk wherever its chord
+    strays 0.3 m, so it measures our pieces against where people really turned.
+    """
+    from scipy.ndimage import gaussian_filter1d
+
+    out = []
+    for tr in tracks:
+        pts = np.asarray(tr.points, dtype=float)
+        t, xy = pts[:, 0], pts[:, 1:3]
+        if len(t) < 3:
+            continue
+        step = float(np.median(np.diff(t)))
+        sm = gaussian_filter1d(xy, 0.3 / step, axis=0, mode="nearest")
+        k = max(1, round(window_s / step))
+        n = len(sm)
+        ang = np.zeros(n)
+        for i in range(k, n - k):
+            a, b = sm[i] - sm[i - k], sm[i + k] - sm[i]
+            na, nb = np.linalg.norm(a), np.linalg.norm(b)
+            if na > 0.2 * window_s and nb > 0.2 * window_s:  # walking, not standing
+                ang[i] = np.degrees(np.arccos(np.clip(a @ b / (na * nb), -1, 1)))
+        cuts = [0]
+        for i in np.argsort(-ang):
+            if ang[i] < turn_deg:
+                break
+            if all(abs(i - c) > k for c in cuts[1:]):
+                cuts.append(int(i))
+        cuts = sorted(set(cuts + [n - 1]))
+        for i0, i1 in zip(cuts[:-1], cuts[1:], strict=True):
+            if i1 - i0 >= 2:
+                p = fit_piece(pts[i0 : i1 + 1], tr.id)
+                if p.length >= min_length_m:
+                    out.append(p)
+    return out
 
 
 def pets_calibration(gt: np.ndarray) -> Calibration:
@@ -106,6 +148,10 @@ def bench_pets(data: Path) -> dict[str, float] | None:
     gp = pieces_from_tracks(gt_tracks)
     out.update({"gt_pieces": len(gp), "our_pieces": len(res.pieces), "walks": len(res.walks)})
     out.update(walk_scores(gp, res.pieces))
+    # The second matcher: the gt cut at its own turns, not by the rule our pieces are cut by.
+    tp = turn_pieces(gt_tracks)
+    out["gt_turn_pieces"] = len(tp)
+    out.update({f"turn_cut_{k}": v for k, v in walk_scores(tp, res.pieces).items()})
     # The default foot point (under the body, not the gt's box bottom), for comparison.
     dflt = analyze_video(video, cal, fps=7.0)
     out["default_foot_mota"] = mot_scores(gt, dflt.tracks)["mota"]

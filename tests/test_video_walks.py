@@ -178,3 +178,39 @@ def test_segment_track_still_splits_out_and_back() -> None:
     xy = np.vstack([_line((0, 0), (6, 0), 61), _line((6, 0), (1, 0), 51)[1:]])
     segs = segment_track(np.column_stack([np.arange(len(xy)) * 0.1, xy]))
     assert len(segs) == 2 and segs[0][1] == 60
+
+
+def _walk_route(verts, speed: float, fps: float) -> np.ndarray:
+    """Positions at `fps` along a polyline at a constant `speed` (no slowing at turns)."""
+    out = []
+    for a, b in zip(verts[:-1], verts[1:], strict=True):
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        L = float(np.linalg.norm(b - a))
+        out.extend(a + (b - a) * s / L for s in np.arange(0.0, L, speed / fps))
+    out.append(np.asarray(verts[-1], float))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("turn_deg", [90.0, 135.0, 171.0])
+def test_tracked_turns_keep_their_corner(turn_deg: float) -> None:
+    """Noisy foot points through the tracker: the cut and the fit use the measurements, so the
+    constant-velocity smoother's rounded corner does not move the walk's end (it did: 11-13 cm
+    at 135-171 deg at walking speed; now 2-5 cm)."""
+    from vantage.core.video.tracking import FloorTracker
+
+    errs = []
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        a = rng.uniform(0, 2 * math.pi)
+        b = a + math.radians(turn_deg) * rng.choice([-1, 1])
+        v0 = np.zeros(2)
+        v1 = v0 + rng.uniform(3, 6) * np.array([math.cos(a), math.sin(a)])
+        v2 = v1 + rng.uniform(3, 6) * np.array([math.cos(b), math.sin(b)])
+        trk = FloorTracker(7.0)
+        for k, p in enumerate(_walk_route([v0, v1, v2], 1.3, 7.0)):
+            trk.step(k, (p + rng.normal(0, 0.05, 2))[None], (0.05**2 * np.eye(2))[None])
+        pieces = pieces_from_tracks(trk.finish())
+        assert len(pieces) == 2, (seed, pieces)
+        errs.append(max(np.linalg.norm(np.asarray(pieces[0].end) - v1),
+                        np.linalg.norm(np.asarray(pieces[1].start) - v1)))  # fmt: skip
+    assert float(np.median(errs)) <= 0.07, errs

@@ -286,7 +286,7 @@ def _trace_walls(
         f"dark blobs under {MIN_BLOB_M:g} m across (text, symbols, dots)",
         int(count - 1 - big[1:].sum()),
     )
-    mask = np.where(big[labels], 255, 0).astype(np.uint8)
+    mask = np.where(big[np.asarray(labels, dtype=np.intp)], 255, 0).astype(np.uint8)
     opened = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     if opened.sum() >= 0.1 * max(1, mask.sum()):
         report.notes.append("walls drawn thick: thin lines (door swings, dimensions) dropped")

@@ -177,7 +177,18 @@ class FloorTracker:
             tt = frames / self.fps
             if tt[-1] - tt[0] < self.settings.min_track_s:
                 continue
-            out.append(Track(id=str(t.id), points=np.column_stack([tt, xs[:, :2]]), frames=frames))
+            # The measurements themselves, for the walks' cut and fit (Track.measured).
+            pairs = zip(t.frames[: last + 1], t.meas[: last + 1], strict=True)
+            hits = [(f / self.fps, m[0][0], m[0][1]) for f, m in pairs if m is not None]
+            measured = np.array(hits, dtype=float).reshape(-1, 3)
+            out.append(
+                Track(
+                    id=str(t.id),
+                    points=np.column_stack([tt, xs[:, :2]]),
+                    frames=frames,
+                    measured=measured,
+                )
+            )
         self._done = []
         return out
 

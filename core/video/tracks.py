@@ -46,11 +46,23 @@ class Track:
         id: track id (string, as in the source file or assigned by the tracker).
         points: (N, 3) rows of (t seconds, x metres, y metres), t increasing.
         frames: (N,) source frame numbers (video frame index or file frame number).
+        measured: (M, 3) rows (t, x, y) of the foot points actually measured (video: the
+            detections the tracker assigned, before any filtering), or None (trajectory files,
+            whose points are the measurements). Walks are cut and fitted on these: a smoother
+            rounds corners, and a corner rounded before the cut moves the walk's ends.
     """
 
     id: str
     points: np.ndarray
     frames: np.ndarray | None = None
+    measured: np.ndarray | None = None
+
+    @property
+    def raw_points(self) -> np.ndarray:
+        """The measurements where there are any, else `points` (see `measured`)."""
+        if self.measured is not None and len(self.measured) >= 2:
+            return self.measured
+        return self.points
 
     @property
     def xy(self) -> np.ndarray:

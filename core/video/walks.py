@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
@@ -206,18 +206,90 @@ def pieces_from_tracks(
     min_length_m: float = DEFAULT_MIN_LENGTH_M,
     tolerance_m: float = DEFAULT_TOLERANCE_M,
     split_penalty: float = DEFAULT_SPLIT_PENALTY,
+    corners: bool = True,
 ) -> list[Piece]:
-    """All straight pieces >= `min_length_m` of all tracks, unmerged (see `segment_track`)."""
+    """All straight pieces >= `min_length_m` of all tracks, unmerged (see `segment_track`).
+
+    Tracks are cut and fitted on their measured points (`Track.raw_points`), not the smoothed
+    ones: a smoother with a constant-velocity model rounds every turn, and the pieces' ends then
+    come from the rounded corner. With `corners`, two consecutive pieces that meet at a turn of
+    `CORNER_MIN_DEG`..`CORNER_MAX_DEG` end where their fitted lines cross (`_meet_at_corner`).
+    """
     out: list[Piece] = []
     for tr in tracks:
-        pts = np.asarray(tr.points, dtype=float)
+        pts = np.asarray(tr.raw_points, dtype=float)
+        fitted: list[tuple[int, int, Piece]] = []
         for i0, i1 in segment_track(pts, tolerance_m=tolerance_m, split_penalty=split_penalty):
             if i1 - i0 < 1:
                 continue
-            p = fit_piece(pts[i0 : i1 + 1], tr.id)
-            if p.length >= min_length_m:
-                out.append(p)
+            fitted.append((i0, i1, fit_piece(pts[i0 : i1 + 1], tr.id)))
+        if corners:
+            for k in range(len(fitted) - 1):
+                (a0, a1, p), (b0, b1, q) = fitted[k], fitted[k + 1]
+                if a1 == b0:  # they share the breakpoint: one corner
+                    near = np.abs(pts[:, 0] - pts[a1, 0]) <= REVERSAL_WINDOW_S
+                    p, q = _meet_at_corner(p, q, pts[a1, 1:3], pts[near, 1:3])
+                    fitted[k], fitted[k + 1] = (a0, a1, p), (b0, b1, q)
+        if fitted and pts is not tr.points:
+            # The track's own two ends are no turn: there the smoothed track is the better
+            # estimate (an extreme of noisy points lies beyond the true end).
+            i0, i1, p = fitted[0]
+            fitted[0] = (i0, i1, replace(p, start=_ends_from(p, tr.points).start))
+            i0, i1, p = fitted[-1]
+            fitted[-1] = (i0, i1, replace(p, end=_ends_from(p, tr.points).end))
+        out.extend(p for _, _, p in fitted if p.length >= min_length_m)
     return out
+
+
+def _ends_from(p: Piece, smooth: np.ndarray) -> Piece:
+    """`p` with its ends at the extreme projections of the smoothed track over its time span."""
+    sel = smooth[(smooth[:, 0] >= p.t0 - 1e-9) & (smooth[:, 0] <= p.t1 + 1e-9), 1:3]
+    if len(sel) < 2:
+        return p
+    c, d = p.centre, p.direction
+    s = (sel - c) @ d
+    a, b = c + s.min() * d, c + s.max() * d
+    return replace(p, start=(float(a[0]), float(a[1])), end=(float(b[0]), float(b[1])))
+
+
+CORNER_MIN_DEG = 20.0  # below this the lines cross far away, badly conditioned
+CORNER_MAX_DEG = 160.0  # above this it is a reversal: the extreme point is the turn
+CORNER_REACH_M = 0.75  # a crossing farther than this from the breakpoint is not this corner
+
+
+REVERSAL_WINDOW_S = 1.0  # the tip of an out-and-back is looked for this close to the cut
+
+
+def _meet_at_corner(
+    p: Piece, q: Piece, breakpoint: np.ndarray, near: np.ndarray
+) -> tuple[Piece, Piece]:
+    """`p` ends and `q` starts at their corner: where their lines cross at a turn, or at the tip
+    of a reversal (the point `near` the cut furthest along `p`'s direction).
+
+    At a reversal the two lines are nearly parallel and the cut may fall a sample or two before
+    or after the tip, leaving one piece short of it by up to half a metre."""
+    d1, d2 = p.direction, q.direction
+    turn = math.degrees(math.acos(float(np.clip(d1 @ d2, -1.0, 1.0))))
+    if turn > CORNER_MAX_DEG and len(near) >= 3:
+        s = near @ d1
+        tip = near[int(np.argmax(s))]
+        c1, c2 = p.centre, q.centre
+        e1 = c1 + float((tip - c1) @ d1) * d1
+        e2 = c2 + float((tip - c2) @ d2) * d2
+        return (
+            replace(p, end=(float(e1[0]), float(e1[1]))),
+            replace(q, start=(float(e2[0]), float(e2[1]))),
+        )
+    if not CORNER_MIN_DEG <= turn <= CORNER_MAX_DEG:
+        return p, q
+    a, c = np.asarray(p.start), np.asarray(q.start)
+    s = np.linalg.solve(np.column_stack([d1, -d2]), c - a)
+    x = a + s[0] * d1
+    if np.linalg.norm(x - breakpoint) > CORNER_REACH_M:
+        return p, q
+    # The corner replaces the ends nearest it; the far ends stay.
+    xy = (float(x[0]), float(x[1]))
+    return replace(p, end=xy), replace(q, start=xy)
 
 
 DEFAULT_MERGE_SPREAD_M = 0.3  # the accuracy target: pieces merge only when this close everywhere
