@@ -109,14 +109,38 @@ def pets_calibration(gt: np.ndarray) -> Calibration:
     return homography_from_correspondences(foot, gt[:, 7:9], image_size=(768, 576))
 
 
-def mot_scores(gt: np.ndarray, tracks, frame_offset: int = 1) -> dict[str, float]:
+def annotated_area(gt: np.ndarray, margin_m: float = 1.0):
+    """Is a floor point inside the area the gt annotates (its positions' convex hull + margin)?
+
+    PETS S2L1's gt annotates the people in the tracking area only: people on the far path at the
+    top of the image (world y ~ 16 m, beyond every gt position) and beside the van at the top
+    right are real but never annotated, so every frame of them is a false positive to a
+    whole-image MOTA. Scoring inside the annotated area treats them as "don't care", as MOT
+    benchmarks do with regions they do not annotate; both figures are reported.
+    """
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(gt[:, 7:9])
+    A, b = hull.equations[:, :2], hull.equations[:, 2]  # A x + b <= 0 inside; |A| = 1
+
+    def inside(xy: np.ndarray) -> np.ndarray:
+        return np.all(np.atleast_2d(xy) @ A.T + b <= margin_m, axis=1)
+
+    return inside
+
+
+def mot_scores(gt: np.ndarray, tracks, frame_offset: int = 1, area=None) -> dict[str, float]:
+    """motmetrics MOTA etc. in world metres (1 m); with `area`, our points outside it are
+    ignored (see `annotated_area`)."""
     import motmetrics as mm
 
     acc = mm.MOTAccumulator(auto_id=False)
     ours: dict[int, list[tuple[str, float, float]]] = {}
     for t in tracks:
-        for f, (_, x, y) in zip(t.frames, t.points, strict=True):
-            ours.setdefault(int(f) + frame_offset, []).append((t.id, x, y))
+        keep = area(t.points[:, 1:3]) if area is not None else np.ones(len(t.points), bool)
+        for f, (_, x, y), k in zip(t.frames, t.points, keep, strict=True):
+            if k:
+                ours.setdefault(int(f) + frame_offset, []).append((t.id, x, y))
     for f in np.unique(gt[:, 0]).astype(int):
         g = gt[gt[:, 0] == f]
         o = ours.get(f, [])
@@ -144,6 +168,9 @@ def bench_pets(data: Path) -> dict[str, float] | None:
     out = {"frames": res.frames, "seconds_median": statistics.median(times)}
     out["frames_per_s"] = res.frames / out["seconds_median"]
     out.update(mot_scores(gt, res.tracks))
+    inside = annotated_area(gt)
+    area = mot_scores(gt, res.tracks, area=inside)
+    out.update({f"annotated_area_{k}": area[k] for k in ("mota", "idf1", "precision")})
     gt_tracks = load_tracks(gtp, "mot", fps=7.0)
     gp = pieces_from_tracks(gt_tracks)
     out.update({"gt_pieces": len(gp), "our_pieces": len(res.pieces), "walks": len(res.walks)})
