@@ -5,12 +5,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vantage.core.video.tracks import Track
 from vantage.core.video.walks import (
+    Piece,
     fit_piece,
+    merge_groups,
     merge_pieces,
     pieces_from_tracks,
+    segment_distances,
     split_points,
     walks_from_tracks,
 )
@@ -59,8 +65,8 @@ def test_near_duplicates_merge_with_weight() -> None:
     tracks = []
     for k in range(3):
         a, b = (
-            np.array([0.0, 2.0]) + rng.normal(0, 0.1, 2),
-            np.array([6.0, 2.5]) + rng.normal(0, 0.1, 2),
+            np.array([0.0, 2.0]) + rng.normal(0, 0.04, 2),
+            np.array([6.0, 2.5]) + rng.normal(0, 0.04, 2),
         )
         if k == 1:
             a, b = b, a  # walked the other way: same walk for placement purposes
@@ -86,6 +92,74 @@ def test_merge_rejects_crossing_lines() -> None:
     assert len(merge_pieces([p1, p2])) == 2  # same centre, perpendicular
 
 
+def _piece(a, b, tid: str = "p") -> Piece:
+    return Piece(tid, (float(a[0]), float(a[1])), (float(b[0]), float(b[1])), 2, 0.0, 1.0, 0.0)
+
+
+def _sampled_hausdorff(p: Piece, q: Piece, n: int = 201) -> float:
+    """Brute force: dense points on each segment, nearest dense point on the other."""
+    s = np.linspace(0, 1, n)[:, None]
+    P = np.asarray(p.start) + s * (np.asarray(p.end) - np.asarray(p.start))
+    Q = np.asarray(q.start) + s * (np.asarray(q.end) - np.asarray(q.start))
+    d = np.linalg.norm(P[:, None] - Q[None], axis=2)
+    return float(max(d.min(axis=1).max(), d.min(axis=0).max()))
+
+
+def test_pieces_fanning_out_do_not_chain_into_one_walk() -> None:
+    # Seven 6 m pieces about one centre, 6 degrees apart: neighbours are 0.31 m apart at the
+    # ends, the fan's outer pair 1.9 m. A running mean absorbed them all into one walk.
+    pieces = []
+    for k in range(7):
+        a = math.radians(6 * k)
+        d = np.array([math.cos(a), math.sin(a)]) * 3
+        pieces.append(_piece(-d, d, f"p{k}"))
+    for g in merge_groups(pieces, max_spread_m=0.3):
+        for i in g:
+            for j in g:
+                assert _sampled_hausdorff(pieces[i], pieces[j]) <= 0.3 + 6 / 200 / 2
+
+
+def test_side_by_side_routes_stay_apart_and_one_route_both_ways_merges() -> None:
+    there = _piece((0, 0), (6, 0), "a")
+    back = _piece((6, 0.05), (0, 0.05), "b")  # the same route walked the other way
+    beside = _piece((0, 0.6), (6, 0.6), "c")  # someone walking beside, 0.6 m off
+    groups = merge_groups([there, back, beside])
+    assert sorted(map(sorted, groups)) == [[0, 1], [2]]
+    w = merge_pieces([there, back, beside])
+    assert sorted(x.weight for x in w) == [1.0, 2.0]
+    two = next(x for x in w if x.weight == 2.0)
+    assert two.extra["spread_m"] == pytest.approx(0.05, abs=1e-3)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(*[st.floats(-5, 5)] * 4), min_size=1, max_size=12))
+def test_segment_distances_are_the_hausdorff_distance(ends) -> None:
+    pieces = [_piece((x0, y0), (x1, y1)) for x0, y0, x1, y1 in ends]
+    D = segment_distances(pieces)
+    for i, p in enumerate(pieces):
+        for j, q in enumerate(pieces):
+            # Dense sampling lands within half a sample step of the true value.
+            step = max(p.length, q.length) / 200
+            assert abs(D[i, j] - _sampled_hausdorff(p, q)) <= step / 2 + 1e-9
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.lists(st.tuples(*[st.floats(-3, 3)] * 4), min_size=1, max_size=15),
+    st.floats(0.05, 1.0),
+)
+def test_no_group_is_wider_than_the_spread(ends, spread) -> None:
+    pieces = [_piece((x0, y0), (x1, y1)) for x0, y0, x1, y1 in ends]
+    groups = merge_groups(pieces, max_spread_m=spread)
+    assert sorted(i for g in groups for i in g) == list(range(len(pieces)))
+    for g in groups:
+        for i in g:
+            for j in g:
+                p, q = pieces[i], pieces[j]
+                slack = max(p.length, q.length) / 200 / 2  # the sampling's own error
+                assert _sampled_hausdorff(p, q) <= spread + slack + 1e-9
+
+
 def test_segment_track_puts_the_break_at_a_noisy_corner() -> None:
     from vantage.core.video.walks import segment_track
 
@@ -104,3 +178,39 @@ def test_segment_track_still_splits_out_and_back() -> None:
     xy = np.vstack([_line((0, 0), (6, 0), 61), _line((6, 0), (1, 0), 51)[1:]])
     segs = segment_track(np.column_stack([np.arange(len(xy)) * 0.1, xy]))
     assert len(segs) == 2 and segs[0][1] == 60
+
+
+def _walk_route(verts, speed: float, fps: float) -> np.ndarray:
+    """Positions at `fps` along a polyline at a constant `speed` (no slowing at turns)."""
+    out = []
+    for a, b in zip(verts[:-1], verts[1:], strict=True):
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        L = float(np.linalg.norm(b - a))
+        out.extend(a + (b - a) * s / L for s in np.arange(0.0, L, speed / fps))
+    out.append(np.asarray(verts[-1], float))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("turn_deg", [90.0, 135.0, 171.0])
+def test_tracked_turns_keep_their_corner(turn_deg: float) -> None:
+    """Noisy foot points through the tracker: the cut and the fit use the measurements, so the
+    constant-velocity smoother's rounded corner does not move the walk's end (it did: 11-13 cm
+    at 135-171 deg at walking speed; now 2-5 cm)."""
+    from vantage.core.video.tracking import FloorTracker
+
+    errs = []
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        a = rng.uniform(0, 2 * math.pi)
+        b = a + math.radians(turn_deg) * rng.choice([-1, 1])
+        v0 = np.zeros(2)
+        v1 = v0 + rng.uniform(3, 6) * np.array([math.cos(a), math.sin(a)])
+        v2 = v1 + rng.uniform(3, 6) * np.array([math.cos(b), math.sin(b)])
+        trk = FloorTracker(7.0)
+        for k, p in enumerate(_walk_route([v0, v1, v2], 1.3, 7.0)):
+            trk.step(k, (p + rng.normal(0, 0.05, 2))[None], (0.05**2 * np.eye(2))[None])
+        pieces = pieces_from_tracks(trk.finish())
+        assert len(pieces) == 2, (seed, pieces)
+        errs.append(max(np.linalg.norm(np.asarray(pieces[0].end) - v1),
+                        np.linalg.norm(np.asarray(pieces[1].start) - v1)))  # fmt: skip
+    assert float(np.median(errs)) <= 0.07, errs
