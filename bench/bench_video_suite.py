@@ -7,7 +7,7 @@ analysed by `analyze_video` with the camera's true homography, so this measures 
 tracking and walk fitting, not calibration. Scores (`evaluation.score_clip`): truth pieces (the
 routes' legs) matched one-to-one by the found unmerged pieces (`match_segments`: centre <= 1.5 m,
 angle <= 30 deg), median endpoint and angle error of the matches, the worst spread of a merged
-walk (largest Hausdorff distance between two of its member pieces, from walk.extra["pieces"]) and
+walk (largest Hausdorff distance between two of its member pieces, from analysis.walk_pieces) and
 how many merged walks spread over 0.3 m; MOTA (motmetrics, 1 m, if installed) from the truth
 positions; frames/s of the pipeline alone (decode included, rendering and encoding not).
 Targets (issue 18): found >= 95 %, median endpoint <= 10 cm, angle <= 1 deg, spread <= 0.3 m.

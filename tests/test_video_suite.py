@@ -282,11 +282,10 @@ def test_score_clip_counts_found_pieces_errors_and_spreads() -> None:
     piece = lambda a, b: SimpleNamespace(start=a, end=b)  # noqa: E731
     pieces = [piece((0.0, 0.1), (4.0, 0.1)), piece((4.0, 0.0), (4.0, 3.0)),
               piece((0.0, 0.5), (4.0, 0.5))]  # fmt: skip
-    walks = [
-        SimpleNamespace(extra={"pieces": [0, 2]}),
-        SimpleNamespace(extra={"pieces": [1]}),
-    ]
-    an = SimpleNamespace(pieces=pieces, walks=walks, frames_per_second=123.0)
+    walks = [SimpleNamespace(extra={}), SimpleNamespace(extra={})]
+    an = SimpleNamespace(
+        pieces=pieces, walks=walks, walk_pieces=[[0, 2], [1]], frames_per_second=123.0
+    )
     sc = score_clip(truth, an)
     assert (sc.truth, sc.found) == (3, 2)
     assert sorted(np.round(sc.endpoint_err_m, 9)) == [0.0, 0.1]

@@ -171,16 +171,16 @@ class ClipScore:
 def score_clip(truth_pieces: Sequence[Sequence], analysis: object) -> ClipScore:
     """Truth pieces ((start, end[, walker]) rows) vs a `VideoAnalysis`'s unmerged `pieces`
     (`match_segments`, its gates), and the spread of each merged walk, whose member pieces are
-    `walk.extra["pieces"]` (indices into `analysis.pieces`)."""
+    `analysis.walk_pieces[k]` (indices into `analysis.pieces`, one list per walk)."""
     pieces = list(getattr(analysis, "pieces", []))
     walks = list(getattr(analysis, "walks", []))
     m = match_segments([(t[0], t[1]) for t in truth_pieces], [(p.start, p.end) for p in pieces])
     segs = [(p.start, p.end) for p in pieces]
     spreads = []
-    known = all("pieces" in (w.extra or {}) for w in walks) or not walks
-    if known:
-        for w in walks:
-            idx = list(w.extra["pieces"])
+    members = getattr(analysis, "walk_pieces", None)
+    known = (members is not None and len(members) == len(walks)) or not walks
+    if known and members is not None:
+        for idx in members:
             if len(idx) >= 2:
                 spreads.append(walk_spread([segs[i] for i in idx]))
     fps = getattr(analysis, "frames_per_second", math.nan)

@@ -35,6 +35,7 @@ from .walks import (
     DEFAULT_MIN_LENGTH_M,
     DEFAULT_TOLERANCE_M,
     Piece,
+    merge_groups,
     merge_pieces,
     pieces_from_tracks,
 )
@@ -67,6 +68,7 @@ class VideoAnalysis:
         image_size: (width, height) of the video.
         seconds: wall-clock time of the analysis.
         detections: foot points found over all frames.
+        walk_pieces: for each walk, the indices into `pieces` of the pieces it merges.
     """
 
     walks: list[Walk]
@@ -78,6 +80,7 @@ class VideoAnalysis:
     seconds: float
     detections: int
     extra: dict[str, Any] = field(default_factory=dict)
+    walk_pieces: list[list[int]] = field(default_factory=list)
 
     @property
     def frames_per_second(self) -> float:
@@ -236,7 +239,8 @@ def analyze_frames(
             progress(n, total_frames)
     tracks = trk.finish()
     pieces = pieces_from_tracks(tracks, min_length_m=min_length_m, tolerance_m=tolerance_m)
-    walks = merge_pieces(pieces)
+    groups = merge_groups(pieces)
+    walks = merge_pieces(pieces, groups=groups)
     if progress is not None:
         progress(n, total_frames or n)
     return VideoAnalysis(
@@ -248,6 +252,7 @@ def analyze_frames(
         image_size=size,
         seconds=time.perf_counter() - t0,
         detections=ndet,
+        walk_pieces=groups,
     )
 
 

@@ -356,6 +356,7 @@ def merge_pieces(
     pieces: Sequence[Piece],
     *,
     max_spread_m: float = DEFAULT_MERGE_SPREAD_M,
+    groups: Sequence[Sequence[int]] | None = None,
     id_prefix: str = "v",
     source: str = "video",
 ) -> list[Walk]:
@@ -365,10 +366,13 @@ def merge_pieces(
     (`merge_groups`); the merged walk has the mean centre, the mean undirected direction (angle
     doubling, length-weighted, in the longest piece's walking direction) and the mean length.
     Each walk's `extra` names its tracks and, when it merges several pieces, `spread_m`: how far
-    apart its members were (at most `max_spread_m`).
+    apart its members were (at most `max_spread_m`). `groups` (from `merge_groups`) skips the
+    clustering when the caller has it already.
     """
+    if groups is None:
+        groups = merge_groups(pieces, max_spread_m=max_spread_m)
     walks = []
-    for k, grp in enumerate(merge_groups(pieces, max_spread_m=max_spread_m), start=1):
+    for k, grp in enumerate(groups, start=1):
         members = [pieces[i] for i in grp]
         c, d, L = _mean_line(members)
         a, b = c - d * L / 2, c + d * L / 2
