@@ -20,6 +20,7 @@ import numpy as np
 
 from vantage.core.model.scene import Walk
 
+from .appearance import AppearanceExtractor
 from .calibration import Calibration
 from .detection import DEFAULT_WORKING_WIDTH, Detection, PersonDetector
 from .errors import (
@@ -207,6 +208,8 @@ def analyze_frames(
     it = iter(frames)
     detector: PersonDetector | None = None
     trk = FloorTracker(fps, settings)
+    # Colour histograms of the boxes (who is who where people cross); skipped when weighed 0.
+    looks = AppearanceExtractor() if settings.appearance_weight > 0 else None
     n = 0
     ndet = 0
     size = (0, 0)
@@ -230,7 +233,8 @@ def analyze_frames(
         dets = detector.detect(frame)
         ndet += len(dets)
         z, R = _measurement_cov(calibration, dets, settings)
-        trk.step(n, z, R)
+        app = looks(frame, np.array([d.bbox for d in dets])) if looks is not None else None
+        trk.step(n, z, R, app)
         n += 1
         if progress is not None and n % progress_every == 0:
             progress(n, total_frames)

@@ -27,6 +27,7 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 from scipy.optimize import linear_sum_assignment
 
+from .appearance import Appearances, hellinger, normalise
 from .tracks import Track
 
 __all__ = ["FloorTracker", "TrackerSettings"]
@@ -48,6 +49,17 @@ class TrackerSettings:
     merge_gap_s: float = 2.0  # join a track ending and one starting at most this later; 0 = off
     merge_gate_m: float = 1.0  # ... if the second starts this close to the first's prediction
     merge_gate_m_per_s: float = 0.5  # ... plus this per second of gap
+    # Appearance (colour histograms, `appearance.py`): cost += weight x (Hellinger - typical),
+    # only where both the track and the detection have one (otherwise 0: neither bonus nor
+    # penalty, so a missing appearance keeps the cost on the kinematic scale). 0 = off.
+    appearance_weight: float = 10.0
+    appearance_typical: float = 0.2  # a same-person Hellinger distance, frame to frame
+    appearance_memory: int = 20  # the running mean weighs about this many recent detections
+    merge_appearance_max: float = 0.5  # never join across a gap looks further apart than this
+    merge_appearance_weight: float = 1.0  # join cost = distance / gate + this x Hellinger
+    merge_look_alike: float = 0.3  # looks this close (Hellinger) may join ... 0 = off
+    merge_alike_gap_s: float = 3.0  # ... across gaps up to this long
+    merge_alike_gate_factor: float = 2.0  # ... with the gate widened this much
 
 
 @dataclass
@@ -63,6 +75,27 @@ class _LiveTrack:
     frames: list[int] = field(default_factory=list)
     hit: list[bool] = field(default_factory=list)
     meas: list[tuple[np.ndarray, np.ndarray] | None] = field(default_factory=list)
+    # Appearance: running means of squared features of isolated detections (None: none yet);
+    # `look` follows the track (recent detections weigh most), `first_look` is its first ones.
+    look: np.ndarray | None = None
+    look_n: int = 0
+    first_look: np.ndarray | None = None
+    first_n: int = 0
+
+    feat: np.ndarray | None = None  # normalise(look), kept with it
+
+    def observe(self, feature: np.ndarray, memory: int, first_count: int = 10) -> None:
+        """Fold in an isolated detection's feature (running mean, then exponential)."""
+        p = feature**2
+        self.look_n += 1
+        a = 1.0 / min(self.look_n, memory)
+        self.look = p.copy() if self.look is None else (1 - a) * self.look + a * p
+        self.feat = normalise(self.look)
+        if self.first_n < first_count:
+            self.first_n += 1
+            b = 1.0 / self.first_n
+            f = self.first_look
+            self.first_look = p.copy() if f is None else (1 - b) * f + b * p
 
     @property
     def last_hit(self) -> int:
@@ -87,7 +120,9 @@ class FloorTracker:
         self._done: list[_LiveTrack] = []
         self._next_id = 1
 
-    def _new(self, frame: int, z: np.ndarray, R: np.ndarray) -> None:
+    def _new(
+        self, frame: int, z: np.ndarray, R: np.ndarray, look: np.ndarray | None = None
+    ) -> None:
         kf = KalmanFilter(dim_x=4, dim_z=2)
         kf.F, kf.H, kf.Q = self.F, self.H, self.Q
         kf.x = np.array([z[0], z[1], 0.0, 0.0])
@@ -100,12 +135,38 @@ class FloorTracker:
         t.frames.append(frame)
         t.hit.append(True)
         t.meas.append((np.asarray(z, float).copy(), np.asarray(R, float).copy()))
+        if look is not None:
+            t.observe(look, self.settings.appearance_memory)
         self._live.append(t)
 
-    def step(self, frame: int, z: np.ndarray, R: np.ndarray) -> None:
-        """One frame: `z` (N, 2) floor points, `R` (N, 2, 2) their covariances."""
+    def _appearance_cost(self, looks: Appearances | None) -> np.ndarray | None:
+        """(tracks, detections) weight x (Hellinger - typical) where both have a look, else 0."""
+        st = self.settings
+        if looks is None or st.appearance_weight <= 0 or not looks.valid.any():
+            return None
+        have = np.array([i for i, t in enumerate(self._live) if t.feat is not None], np.int64)
+        if not len(have):
+            return None
+        feats = np.stack([self._live[i].feat for i in have])
+        out = np.zeros((len(self._live), len(looks.valid)))
+        d = hellinger(feats, looks.features[looks.valid])
+        out[np.ix_(have, np.flatnonzero(looks.valid))] = st.appearance_weight * (
+            d - st.appearance_typical
+        )
+        return out
+
+    def step(
+        self, frame: int, z: np.ndarray, R: np.ndarray, looks: Appearances | None = None
+    ) -> None:
+        """One frame: `z` (N, 2) floor points, `R` (N, 2, 2) their covariances.
+
+        `looks` (optional): the detections' appearances. They add to the assignment cost (the
+        gate stays kinematic), and isolated detections update their track's appearance.
+        """
         z = np.asarray(z, dtype=float).reshape(-1, 2)
         R = np.asarray(R, dtype=float).reshape(-1, 2, 2)
+        if looks is not None and len(looks.valid) != len(z):
+            raise ValueError(f"{len(looks.valid)} appearances for {len(z)} detections")
         live = self._live
         for t in live:
             t.kf.predict()
@@ -113,6 +174,7 @@ class FloorTracker:
         assigned: dict[int, int] = {}
         if n and m:
             cost = np.full((n, m), 1e9)
+            app = self._appearance_cost(looks)
             for i, t in enumerate(live):
                 P = t.kf.P[:2, :2]
                 d = z - t.kf.x[:2]
@@ -120,6 +182,8 @@ class FloorTracker:
                 Sinv = np.linalg.inv(S)
                 d2 = np.einsum("ni,nij,nj->n", d, Sinv, d)
                 nll = d2 + np.log(np.linalg.det(S))
+                if app is not None:
+                    nll = nll + app[i]
                 ok = d2 <= self.settings.gate_chi2
                 # Confirmed tracks first: a tentative track only gets what they leave.
                 cost[i, ok] = nll[ok] + (0.0 if t.confirmed else 50.0)
@@ -139,6 +203,9 @@ class FloorTracker:
                     t.confirmed = True
                 t.hit.append(True)
                 t.meas.append((z[j].copy(), R[j].copy()))
+                look = self._confident_look(looks, j)
+                if look is not None:
+                    t.observe(look, self.settings.appearance_memory)
             else:
                 t.misses += 1
                 t.hit.append(False)
@@ -155,7 +222,14 @@ class FloorTracker:
         self._live = keep
         for j in range(m):
             if j not in used:
-                self._new(frame, z[j], R[j])
+                self._new(frame, z[j], R[j], self._confident_look(looks, j))
+
+    @staticmethod
+    def _confident_look(looks: Appearances | None, j: int) -> np.ndarray | None:
+        """Detection j's feature if it may update a track's appearance (valid and isolated)."""
+        if looks is None or not (looks.valid[j] and looks.isolated[j]):
+            return None
+        return looks.features[j]
 
     def finish(self) -> list[Track]:
         """End all tracks; return the confirmed ones, RTS-smoothed, from first to last hit."""
@@ -184,8 +258,10 @@ class FloorTracker:
     def _merge_gaps(self, done: list[_LiveTrack]) -> list[_LiveTrack]:
         """Join tracks across short gaps (see the module docstring); returns the joined tracks."""
         st = self.settings
-        max_gap = st.merge_gap_s * self.fps
-        if max_gap < 1 or len(done) < 2:
+        # A join whose looks agree closely (<= merge_look_alike) may span a longer gap, farther.
+        alike = st.appearance_weight > 0 and st.merge_look_alike > 0
+        long_gap = max(st.merge_gap_s, st.merge_alike_gap_s if alike else 0.0) * self.fps
+        if long_gap < 1 or len(done) < 2:
             return list(done)
         ends = [t.frames[t.last_hit] for t in done]
         starts = [t.frames[0] for t in done]
@@ -195,15 +271,22 @@ class FloorTracker:
             x = a.xs[a.last_hit]
             for j, b in enumerate(done):
                 gap = starts[j] - ends[i]
-                if i == j or gap < 1 or gap > max_gap:  # overlapping hits: never joined
+                if i == j or gap < 1 or gap > long_gap:  # overlapping hits: never joined
                     continue
                 dt = gap / self.fps
                 gate = st.merge_gate_m + st.merge_gate_m_per_s * dt
+                look = self._gap_look(a, b)
+                if look > st.merge_appearance_max:
+                    continue
+                if alike and look <= st.merge_look_alike:
+                    gate *= st.merge_alike_gate_factor
+                elif gap > st.merge_gap_s * self.fps:
+                    continue
                 first = b.meas[0]
                 assert first is not None  # a track starts with a measurement
                 d = float(np.hypot(*(x[:2] + dt * x[2:] - first[0])))
                 if d <= gate:
-                    cost[i, j] = d / gate
+                    cost[i, j] = d / gate + st.merge_appearance_weight * look
         rows, cols = linear_sum_assignment(cost)
         nxt = {int(r): int(c) for r, c in zip(rows, cols, strict=True) if cost[r, c] < 1e8}
         heads = set(range(n)) - set(nxt.values())
@@ -215,6 +298,18 @@ class FloorTracker:
                 t = self._join(t, done[h])
             out.append(t)
         return out
+
+    def _gap_look(self, a: _LiveTrack, b: _LiveTrack) -> float:
+        """Hellinger distance between how `a` looked at its end and `b` at its start.
+
+        Without both (no isolated detection, or appearance off) the typical same-person distance:
+        the join is then decided on position alone, on the same cost scale.
+        """
+        st = self.settings
+        fb = None if b.first_look is None else normalise(b.first_look)
+        if a.feat is None or fb is None or st.appearance_weight <= 0:
+            return st.appearance_typical
+        return float(hellinger(a.feat, fb)[0, 0])
 
     def _join(self, a: _LiveTrack, b: _LiveTrack) -> _LiveTrack:
         """`a` filtered on through the gap and over `b`'s measurements (b starts after a ends)."""
@@ -232,6 +327,12 @@ class FloorTracker:
             frames=a.frames[: last + 1],
             hit=a.hit[: last + 1],
             meas=a.meas[: last + 1],
+            # How the joined track looks now is how `b` looks; its first looks are `a`'s.
+            look=b.look if b.look is not None else a.look,
+            look_n=a.look_n + b.look_n,
+            feat=b.feat if b.feat is not None else a.feat,
+            first_look=a.first_look if a.first_look is not None else b.first_look,
+            first_n=a.first_n if a.first_look is not None else b.first_n,
         )
         f = t.frames[-1]
         bm = dict(zip(b.frames, b.meas, strict=True))

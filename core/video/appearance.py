@@ -1,0 +1,188 @@
+"""What each detected person looks like: colour histograms of the blob, for telling people apart.
+
+Why: where two people cross or walk side by side, their foot points come close and the Kalman
+gate alone cannot say who is who. Their clothes usually can.
+
+Per detection, two parts of the box's inner region (the inner 60 % of the width, so that floor and
+neighbours stay out): the upper body (rows 15-50 % of the height) and the lower body (50-85 %). Per
+part, a joint histogram of CIE a*, b* chromaticity (6 x 6 bins over +-32 around neutral, so hue
+and saturation count but brightness does not) and a histogram of lightness L (8 bins, after the
+frame's global gain is pinned to the first frame's, as the detector does). Pixels are binned
+linearly (each shares its weight between the two nearest bins along each axis), so a colour on a
+bin edge does not flip between bins from frame to frame. Each histogram is stored as its square
+root, weighted so that the dot product of two features is the Bhattacharyya coefficient averaged
+over the parts and channels: the Hellinger distance is then sqrt(1 - a . b), one matrix product
+for all pairs.
+
+A detection's appearance is unavailable (`valid` False) when its inner region has fewer than
+`min_pixels` samples (a tiny, far person). Grey frames give the lightness part only (chromaticity
+is then all neutral for everybody, so it adds nothing and takes nothing away). `isolated` says that
+no other detection's box overlaps this one's: only such detections may update a track's appearance
+(in a merged or split blob the box holds part of someone else).
+
+Cost: pixels are sampled with a stride (about 40 rows per person) from the full-resolution frame,
+only inside the boxes; all detections go through one colour conversion and one `bincount`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+__all__ = ["AppearanceExtractor", "Appearances", "hellinger"]
+
+_AB_BINS = 6
+_AB_RANGE = 32.0  # +- around neutral (128) in OpenCV's 8-bit Lab
+_L_BINS = 8
+_PARTS = ((0.15, 0.5), (0.5, 0.85))  # upper and lower body, as fractions of the box height
+_INNER = (0.2, 0.8)  # inner share of the box width
+_AB_SHARE = 0.6  # weight of chromaticity vs lightness within a part
+_PART_LEN = _AB_BINS * _AB_BINS + _L_BINS
+DIM = len(_PARTS) * _PART_LEN
+
+
+@dataclass(frozen=True)
+class Appearances:
+    """Appearance features of one frame's detections.
+
+    Attributes:
+        features: (N, DIM) square-rooted, weighted histograms (a . a = 1 for a valid row).
+        valid: (N,) the feature means something (enough pixels).
+        isolated: (N,) no other detection's box overlaps this one's.
+    """
+
+    features: np.ndarray
+    valid: np.ndarray
+    isolated: np.ndarray
+
+    @classmethod
+    def empty(cls, n: int = 0) -> Appearances:
+        return cls(np.zeros((n, DIM)), np.zeros(n, bool), np.zeros(n, bool))
+
+
+def hellinger(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hellinger distances (in [0, 1]) between rows of `a` (n, DIM) and rows of `b` (m, DIM)."""
+    bc = np.atleast_2d(a) @ np.atleast_2d(b).T
+    return np.sqrt(np.clip(1.0 - bc, 0.0, 1.0))
+
+
+def normalise(feature: np.ndarray) -> np.ndarray:
+    """Re-normalise a (mean of) square-root feature so that its parts again sum to their weights.
+
+    A running mean of histograms is kept as a mean of squared features; this takes it back.
+    """
+    p = np.asarray(feature, float)
+    out = np.empty_like(p)
+    for k in range(len(_PARTS)):
+        s = k * _PART_LEN
+        ab, ll = p[s : s + _AB_BINS**2], p[s + _AB_BINS**2 : s + _PART_LEN]
+        w = 1.0 / len(_PARTS)
+        out[s : s + _AB_BINS**2] = np.sqrt(w * _AB_SHARE * ab / max(ab.sum(), 1e-12))
+        lw = w * (1 - _AB_SHARE)
+        out[s + _AB_BINS**2 : s + _PART_LEN] = np.sqrt(lw * ll / max(ll.sum(), 1e-12))
+    return out
+
+
+def _boxes_isolated(boxes: np.ndarray, margin: float = 0.1) -> np.ndarray:
+    """(N,) no other box overlaps this one (widened by `margin` of its width on each side)."""
+    n = len(boxes)
+    if n < 2:
+        return np.ones(n, bool)
+    l, t, w, h = boxes.T
+    l0, r0 = l - margin * w, l + w + margin * w
+    ox = (l0[:, None] < (l + w)[None]) & (l[None] < r0[:, None])
+    oy = (t[:, None] < (t + h)[None]) & (t[None] < (t + h)[:, None])
+    o = ox & oy
+    np.fill_diagonal(o, False)
+    return ~o.any(axis=1)
+
+
+class AppearanceExtractor:
+    """Histograms of detections' boxes, frame by frame (keeps the first frame's brightness)."""
+
+    def __init__(self, *, rows_per_person: int = 40, min_pixels: int = 24):
+        self.rows_per_person = rows_per_person
+        self.min_pixels = min_pixels
+        self._ref_level: float | None = None
+
+    def _gain(self, frame: np.ndarray) -> float:
+        level = float(np.median(frame[::16, ::16]))
+        if self._ref_level is None:
+            self._ref_level = max(level, 1.0)
+            return 1.0
+        return self._ref_level / level if level > 0 else 1.0
+
+    def __call__(self, frame: np.ndarray, boxes: np.ndarray) -> Appearances:
+        """Appearances of the boxes (N, 4: left, top, width, height in full-resolution pixels)."""
+        boxes = np.asarray(boxes, float).reshape(-1, 4)
+        n = len(boxes)
+        if n == 0:
+            self._gain(frame)
+            return Appearances.empty()
+        gain = self._gain(frame)
+        H, W = frame.shape[:2]
+        chunks: list[np.ndarray] = []
+        owner: list[np.ndarray] = []  # part index (detection * parts + part) of each sample
+        for i, (left, top, w, h) in enumerate(boxes):
+            step = max(1, round(h / self.rows_per_person))
+            c0 = int(np.clip(round(left + _INNER[0] * w), 0, W))
+            c1 = int(np.clip(round(left + _INNER[1] * w), 0, W))
+            for k, (f0, f1) in enumerate(_PARTS):
+                r0 = int(np.clip(round(top + f0 * h), 0, H))
+                r1 = int(np.clip(round(top + f1 * h), 0, H))
+                patch = frame[r0:r1:step, c0:c1:step]
+                if patch.size == 0:
+                    continue
+                px = patch.reshape(-1, 1, patch.shape[-1] if patch.ndim == 3 else 1)
+                chunks.append(px)
+                owner.append(np.full(len(px), i * len(_PARTS) + k, np.int64))
+        feats = np.zeros((n, DIM))
+        counts = np.zeros(n * len(_PARTS))
+        if chunks:
+            allpx = np.concatenate(chunks)
+            own = np.concatenate(owner)
+            counts = np.bincount(own, minlength=n * len(_PARTS)).astype(float)
+            feats = self._histograms(allpx, own, n, gain)
+        per_det = counts.reshape(n, len(_PARTS)).min(axis=1)
+        valid = per_det >= self.min_pixels
+        feats[~valid] = 0.0
+        return Appearances(feats, valid, _boxes_isolated(boxes))
+
+    def _histograms(self, px: np.ndarray, own: np.ndarray, n: int, gain: float) -> np.ndarray:
+        """Soft-binned, square-rooted, weighted histograms per detection (n, DIM)."""
+        nparts = n * len(_PARTS)
+        if px.shape[-1] == 3:
+            lab = cv2.cvtColor(px, cv2.COLOR_BGR2LAB).reshape(-1, 3).astype(np.float32)
+            L = lab[:, 0] * gain
+            # Chromaticity does not change with gain (a*, b* scale with brightness only slightly).
+            a = (lab[:, 1] - 128.0 + _AB_RANGE) / (2 * _AB_RANGE) * _AB_BINS - 0.5
+            b = (lab[:, 2] - 128.0 + _AB_RANGE) / (2 * _AB_RANGE) * _AB_BINS - 0.5
+        else:
+            L = px.reshape(-1).astype(np.float32) * gain
+            a = b = np.full(len(L), (_AB_BINS - 1) / 2, np.float32)
+        lpos = L / 256.0 * _L_BINS - 0.5
+        ab = np.zeros(nparts * _AB_BINS**2)
+        for ia, wa in _soft(a, _AB_BINS):
+            for ib, wb in _soft(b, _AB_BINS):
+                idx = own * _AB_BINS**2 + ia * _AB_BINS + ib
+                ab += np.bincount(idx, wa * wb, minlength=len(ab))
+        ll = np.zeros(nparts * _L_BINS)
+        for il, wl in _soft(lpos, _L_BINS):
+            ll += np.bincount(own * _L_BINS + il, wl, minlength=len(ll))
+        ab2 = ab.reshape(nparts, -1)
+        ll2 = ll.reshape(nparts, -1)
+        w = 1.0 / len(_PARTS)
+        ab2 = np.sqrt(w * _AB_SHARE * ab2 / np.maximum(ab2.sum(axis=1, keepdims=True), 1e-12))
+        lw = w * (1 - _AB_SHARE)
+        ll2 = np.sqrt(lw * ll2 / np.maximum(ll2.sum(axis=1, keepdims=True), 1e-12))
+        return np.concatenate([ab2, ll2], axis=1).reshape(n, DIM)
+
+
+def _soft(pos: np.ndarray, bins: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Linear binning: (bin index, weight) for the lower and upper neighbour bins of `pos`."""
+    pos = np.clip(pos, 0.0, bins - 1.0)
+    lo = np.minimum(np.floor(pos).astype(np.int64), bins - 2)
+    fr = pos - lo
+    return [(lo, 1.0 - fr), (lo + 1, fr)]
