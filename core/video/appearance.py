@@ -106,13 +106,19 @@ class AppearanceExtractor:
         self.rows_per_person = rows_per_person
         self.min_pixels = min_pixels
         self._ref_level: float | None = None
+        self._last_gain = 1.0
+        self._frame = -1
 
     def _gain(self, frame: np.ndarray) -> float:
+        """Brightness gain to the first frame's level (median, refreshed every 8th frame)."""
+        self._frame += 1
+        if self._ref_level is not None and self._frame % 8:
+            return self._last_gain
         level = float(np.median(frame[::16, ::16]))
         if self._ref_level is None:
             self._ref_level = max(level, 1.0)
-            return 1.0
-        return self._ref_level / level if level > 0 else 1.0
+        self._last_gain = self._ref_level / level if level > 0 else 1.0
+        return self._last_gain
 
     def __call__(self, frame: np.ndarray, boxes: np.ndarray) -> Appearances:
         """Appearances of the boxes (N, 4: left, top, width, height in full-resolution pixels)."""
@@ -124,26 +130,29 @@ class AppearanceExtractor:
         gain = self._gain(frame)
         H, W = frame.shape[:2]
         chunks: list[np.ndarray] = []
-        owner: list[np.ndarray] = []  # part index (detection * parts + part) of each sample
-        for i, (left, top, w, h) in enumerate(boxes):
-            step = max(1, round(h / self.rows_per_person))
-            c0 = int(np.clip(round(left + _INNER[0] * w), 0, W))
-            c1 = int(np.clip(round(left + _INNER[1] * w), 0, W))
-            for k, (f0, f1) in enumerate(_PARTS):
-                r0 = int(np.clip(round(top + f0 * h), 0, H))
-                r1 = int(np.clip(round(top + f1 * h), 0, H))
-                patch = frame[r0:r1:step, c0:c1:step]
+        owner: list[int] = []  # part index (detection * parts + part) of each chunk
+        left, top, w, h = boxes.T
+        steps = np.maximum(1, np.round(h / self.rows_per_person)).astype(int).tolist()
+        cols = np.clip(np.round(left[:, None] + np.array(_INNER) * w[:, None]), 0, W)
+        fr = np.array(_PARTS).reshape(1, -1)  # (1, parts * 2): start, end of each part
+        rows = np.clip(np.round(top[:, None] + fr * h[:, None]), 0, H).astype(int).tolist()
+        cols_l = cols.astype(int).tolist()
+        nch = frame.shape[2] if frame.ndim == 3 else 1
+        for i in range(n):
+            s, (c0, c1), r = steps[i], cols_l[i], rows[i]
+            for k in range(len(_PARTS)):
+                patch = frame[r[2 * k] : r[2 * k + 1] : s, c0:c1:s]
                 if patch.size == 0:
                     continue
-                px = patch.reshape(-1, 1, patch.shape[-1] if patch.ndim == 3 else 1)
-                chunks.append(px)
-                owner.append(np.full(len(px), i * len(_PARTS) + k, np.int64))
+                chunks.append(patch.reshape(-1, 1, nch))
+                owner.append(i * len(_PARTS) + k)
         feats = np.zeros((n, DIM))
         counts = np.zeros(n * len(_PARTS))
         if chunks:
             allpx = np.concatenate(chunks)
-            own = np.concatenate(owner)
-            counts = np.bincount(own, minlength=n * len(_PARTS)).astype(float)
+            sizes = np.array([len(c) for c in chunks])
+            own = np.repeat(np.array(owner, np.int64), sizes)
+            counts = np.bincount(owner, sizes, minlength=n * len(_PARTS))
             feats = self._histograms(allpx, own, n, gain)
         per_det = counts.reshape(n, len(_PARTS)).min(axis=1)
         valid = per_det >= self.min_pixels
@@ -163,14 +172,20 @@ class AppearanceExtractor:
             L = px.reshape(-1).astype(np.float32) * gain
             a = b = np.full(len(L), (_AB_BINS - 1) / 2, np.float32)
         lpos = L / 256.0 * _L_BINS - 0.5
-        ab = np.zeros(nparts * _AB_BINS**2)
+        # One bincount over both histograms: a-b bins first, then the L bins after all of them.
+        nab = nparts * _AB_BINS**2
+        idx, wts = [], []
         for ia, wa in _soft(a, _AB_BINS):
             for ib, wb in _soft(b, _AB_BINS):
-                idx = own * _AB_BINS**2 + ia * _AB_BINS + ib
-                ab += np.bincount(idx, wa * wb, minlength=len(ab))
-        ll = np.zeros(nparts * _L_BINS)
+                idx.append(own * _AB_BINS**2 + ia * _AB_BINS + ib)
+                wts.append(wa * wb)
         for il, wl in _soft(lpos, _L_BINS):
-            ll += np.bincount(own * _L_BINS + il, wl, minlength=len(ll))
+            idx.append(nab + own * _L_BINS + il)
+            wts.append(wl)
+        hist = np.bincount(
+            np.concatenate(idx), np.concatenate(wts), minlength=nab + nparts * _L_BINS
+        )
+        ab, ll = hist[:nab], hist[nab:]
         ab2 = ab.reshape(nparts, -1)
         ll2 = ll.reshape(nparts, -1)
         w = 1.0 / len(_PARTS)
@@ -182,7 +197,7 @@ class AppearanceExtractor:
 
 def _soft(pos: np.ndarray, bins: int) -> list[tuple[np.ndarray, np.ndarray]]:
     """Linear binning: (bin index, weight) for the lower and upper neighbour bins of `pos`."""
-    pos = np.clip(pos, 0.0, bins - 1.0)
-    lo = np.minimum(np.floor(pos).astype(np.int64), bins - 2)
+    pos = np.minimum(np.maximum(pos, 0.0), bins - 1.0)
+    lo = np.minimum(pos.astype(np.int64), bins - 2)
     fr = pos - lo
     return [(lo, 1.0 - fr), (lo + 1, fr)]
