@@ -41,6 +41,8 @@ _INNER = (0.2, 0.8)  # inner share of the box width
 _AB_SHARE = 0.6  # weight of chromaticity vs lightness within a part
 _PART_LEN = _AB_BINS * _AB_BINS + _L_BINS
 DIM = len(_PARTS) * _PART_LEN
+# Each part's (chromaticity, lightness) histograms sum to these, so that a . a = 1.
+_WEIGHTS = np.array([[_AB_SHARE, 1 - _AB_SHARE]]) / len(_PARTS)
 
 
 @dataclass(frozen=True)
@@ -69,20 +71,17 @@ def hellinger(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def normalise(feature: np.ndarray) -> np.ndarray:
-    """Re-normalise a (mean of) square-root feature so that its parts again sum to their weights.
+    """Re-normalise a (mean of) squared feature so that each histogram again sums to its weight.
 
     A running mean of histograms is kept as a mean of squared features; this takes it back.
     """
-    p = np.asarray(feature, float)
-    out = np.empty_like(p)
-    for k in range(len(_PARTS)):
-        s = k * _PART_LEN
-        ab, ll = p[s : s + _AB_BINS**2], p[s + _AB_BINS**2 : s + _PART_LEN]
-        w = 1.0 / len(_PARTS)
-        out[s : s + _AB_BINS**2] = np.sqrt(w * _AB_SHARE * ab / max(ab.sum(), 1e-12))
-        lw = w * (1 - _AB_SHARE)
-        out[s + _AB_BINS**2 : s + _PART_LEN] = np.sqrt(lw * ll / max(ll.sum(), 1e-12))
-    return out
+    p = np.asarray(feature, float).reshape(len(_PARTS), _PART_LEN)
+    nab = _AB_BINS**2
+    sums = np.column_stack([p[:, :nab].sum(axis=1), p[:, nab:].sum(axis=1)])
+    scale = _WEIGHTS / np.maximum(sums, 1e-12)
+    return np.sqrt(
+        np.concatenate([p[:, :nab] * scale[:, :1], p[:, nab:] * scale[:, 1:]], axis=1)
+    ).reshape(-1)
 
 
 def _boxes_isolated(boxes: np.ndarray, margin: float = 0.1) -> np.ndarray:
@@ -152,7 +151,7 @@ class AppearanceExtractor:
             allpx = np.concatenate(chunks)
             sizes = np.array([len(c) for c in chunks])
             own = np.repeat(np.array(owner, np.int64), sizes)
-            counts = np.bincount(owner, sizes, minlength=n * len(_PARTS))
+            counts = np.bincount(owner, sizes, minlength=n * len(_PARTS)).astype(float)
             feats = self._histograms(allpx, own, n, gain)
         per_det = counts.reshape(n, len(_PARTS)).min(axis=1)
         valid = per_det >= self.min_pixels

@@ -275,10 +275,10 @@ class FloorTracker:
                     continue
                 dt = gap / self.fps
                 gate = st.merge_gate_m + st.merge_gate_m_per_s * dt
-                look = self._gap_look(a, b)
+                look, known = self._gap_look(a, b)
                 if look > st.merge_appearance_max:
                     continue
-                if alike and look <= st.merge_look_alike:
+                if alike and known and look <= st.merge_look_alike:
                     gate *= st.merge_alike_gate_factor
                 elif gap > st.merge_gap_s * self.fps:
                     continue
@@ -299,17 +299,17 @@ class FloorTracker:
             out.append(t)
         return out
 
-    def _gap_look(self, a: _LiveTrack, b: _LiveTrack) -> float:
-        """Hellinger distance between how `a` looked at its end and `b` at its start.
+    def _gap_look(self, a: _LiveTrack, b: _LiveTrack) -> tuple[float, bool]:
+        """(Hellinger distance between how `a` looked at its end and `b` at its start, known).
 
-        Without both (no isolated detection, or appearance off) the typical same-person distance:
-        the join is then decided on position alone, on the same cost scale.
+        Without both (no isolated detection, or appearance off) the typical same-person distance,
+        not known: the join is then decided on position alone (normal gate), on the same scale.
         """
         st = self.settings
         fb = None if b.first_look is None else normalise(b.first_look)
         if a.feat is None or fb is None or st.appearance_weight <= 0:
-            return st.appearance_typical
-        return float(hellinger(a.feat, fb)[0, 0])
+            return st.appearance_typical, False
+        return float(hellinger(a.feat, fb)[0, 0]), True
 
     def _join(self, a: _LiveTrack, b: _LiveTrack) -> _LiveTrack:
         """`a` filtered on through the gap and over `b`'s measurements (b starts after a ends)."""
