@@ -20,6 +20,7 @@ import numpy as np
 
 from vantage.core.model.scene import Walk
 
+from .appearance import AppearanceExtractor
 from .calibration import Calibration
 from .detection import DEFAULT_WORKING_WIDTH, Detection, PersonDetector
 from .errors import (
@@ -35,6 +36,7 @@ from .walks import (
     DEFAULT_MIN_LENGTH_M,
     DEFAULT_TOLERANCE_M,
     Piece,
+    merge_groups,
     merge_pieces,
     pieces_from_tracks,
 )
@@ -67,6 +69,7 @@ class VideoAnalysis:
         image_size: (width, height) of the video.
         seconds: wall-clock time of the analysis.
         detections: foot points found over all frames.
+        walk_pieces: for each walk, the indices into `pieces` of the pieces it merges.
     """
 
     walks: list[Walk]
@@ -78,6 +81,7 @@ class VideoAnalysis:
     seconds: float
     detections: int
     extra: dict[str, Any] = field(default_factory=dict)
+    walk_pieces: list[list[int]] = field(default_factory=list)
 
     @property
     def frames_per_second(self) -> float:
@@ -207,6 +211,8 @@ def analyze_frames(
     it = iter(frames)
     detector: PersonDetector | None = None
     trk = FloorTracker(fps, settings)
+    # Colour histograms of the boxes (who is who where people cross); skipped when weighed 0.
+    looks = AppearanceExtractor() if settings.appearance_weight > 0 else None
     n = 0
     ndet = 0
     size = (0, 0)
@@ -230,13 +236,15 @@ def analyze_frames(
         dets = detector.detect(frame)
         ndet += len(dets)
         z, R = _measurement_cov(calibration, dets, settings)
-        trk.step(n, z, R)
+        app = looks(frame, np.array([d.bbox for d in dets])) if looks is not None else None
+        trk.step(n, z, R, app)
         n += 1
         if progress is not None and n % progress_every == 0:
             progress(n, total_frames)
     tracks = trk.finish()
     pieces = pieces_from_tracks(tracks, min_length_m=min_length_m, tolerance_m=tolerance_m)
-    walks = merge_pieces(pieces)
+    groups = merge_groups(pieces)
+    walks = merge_pieces(pieces, groups=groups)
     if progress is not None:
         progress(n, total_frames or n)
     return VideoAnalysis(
@@ -248,6 +256,7 @@ def analyze_frames(
         image_size=size,
         seconds=time.perf_counter() - t0,
         detections=ndet,
+        walk_pieces=groups,
     )
 
 
