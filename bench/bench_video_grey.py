@@ -11,8 +11,6 @@ import statistics
 import sys
 from pathlib import Path
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from video_grey_scenes import grey_video  # noqa: E402
@@ -28,7 +26,9 @@ def run(grey: int, hard: bool, seeds=(0, 1, 2)) -> tuple[int, int, float]:
     for seed in seeds:
         v = grey_video(seed, grey, hard_shadow=hard)
         res = analyze_frames(v.frames(), Calibration(homography=v.camera.homography), fps=v.fps)
-        m = match_segments([(w.start, w.end) for w in v.walks], [(w.start, w.end) for w in res.walks])
+        m = match_segments(
+            [(w.start, w.end) for w in v.walks], [(w.start, w.end) for w in res.walks]
+        )
         found += len(m.pairs)
         total += len(v.walks)
         errs.extend(m.endpoint_err_m.tolist())
@@ -39,8 +39,10 @@ def main() -> int:
     for hard in (False, True):
         for g in (70, 100, 120, 140):
             f, n, e = run(g, hard)
-            print(f"grey {g:3d} {'hard' if hard else 'soft'} shadow: found {f}/{n}, "
-                  f"median endpoint error {100 * e:.1f} cm")
+            print(
+                f"grey {g:3d} {'hard' if hard else 'soft'} shadow: found {f}/{n}, "
+                f"median endpoint error {100 * e:.1f} cm"
+            )
     return 0
 
 

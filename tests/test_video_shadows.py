@@ -178,3 +178,27 @@ def test_one_behind_the_other_gives_two_people() -> None:
     # Without the split: one detection, at the near person.
     det1, bg = _detector(depth_split_ratio=99.0)
     assert len(det1.detect(frame)) == 1
+
+
+def test_grey_walkers_are_found_end_to_end() -> None:
+    """Bodies one grey a little darker than the floor (issue 18: 0 of 15 walks found before)."""
+    from video_grey_scenes import grey_video
+
+    from vantage.core.video import analyze_frames
+    from vantage.core.video.evaluation import match_segments
+
+    v = grey_video(1, 100)
+    frames = list(v.frames())
+    cal = Calibration(homography=v.camera.homography)
+    truth = [(w.start, w.end) for w in v.walks]
+
+    def run(**kw):
+        res = analyze_frames(frames, cal, fps=v.fps, detector_options=kw)
+        return match_segments(truth, [(w.start, w.end) for w in res.walks])
+
+    m = run()
+    assert m.matched_share == 1.0
+    # Not the 4 cm of dark bodies: grey legs standing in their own soft shadow reach ~0.15 m
+    # nearer the camera (the shadow is shadow-labelled like the legs, inside the band).
+    assert float(np.median(m.endpoint_err_m)) < 0.35, m.endpoint_err_m
+    assert run(shadow_geometry=False).matched_share <= 0.4

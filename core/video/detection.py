@@ -3,23 +3,46 @@
 Per frame: the frame at a working resolution (speed: ~384 px wide is plenty to find a person),
 a global gain that pins the frame's median brightness to the first frame's (lighting drift and
 auto-exposure would otherwise turn the whole floor into foreground), OpenCV MOG2 with shadow
-detection (shadow pixels are dropped), an opening and a vertical closing (legs and torso join),
-then connected components.
+labelling, an opening and a vertical closing (legs and torso join), then connected components of
+confident foreground OR shadow-labelled pixels.
 
-Foot point: on the blob's lowest row, in the column where the body's axis meets it: the blob's
-centroid carried down along the image of a vertical line (the recovered camera gives the lean), not
-the centroid itself (it projects far behind the feet) nor the mean column of the lowest rows (feet
-swing apart while walking: on PETS S2L1 the axis lowers the median column error from
-3.7 to 2.9 px). `foot_column="feet"` keeps the lowest rows' mean column. By default the point is
-the centre of the lowest row, moved `foot_offset_m` away from the camera (under the body);
-`bottom_frac=1.0, foot_offset_m=0` gives a box's bottom-centre instead, the convention of MOT-style
-ground truth.
+Shadow test by geometry (issue 18): MOG2 calls "shadow" whatever is a little darker than the floor
+with the same hue, which is also grey, beige or navy clothing; dropping those pixels left the hip
+as the lowest row, the height check then rejected the blob and the person vanished. Now a
+shadow-labelled pixel counts only where an upright person can be: in the column band around the
+body axis (the image of a vertical line; +-`band_half_width` person widths, 1.0), connected from the
+torso down (`foot_model.run_bottom`), and not below where the feet of the tallest person
+(`max_person_height_m`) whose head is the blob's top would be (`foot_model.foot_row_below_head`).
+A cast shadow lies on the floor beside the feet, outside the band, and is dropped. If the confident
+pixels alone already reach a whole person's height (`core_whole_ratio`), their bottom is the feet.
+The body's shape (axis, width, top) comes from the confident pixels unless they are few
+(`core_shape_share`: a grey person). Limit: a shadow reaching nearer the camera than the feet
+inside the band looks like feet and moves the foot point towards the camera (bounded by the
+tallest-person rule). Frames with most pixels "shadow" (the model's first frames) use the
+confident pixels only. `shadow_geometry=False` drops every shadow pixel as before.
+
+Foot point: on the blob's lowest row, in the column where the body's axis meets it: the centroid
+of the blob's upper `upper_frac` (above a shadow at the feet) carried down along the image of a
+vertical line (the recovered camera gives the lean), not the centroid itself (it projects far
+behind the feet) nor the mean column of the lowest rows (feet swing apart while walking: on PETS
+S2L1 the axis lowers the median column error from 3.7 to 2.9 px). `foot_column="feet"` keeps the
+lowest rows' mean column. The lowest row is the image bottom of the feet; the point under the body
+is the centre of an upright cylinder of radius `foot_offset_m` (0.05 m) whose image bottom is there
+(`foot_model.foot_under_body`: on the radial line of the axis, r / cos of its angle to the image
+row's floor normal). `bottom_frac=1.0, foot_offset_m=0` gives a box's bottom-centre instead, the
+convention of MOT-style ground truth.
 
 Plausibility: how tall a 1.7 m person looks at the foot point comes from a pinhole camera recovered
 from the homography (`camera_from_homography`: square pixels, centred principal point). Blobs
-shorter than `min_height_ratio` of that are noise or a half-hidden person (their bottom is not the
-feet) and are dropped; blobs much wider than one person are split into side-by-side people. If the
-camera cannot be recovered (e.g. looking straight down), a blob-area rule is used instead.
+shorter than `min_height_ratio` of that are dropped, and so are blobs shorter than any adult
+(`min_person_height_m` 1.5 m from the head row: `cut_feet="drop"`): their bottom is not the feet
+(legs hidden by someone in front or the same colour as the floor) and the foot point would be far
+off. Blobs much wider than one person (their upper part, above any shadow) are split into
+side-by-side people; blobs much taller than one person at their foot point (`depth_split_ratio`
+1.35) are two people one behind the other: a near one with its feet at the bottom and a far one
+whose head is the top and whose feet, hidden, are where a 1.7 m person with that head stands. If
+the camera cannot be recovered (e.g. looking straight down), shadows are dropped and a blob-area
+rule is used instead.
 
 Image edge: a person whose blob reaches the image's bottom row may have their feet just in view or
 cut off below the frame. They are kept if they are at least `edge_height_ratio` (0.9) of a whole
@@ -45,6 +68,7 @@ __all__ = ["DEFAULT_WORKING_WIDTH", "Detection", "PersonDetector"]
 DEFAULT_WORKING_WIDTH = 384
 PERSON_HEIGHT_M = 1.7
 PERSON_WIDTH_M = 0.55  # shoulders plus swinging arms, as a blob
+_LUT_STEP = 4  # working pixels between entries of the expected-height table
 
 
 @dataclass(frozen=True)
@@ -100,7 +124,7 @@ class PersonDetector:
         bottom_frac: float = 0.5,
         shadow_geometry: bool = True,
         upper_frac: float = 0.7,
-        band_half_width: float = 0.6,
+        band_half_width: float = 1.0,
         foot_min_width: float = 0.0,
         core_whole_ratio: float = 0.7,
         max_person_height_m: float = 2.0,
@@ -146,6 +170,8 @@ class PersonDetector:
         self.core_shape_share = core_shape_share
         self.depth_far = depth_far
         self.camera: PinholeCamera | None = camera_from_homography(calibration, self.image_size)
+        self._lut = self._height_table()
+        self._head_luts: dict[float, np.ndarray] = {}
         self._mog = cv2.createBackgroundSubtractorMOG2(
             history=history, varThreshold=var_threshold, detectShadows=True
         )
@@ -211,7 +237,6 @@ class PersonDetector:
             mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._open)
         return cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self._close)
 
-
     def detect(self, frame: np.ndarray) -> list[Detection]:
         """Foot points of the people in this frame (updates the background model)."""
         union, core = self._masks(frame)
@@ -222,23 +247,78 @@ class PersonDetector:
             x, y, w, h, area = (int(v) for v in stats[i])
             if area < 12 or h < 4:
                 continue
+            e = self._expected_work(x + w / 2, y + h)
+            if e is not None and h < 0.5 * self.min_height_ratio * e:
+                continue  # far too short for anyone standing there (noise), checked cheaply
             sub = labels[y : y + h, x : x + w] == i
             sub_core = sub & (core[y : y + h, x : x + w] > 0)
-            for p in self._people(sub, sub_core, x, y):
+            for p in self._blob_people(sub, sub_core, x, y):
                 # On the last row the feet may be below the image: only a whole person's height
                 # says they are (about) on that row (module docstring).
                 edge = p.bottom >= hh - 1
                 out.extend(self._check(p, area, edge=edge))
         return out
 
+    def _blob_people(self, sub: np.ndarray, core: np.ndarray, x0: int, y0: int) -> list[_Person]:
+        """People in one blob; each confident part on its own if shadow pixels join several.
+
+        Why: two people close together (one behind the other, crossing) are often joined only by
+        shadow-labelled pixels (a shadow, the floor between their legs); the confident parts
+        then still say who is who. Parts too small to be a person (`_check` drops them) are fine.
+        """
+        if self.camera is None or not core.any() or core.sum() < self.core_shape_share * sub.sum():
+            return self._people(sub, core, x0, y0)
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(core.view(np.uint8), connectivity=8)
+        big = [j for j in range(1, n) if stats[j, cv2.CC_STAT_AREA] >= 12]
+        if len(big) <= 1:
+            return self._people(sub, core, x0, y0)
+        out: list[_Person] = []
+        for j in big:
+            out.extend(self._people(sub, lab == j, x0, y0, force_core=True))
+        return out
+
     def _expected_work(self, u: float, v: float) -> float | None:
-        """Expected person height in working pixels at working pixel (u, v) taken as the feet."""
+        """Expected person height in working pixels at working pixel (u, v) taken as the feet.
+
+        From a table every `_LUT_STEP` working pixels (it changes by well under 1 % over that; the
+        per-call projection was a fifth of the detector's time); exact off the table.
+        """
+        if self._lut is None:
+            return None
+        i, j = int(v / _LUT_STEP + 0.5), int(u / _LUT_STEP + 0.5)
+        if 0 <= i < self._lut.shape[0] and 0 <= j < self._lut.shape[1]:
+            e = float(self._lut[i, j])
+            if np.isfinite(e):
+                return e
+        exp = self.expected_height_px(self._to_floor(np.array([[u, v]])))
+        return float(exp[0]) * self.scale if exp is not None else None
+
+    def _height_table(self) -> np.ndarray | None:
+        """Expected person height (working px) on a grid of working pixels (NaN: no floor)."""
         if self.camera is None:
             return None
-        e = self.expected_height_px(self._to_floor(np.array([[u, v]])))
-        return float(e[0]) * self.scale if e is not None else None
+        w, h = self.work_size
+        vs, us = np.arange(0, h + _LUT_STEP, _LUT_STEP), np.arange(0, w + _LUT_STEP, _LUT_STEP)
+        uu, vv = np.meshgrid(us.astype(float), vs.astype(float))
+        uv = np.column_stack([uu.ravel(), vv.ravel()])
+        with np.errstate(all="ignore"):
+            fl = self._to_floor(uv)
+            e = self.expected_height_px(fl)
+            assert e is not None
+            e = e * self.scale
+            # Beyond the horizon (floor point behind the camera) the value means nothing.
+            q = (
+                np.column_stack([uv / self.scale - 0.5, np.ones(len(uv))])
+                @ (self.calibration.homography[2])
+            )
+            ref = np.array([(self.image_size[0] - 1) / 2, self.image_size[1] - 1.0, 1.0])
+            bad = np.sign(q) != np.sign(ref @ self.calibration.homography[2])
+        e[bad | ~np.isfinite(e)] = np.nan
+        return e.reshape(uu.shape)
 
-    def _people(self, sub: np.ndarray, core: np.ndarray, x0: int, y0: int) -> list[_Person]:
+    def _people(
+        self, sub: np.ndarray, core: np.ndarray, x0: int, y0: int, *, force_core: bool = False
+    ) -> list[_Person]:
         """The person or people in one blob (working pixels).
 
         Side by side: the blob's upper part (head and torso: above any cast shadow, which lies on
@@ -246,15 +326,23 @@ class PersonDetector:
         `_split_depth`.
         """
         h, w = sub.shape
-        exp_h = self._expected_work(x0 + w / 2, y0 + h)
-        if exp_h is None:
+        if self.camera is None:
             # No camera: no geometry, the blob's own extent (shadow pixels were already dropped).
             return self._strips(sub, core, x0, y0, None, 0, w, 1)
+        # The body's shape (width, axis, top, scale) from the confident pixels unless they are few
+        # (a grey person): shadow pixels join neighbours, pull the axis and reach beyond the feet.
+        use_core = force_core or core.sum() >= self.core_shape_share * sub.sum()
+        shape = core if use_core else sub
+        rows = np.flatnonzero(shape.any(axis=1))
+        cols = np.flatnonzero(shape.any(axis=0))
+        if len(rows) == 0:
+            return []
+        exp_h = self._expected_work(x0 + (cols[0] + cols[-1] + 1) / 2, y0 + rows[-1] + 1)
+        if exp_h is None:
+            return []
         wp = exp_h * PERSON_WIDTH_M / PERSON_HEIGHT_M
-        # The body's shape (width, axis, top) from the confident pixels unless they are few (a
-        # grey person): shadow-labelled pixels would join neighbours and pull the axis sideways.
-        shape = core if core.sum() >= self.core_shape_share * sub.sum() else sub
-        upper = shape[: max(2, round(self.upper_frac * min(exp_h, h)))]
+        top = int(rows[0])
+        upper = shape[top : top + max(2, round(self.upper_frac * min(exp_h, h)))]
         cols = np.flatnonzero(upper.any(axis=0))
         a, b = (int(cols[0]), int(cols[-1]) + 1) if len(cols) else (0, w)
         k = 1
@@ -390,12 +478,41 @@ class PersonDetector:
         vb = int(np.floor(v))
         return replace(p, u=u, v=v + self.bottom_frac - 0.5, bottom=vb, cut=True)
 
-    def _head_foot(self, u: float, top: int, height_m: float) -> float:
-        """Working row (continuous) of the feet of a `height_m` person whose top row is `top`."""
+    def _head_foot(self, u: float, top: float, height_m: float) -> float:
+        """Working row (continuous) of the feet of a `height_m` person whose top row is `top`.
+
+        Bilinear in a table per height (smooth; exact off the table or near the horizon).
+        """
+        assert self.camera is not None
+        t = self._head_luts.get(height_m)
+        if t is None:
+            t = self._head_luts[height_m] = self._head_table(height_m)
+        x, y = u / _LUT_STEP, top / _LUT_STEP
+        j, i = int(x), int(y)
+        if 0 <= i < t.shape[0] - 1 and 0 <= j < t.shape[1] - 1:
+            fx, fy = x - j, y - i
+            c = t[i : i + 2, j : j + 2]
+            v = (c[0, 0] * (1 - fx) + c[0, 1] * fx) * (1 - fy) + (
+                c[1, 0] * (1 - fx) + c[1, 1] * fx
+            ) * fy
+            if np.isfinite(v):
+                return float(v)
+        return self._head_foot_exact(np.array([[u, top]]), height_m)[0]
+
+    def _head_foot_exact(self, uv_work: np.ndarray, height_m: float) -> np.ndarray:
         assert self.camera is not None
         s = self.scale
-        v = foot_row_below_head(self.camera, np.array([[u / s - 0.5, top / s - 0.5]]), height_m)
-        return float(v[0] + 0.5) * s
+        v = foot_row_below_head(self.camera, uv_work / s - 0.5, height_m)
+        return (v + 0.5) * s
+
+    def _head_table(self, height_m: float) -> np.ndarray:
+        w, h = self.work_size
+        vs, us = np.arange(0, h + _LUT_STEP, _LUT_STEP), np.arange(0, w + _LUT_STEP, _LUT_STEP)
+        uu, vv = np.meshgrid(us.astype(float), vs.astype(float))
+        with np.errstate(all="ignore"):
+            t = self._head_foot_exact(np.column_stack([uu.ravel(), vv.ravel()]), height_m)
+        t[~np.isfinite(t)] = np.nan
+        return t.reshape(uu.shape)
 
     def _feet_cap(self, u_head: float, v_head: float, y0: int) -> int:
         """Lowest blob row the feet of the tallest person with this head can reach."""
@@ -450,13 +567,10 @@ class PersonDetector:
             or p.bottom - p.top + 1 <= self.depth_split_ratio * exp_b
         ):
             return [p]
-        s = self.scale
-        v_far = foot_row_below_head(
-            self.camera, np.array([[p.u / s - 0.5, p.top / s - 0.5]]), self.person_height_m
-        )[0]
+        v_far = self._head_foot(p.u, p.top, self.person_height_m)
         if not np.isfinite(v_far):
             return [p]
-        far_bottom = int(np.floor((v_far + 0.5) * s))
+        far_bottom = int(np.floor(v_far))
         near_top = int(round(p.bottom + 1 - exp_b))
         # Consistent: the far person's feet hidden behind the near one (between its head and feet).
         if not (near_top <= far_bottom <= p.bottom - 0.2 * exp_b):
