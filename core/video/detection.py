@@ -133,6 +133,7 @@ class PersonDetector:
         min_core_share: float = 0.0,
         cut_feet: str = "drop",
         min_person_height_m: float = 1.5,
+        shadow_threshold: float = 0.6,
         cut_visible_ratio: float = 0.5,
         core_shape_share: float = 0.3,
         depth_far: bool = True,
@@ -175,7 +176,7 @@ class PersonDetector:
         self._mog = cv2.createBackgroundSubtractorMOG2(
             history=history, varThreshold=var_threshold, detectShadows=True
         )
-        self._mog.setShadowThreshold(0.6)
+        self._mog.setShadowThreshold(shadow_threshold)
         self._open = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (max(1, open_px),) * 2)
         self._close = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 7))
         self._ref_level: float | None = None
