@@ -22,6 +22,32 @@ def wait_for(condition: Callable[[], object], timeout: float = 60.0, interval: f
         time.sleep(interval)
 
 
+def close_notifications(page) -> None:
+    """Close every toast: they stack over the top left of the page, where the tests click."""
+    buttons = page.locator(".mantine-Notification-closeButton")
+    while buttons.count():
+        buttons.first.click()
+        # A notification closes with an animation: wait for it to go before the next.
+        n = buttons.count()
+        wait_for(lambda n=n: buttons.count() < n or buttons.count() == 0, timeout=10)
+
+
+def click_canvas(page, x: float, y: float) -> None:
+    """Click the 3D canvas at page pixel (x, y), once nothing (a toast sliding in) covers it.
+
+    Notifications are closed first; a click that lands on one never reaches the scene (the
+    add-walk test's second click was lost that way about one run in three).
+    """
+    close_notifications(page)
+    wait_for(
+        lambda: page.evaluate(
+            "([x, y]) => document.elementFromPoint(x, y)?.tagName === 'CANVAS'", [x, y]
+        ),
+        timeout=20,
+    )
+    page.mouse.click(x, y)
+
+
 SUMMARY = re.compile(r"Normalized observability: \d\.\d{3}")
 
 

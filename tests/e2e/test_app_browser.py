@@ -14,6 +14,7 @@ import pytest
 from e2e.helpers import (
     camera_labels,
     click_button,
+    click_canvas,
     control_input,
     set_control,
     summary,
@@ -82,9 +83,9 @@ def test_add_walk_with_two_floor_clicks(open_page, design):
     before = {w.id for w in design.state.scene.walks}
     click_button(page, "Add walk")
     page.get_by_text("Click the walk's start").first.wait_for(timeout=10_000)
-    page.mouse.click(60, 140)  # the 3D canvas fills the page; the panel is on the right
+    click_canvas(page, 60, 140)  # the 3D canvas fills the page; the panel is on the right
     page.get_by_text("now click its end").first.wait_for(timeout=10_000)
-    page.mouse.click(200, 240)
+    click_canvas(page, 200, 240)
     added = wait_for(lambda: {w.id for w in design.state.scene.walks} - before)
     walk = next(w for w in design.state.scene.walks if w.id in added)
     assert walk.length > 1.0

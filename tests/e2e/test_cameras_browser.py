@@ -14,6 +14,7 @@ import pytest
 from e2e.helpers import (
     choose,
     click_button,
+    click_canvas,
     floor_at,
     open_folder,
     pixel_of,
@@ -72,7 +73,7 @@ def test_move_puts_the_picked_camera_where_the_floor_is_clicked_and_locks_it(
     expected = floor_at(client, VIEWPORT, px, py)
     click_button(page, MOVE)
     page.get_by_text("Click cam1's new spot on the floor.").first.wait_for(timeout=20_000)
-    page.mouse.click(px, py)
+    click_canvas(page, px, py)
     wait_for(lambda: "cam1" in {p.id for p in design.state.scene.cameras.fixed})
     placed = next(p for p in design.state.scene.cameras.fixed if p.id == "cam1")
     assert placed.position[:2] == pytest.approx(expected, abs=0.4)

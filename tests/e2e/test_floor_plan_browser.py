@@ -18,6 +18,7 @@ import pytest
 from e2e.helpers import (
     ARTIFACTS,
     click_button,
+    close_notifications,
     open_folder,
     set_control,
     settled_screenshot,
@@ -83,14 +84,6 @@ def _file_input(page, design, label: str):
 
 def _open_floor_plan_panel(page) -> None:
     open_folder(page, "Floor plan", page.get_by_role("button", name="Open floor plan").first)
-
-
-def _close_notifications(page) -> None:
-    buttons = page.locator(".mantine-Notification-closeButton")
-    while buttons.count():
-        buttons.first.click()
-        n = buttons.count()
-        wait_for(lambda n=n: buttons.count() < n or buttons.count() == 0, timeout=10)
 
 
 def test_open_dxf_shows_the_report_and_puts_the_floor_in_the_design(open_page, design):
@@ -211,18 +204,18 @@ def test_image_plan_scaled_by_two_clicks_and_a_distance(open_page, design):
     )
     click_button(page, "View image")
     assert moved.wait(30), "the browser did not take the view of the image"
-    _close_notifications(page)  # they stack over the left of the page
+    close_notifications(page)  # they stack over the left of the page
     settled_screenshot(page, ARTIFACTS / "floor_plan_image.png")
     click_button(page, "Pick on image")
     page.get_by_text("Click the first point on the image").first.wait_for(timeout=20_000)
-    _close_notifications(page)
+    close_notifications(page)
     point1, point2 = design.ctx.handles["Point 1 (px)"], design.ctx.handles["Point 2 (px)"]
     page.mouse.click(160, 200)  # the image shows left of the panel (the artifact)
     wait_for(lambda: point1.value != (0.0, 0.0), timeout=20)
     page.get_by_text(re.compile(r"Pixel \(.*\); now click the second")).first.wait_for(
         timeout=20_000
     )
-    _close_notifications(page)
+    close_notifications(page)
     page.mouse.click(230, 200)
     wait_for(lambda: point2.value != (0.0, 0.0), timeout=20)
     (u1, v1), (u2, v2) = point1.value, point2.value

@@ -10,7 +10,14 @@ from dataclasses import replace
 import cv2
 import pytest
 
-from e2e.helpers import ARTIFACTS, click_button, open_folder, settled_screenshot, wait_for
+from e2e.helpers import (
+    ARTIFACTS,
+    click_button,
+    close_notifications,
+    open_folder,
+    settled_screenshot,
+    wait_for,
+)
 from vantage.app.viser_workarounds import upload_button_id
 from vantage.core.io.demo import demo_scene
 from vantage.core.model.scene import Scene
@@ -49,15 +56,6 @@ def _file_input(page, design, label: str):
     """The hidden file input behind an upload button (viser names it after the button's id)."""
     uuid = upload_button_id(design.ctx.handles[label])
     return page.locator(f"input[id='file_upload_{uuid}']")
-
-
-def _close_notifications(page) -> None:
-    buttons = page.locator(".mantine-Notification-closeButton")
-    while buttons.count():
-        buttons.first.click()
-        # A notification closes with an animation: wait for it to go before the next.
-        n = buttons.count()
-        wait_for(lambda n=n: buttons.count() < n or buttons.count() == 0, timeout=10)
 
 
 def _open_video_panel(page) -> None:
@@ -123,7 +121,7 @@ def test_video_and_calibration_upload_yield_video_walks(open_page, design, clip)
     click_button(page, "View frame")
     assert moved.wait(30), "the browser did not take the view of the frame"
     assert design.server.scene.get_handle_by_name("/video/frame").visible
-    _close_notifications(page)  # they stack over the left of the page
+    close_notifications(page)  # they stack over the left of the page
     settled_screenshot(page, ARTIFACTS / "video_frame.png")
     page.mouse.click(120, 180)  # the frame fills the left of the page, left of the panel
     page.get_by_text("Point on the frame").first.wait_for(timeout=20_000)
