@@ -101,6 +101,35 @@ class _Person:
     cut: bool = False  # feet hidden: placed from the head (then only the top is measured)
 
 
+def _median_u8(a: np.ndarray) -> float:
+    """`np.median` of a uint8 array, from its histogram (exact; a sort was slower)."""
+    c = np.cumsum(np.bincount(a.ravel(), minlength=256))
+    n = a.size
+    lo, hi = np.searchsorted(c, [(n - 1) // 2, n // 2], side="right")
+    return (int(lo) + int(hi)) / 2
+
+
+def _lean_scalar(
+    coeffs: tuple[list[list[float]], list[list[float]], list[float], float], x: float, y: float
+) -> float:
+    """du/dv of the image of a vertical line through full-res pixel (x, y)'s floor point.
+
+    The plain-float form of `PersonDetector._lean`'s numpy path: floor point by the homography,
+    then its foot and its `height` above projected by P = K [R | t].
+    """
+    H, KR, Kt, height = coeffs
+    w = H[2][0] * x + H[2][1] * y + H[2][2]
+    fx = (H[0][0] * x + H[0][1] * y + H[0][2]) / w
+    fy = (H[1][0] * x + H[1][1] * y + H[1][2]) / w
+    q = [KR[i][0] * fx + KR[i][1] * fy + Kt[i] for i in range(3)]
+    dq = [KR[i][2] * height for i in range(3)]
+    u0, v0 = q[0] / q[2], q[1] / q[2]
+    z1 = q[2] + dq[2]
+    u1, v1 = (q[0] + dq[0]) / z1, (q[1] + dq[1]) / z1
+    dv = v0 - v1
+    return (u0 - u1) / dv if abs(dv) > 1e-9 else 0.0
+
+
 class PersonDetector:
     """Background subtraction that keeps its model across frames; call `detect` frame by frame."""
 
@@ -172,6 +201,19 @@ class PersonDetector:
         self.depth_far = depth_far
         self.camera: PinholeCamera | None = camera_from_homography(calibration, self.image_size)
         self._lut = self._height_table()
+        # Plain floats for `_lean` (called per person: numpy's per-call overhead dominated).
+        self._lean_coeffs: (
+            tuple[list[list[float]], list[list[float]], list[float], float] | None
+        ) = (
+            None
+            if self.camera is None or calibration.distortion is not None
+            else (
+                calibration.homography.tolist(),
+                (self.camera.K @ self.camera.R).tolist(),
+                (self.camera.K @ self.camera.t).tolist(),
+                person_height_m,
+            )
+        )
         self._head_luts: dict[float, np.ndarray] = {}
         self._mog = cv2.createBackgroundSubtractorMOG2(
             history=history, varThreshold=var_threshold, detectShadows=True
@@ -192,7 +234,7 @@ class PersonDetector:
         g = frame
         if self.scale < 1.0:
             g = cv2.resize(g, self.work_size, interpolation=cv2.INTER_AREA)
-        level = float(np.median(g[::4, ::4]))
+        level = _median_u8(g[::4, ::4]) if g.dtype == np.uint8 else float(np.median(g[::4, ::4]))
         if self._ref_level is None:
             self._ref_level = max(level, 1.0)
         elif level > 0:
@@ -221,15 +263,16 @@ class PersonDetector:
         """(foreground or shadow, confident foreground), both closed, working resolution."""
         g = self._prepare(frame)
         fg = self._mog.apply(g)
-        core = self._clean(np.where(fg == 255, np.uint8(255), np.uint8(0)))  # 127 = shadow
+        # MOG2's labels are 0, 127 (shadow) and 255: thresholds pick them (faster than np.where).
+        core = self._clean(cv2.threshold(fg, 254, 255, cv2.THRESH_BINARY)[1])
         if self.camera is None or not self.shadow_geometry:
             return core, core
-        shadow = fg == 127
-        if np.count_nonzero(shadow[::4, ::4]) > self.max_shadow_share * shadow[::4, ::4].size:
+        few = fg[::4, ::4]
+        if np.count_nonzero(few == 127) > self.max_shadow_share * few.size:
             # The model's first frames (everything "shadow") or a sudden lighting change: the
             # label says nothing about people here.
             return core, core
-        union = self._clean(np.where(fg >= 127, np.uint8(255), np.uint8(0)))
+        union = self._clean(cv2.threshold(fg, 126, 255, cv2.THRESH_BINARY)[1])
         return cv2.bitwise_or(union, core), core
 
     def _clean(self, mask: np.ndarray) -> np.ndarray:
@@ -243,11 +286,11 @@ class PersonDetector:
         union, core = self._masks(frame)
         n, labels, stats, _ = cv2.connectedComponentsWithStats(union, connectivity=8)
         hw, hh = self.work_size
-        out: list[Detection] = []
-        for i in range(1, n):
-            x, y, w, h, area = (int(v) for v in stats[i])
-            if area < 12 or h < 4:
-                continue
+        # Specks first, in one go (most components are a few pixels of noise).
+        st = stats[1:]
+        keep = np.flatnonzero((st[:, cv2.CC_STAT_AREA] >= 12) & (st[:, cv2.CC_STAT_HEIGHT] >= 4))
+        found: list[tuple[_Person, int, bool]] = []
+        for i, (x, y, w, h, area) in zip((keep + 1).tolist(), st[keep].tolist(), strict=True):
             e = self._expected_work(x + w / 2, y + h)
             if e is not None and h < 0.5 * self.min_height_ratio * e:
                 continue  # far too short for anyone standing there (noise), checked cheaply
@@ -256,9 +299,8 @@ class PersonDetector:
             for p in self._blob_people(sub, sub_core, x, y):
                 # On the last row the feet may be below the image: only a whole person's height
                 # says they are (about) on that row (module docstring).
-                edge = p.bottom >= hh - 1
-                out.extend(self._check(p, area, edge=edge))
-        return out
+                found.append((p, area, p.bottom >= hh - 1))
+        return self._check_all(found)
 
     def _blob_people(self, sub: np.ndarray, core: np.ndarray, x0: int, y0: int) -> list[_Person]:
         """People in one blob; each confident part on its own if shadow pixels join several.
@@ -267,7 +309,12 @@ class PersonDetector:
         shadow-labelled pixels (a shadow, the floor between their legs); the confident parts
         then still say who is who. Parts too small to be a person (`_check` drops them) are fine.
         """
-        if self.camera is None or not core.any() or core.sum() < self.core_shape_share * sub.sum():
+        n_core = np.count_nonzero(core)
+        if (
+            self.camera is None
+            or n_core == 0
+            or n_core < self.core_shape_share * np.count_nonzero(sub)
+        ):
             return self._people(sub, core, x0, y0)
         n, lab, stats, _ = cv2.connectedComponentsWithStats(core.view(np.uint8), connectivity=8)
         big = [j for j in range(1, n) if stats[j, cv2.CC_STAT_AREA] >= 12]
@@ -332,7 +379,9 @@ class PersonDetector:
             return self._strips(sub, core, x0, y0, None, 0, w, 1)
         # The body's shape (width, axis, top, scale) from the confident pixels unless they are few
         # (a grey person): shadow pixels join neighbours, pull the axis and reach beyond the feet.
-        use_core = force_core or core.sum() >= self.core_shape_share * sub.sum()
+        use_core = force_core or np.count_nonzero(core) >= self.core_shape_share * np.count_nonzero(
+            sub
+        )
         shape = core if use_core else sub
         rows = np.flatnonzero(shape.any(axis=1))
         cols = np.flatnonzero(shape.any(axis=0))
@@ -375,10 +424,11 @@ class PersonDetector:
         self, sub: np.ndarray, x0: int, y0: int, rows: slice, lo: int, hi: int, v_ref: float
     ) -> tuple[float, float, float] | None:
         """(cu, cv, lean) of the body axis from the blob's pixels in `rows` x [lo, hi)."""
-        ys, xs = np.nonzero(sub[rows, lo:hi])
-        if len(xs) == 0:
+        m = cv2.moments(sub[rows, lo:hi].view(np.uint8), binaryImage=True)
+        if m["m00"] == 0:
             return None
-        cu, cv = float(xs.mean()) + lo, float(ys.mean()) + (rows.start or 0)
+        # Integer sums, exact in double: the same as the pixels' mean column and row.
+        cu, cv = m["m10"] / m["m00"] + lo, m["m01"] / m["m00"] + (rows.start or 0)
         return cu, cv, self._lean(x0 + cu + 0.5, y0 + v_ref + 0.5)
 
     def _band(
@@ -440,7 +490,8 @@ class PersonDetector:
             return None
         band = self._band((h, w), ax, self.band_half_width * wp, lo, hi, clip)
         min_px = max(1.0, self.foot_min_width * wp)
-        in_core, in_all = (core & band).sum(axis=1), (sub & band).sum(axis=1)
+        sub_band = sub & band
+        in_core, in_all = np.count_nonzero(core & band, axis=1), np.count_nonzero(sub_band, axis=1)
         if in_core.sum() < self.min_core_share * in_all.sum():
             return None  # (almost) all "shadow": a shadow on its own, or floor noise
         b_core = run_bottom(in_core >= min_px, top)
@@ -460,7 +511,7 @@ class PersonDetector:
             bottom = min(b_all, self._feet_cap(x0 + ax[0], y0 + top, y0))
         if bottom < top:
             return None
-        p = self._person(sub & band, x0, y0, top, bottom, ax)
+        p = self._person(sub_band, x0, y0, top, bottom, ax)
         if self.cut_feet == "keep":
             return p
         head_u = x0 + ax[0] + ax[2] * (top - ax[1]) + 0.5
@@ -605,6 +656,8 @@ class PersonDetector:
         """du/dv of a vertical line's image near working pixel (u, v) (0 without a camera)."""
         if self.camera is None:
             return 0.0
+        if self._lean_coeffs is not None:
+            return _lean_scalar(self._lean_coeffs, u / self.scale - 0.5, v / self.scale - 0.5)
         fl = self._to_floor(np.array([[u, v]]))[0]
         X = np.array([[fl[0], fl[1], 0.0], [fl[0], fl[1], self.person_height_m]])
         p = self.camera.project(X)
@@ -615,27 +668,39 @@ class PersonDetector:
         full = (uv_work) / self.scale - 0.5
         return self.calibration.image_to_floor(full)
 
-    def _check(self, p: _Person, area: int, *, edge: bool = False) -> list[Detection]:
+    def _check_all(self, found: list[tuple[_Person, int, bool]]) -> list[Detection]:
+        """The frame's people (person, blob area, on the image edge) that pass the height check.
+
+        All at once: the floor points and expected heights are one vectorised call per frame
+        (per person they were a quarter of the detector's time).
+        """
+        if not found:
+            return []
         s = self.scale
-        foot_full = np.array([[p.u / s - 0.5, p.v / s - 0.5]])
+        foot_full = np.array([[p.u / s - 0.5, p.v / s - 0.5] for p, _, _ in found])
         # The lowest row is the near edge of the feet: the point under the body axis is the
         # centre of an upright cylinder of radius `foot_offset_m` whose image bottom is there.
         nadir = self.camera.centre[:2] if self.camera is not None else None
-        floor = foot_under_body(self.calibration, foot_full, self.foot_offset_m, nadir)[0]
-        exp = self.expected_height_px(floor[None, :])
-        exp_h = float(exp[0]) if exp is not None else None
-        h_full = (p.bottom - p.top + 1) / s
-        if exp_h is not None and not p.cut:
-            ratio = self.edge_height_ratio if edge else self.min_height_ratio
-            if h_full < ratio * exp_h:
-                return []
-        elif edge or area / (s * s) < 150:
-            return []  # without a camera, a blob on the image edge cannot be checked
-        return [
-            Detection(
-                foot_px=(float(foot_full[0, 0]), float(foot_full[0, 1])),
-                floor=(float(floor[0]), float(floor[1])),
-                bbox=(p.left / s, p.top / s, p.width / s, h_full),
-                expected_height_px=exp_h,
+        floor = foot_under_body(self.calibration, foot_full, self.foot_offset_m, nadir)
+        exp = self.expected_height_px(floor)
+        exps = exp.tolist() if exp is not None else [None] * len(found)
+        out: list[Detection] = []
+        for (p, area, edge), (fu, fv), (fx, fy), exp_h in zip(
+            found, foot_full.tolist(), floor.tolist(), exps, strict=True
+        ):
+            h_full = (p.bottom - p.top + 1) / s
+            if exp_h is not None and not p.cut:
+                ratio = self.edge_height_ratio if edge else self.min_height_ratio
+                if h_full < ratio * exp_h:
+                    continue
+            elif edge or area / (s * s) < 150:
+                continue  # without a camera, a blob on the image edge cannot be checked
+            out.append(
+                Detection(
+                    foot_px=(fu, fv),
+                    floor=(fx, fy),
+                    bbox=(p.left / s, p.top / s, p.width / s, h_full),
+                    expected_height_px=exp_h,
+                )
             )
-        ]
+        return out
