@@ -109,6 +109,17 @@ def _median_u8(a: np.ndarray) -> float:
     return (int(lo) + int(hi)) / 2
 
 
+def _extent(mask: np.ndarray) -> tuple[int, int, int, int]:
+    """(left, top, width, height) of a boolean mask's True pixels, zeros if none.
+
+    One OpenCV call instead of two `any` reductions and `flatnonzero`s (called per person).
+    """
+    if mask.size == 0:
+        return 0, 0, 0, 0
+    x, y, w, h = cv2.boundingRect(mask.view(np.uint8))
+    return (int(x), int(y), int(w), int(h)) if w else (0, 0, 0, 0)
+
+
 def _lean_scalar(
     coeffs: tuple[list[list[float]], list[list[float]], list[float], float], x: float, y: float
 ) -> float:
@@ -383,18 +394,16 @@ class PersonDetector:
             sub
         )
         shape = core if use_core else sub
-        rows = np.flatnonzero(shape.any(axis=1))
-        cols = np.flatnonzero(shape.any(axis=0))
-        if len(rows) == 0:
+        c0, top, cw, rh = _extent(shape)  # the pixels' extent
+        if cw == 0:
             return []
-        exp_h = self._expected_work(x0 + (cols[0] + cols[-1] + 1) / 2, y0 + rows[-1] + 1)
+        exp_h = self._expected_work(x0 + (2 * c0 + cw) / 2, y0 + top + rh)
         if exp_h is None:
             return []
         wp = exp_h * PERSON_WIDTH_M / PERSON_HEIGHT_M
-        top = int(rows[0])
         upper = shape[top : top + max(2, round(self.upper_frac * min(exp_h, h)))]
-        cols = np.flatnonzero(upper.any(axis=0))
-        a, b = (int(cols[0]), int(cols[-1]) + 1) if len(cols) else (0, w)
+        a, _, b, _ = _extent(upper)
+        a, b = (a, a + b) if b else (0, w)
         k = 1
         if b - a > self.max_width_ratio * wp:
             k = max(1, round((b - a) / wp))
@@ -466,10 +475,9 @@ class PersonDetector:
         """One upright person in the columns [lo, hi) of a blob, or None."""
         h, w = sub.shape
         shape = sub if shape is None else shape
-        strip_rows = np.flatnonzero(shape[:, lo:hi].any(axis=1))
-        if len(strip_rows) == 0:
+        _, top, _, nrows = _extent(shape[:, lo:hi])
+        if nrows == 0:
             return None
-        top = int(strip_rows[0])
         if exp_h is None:
             part = np.zeros_like(core)
             part[:, lo:hi] = core[:, lo:hi]
@@ -583,9 +591,9 @@ class PersonDetector:
         """The foot point of a person whose pixels are `mask` (blob coordinates)."""
         cu, cv, lean = ax
         u = cu + lean * (bottom - cv)
-        cols = np.flatnonzero(mask[top : bottom + 1].any(axis=0))
-        left = int(cols[0]) if len(cols) else int(cu)
-        width = int(cols[-1]) - left + 1 if len(cols) else 1
+        c0, _, cw, _ = _extent(mask[top : bottom + 1])
+        left = c0 if cw else int(cu)
+        width = cw if cw else 1
         if self.foot_column == "feet":
             nrows = max(2, int(round(self.foot_rows * (bottom - top + 1))))
             _, xs = np.nonzero(mask[max(top, bottom - nrows + 1) : bottom + 1])

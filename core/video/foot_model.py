@@ -83,9 +83,10 @@ def run_bottom(rows_ok: np.ndarray, start: int, max_gap: int = 2) -> int | None:
     Gaps of up to `max_gap` rows are bridged (a closing that missed a row, the knee of a grey
     leg); a longer gap ends the body (what lies below is floor: a shadow or another blob).
     """
-    idx = np.flatnonzero(rows_ok)
-    idx = idx[idx >= start]
-    if len(idx) == 0:
+    ok = np.asarray(rows_ok)
+    s = max(int(start), 0)
+    idx = ok[s:].nonzero()[0]  # (methods, not np.flatnonzero / np.diff: called per person)
+    if idx.size == 0:
         return None
-    breaks = np.flatnonzero(np.diff(idx) > max_gap + 1)
-    return int(idx[breaks[0]] if len(breaks) else idx[-1])
+    breaks = (idx[1:] - idx[:-1] > max_gap + 1).nonzero()[0]
+    return int(idx[breaks[0]] if breaks.size else idx[-1]) + s
