@@ -212,6 +212,10 @@ class PersonDetector:
         self.depth_far = depth_far
         self.camera: PinholeCamera | None = camera_from_homography(calibration, self.image_size)
         self._lut = self._height_table()
+        # 16-bit labels when they cannot overflow (8-connected: at most one component per 2 x 2
+        # pixels): OpenCV labels the same, about 3x faster than with 32-bit labels.
+        ww, wh = self.work_size
+        self._ltype = cv2.CV_16U if ((ww + 1) // 2) * ((wh + 1) // 2) < 65535 else cv2.CV_32S
         # Plain floats for `_lean` (called per person: numpy's per-call overhead dominated).
         self._lean_coeffs: (
             tuple[list[list[float]], list[list[float]], list[float], float] | None
@@ -295,7 +299,9 @@ class PersonDetector:
     def detect(self, frame: np.ndarray) -> list[Detection]:
         """Foot points of the people in this frame (updates the background model)."""
         union, core = self._masks(frame)
-        n, labels, stats, _ = cv2.connectedComponentsWithStats(union, connectivity=8)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(
+            union, connectivity=8, ltype=self._ltype
+        )
         hw, hh = self.work_size
         # Specks first, in one go (most components are a few pixels of noise).
         st = stats[1:]
@@ -327,7 +333,9 @@ class PersonDetector:
             or n_core < self.core_shape_share * np.count_nonzero(sub)
         ):
             return self._people(sub, core, x0, y0)
-        n, lab, stats, _ = cv2.connectedComponentsWithStats(core.view(np.uint8), connectivity=8)
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(
+            core.view(np.uint8), connectivity=8, ltype=self._ltype
+        )
         big = [j for j in range(1, n) if stats[j, cv2.CC_STAT_AREA] >= 12]
         if len(big) <= 1:
             return self._people(sub, core, x0, y0)
