@@ -40,11 +40,14 @@ def foot_under_body(
         nadir: the camera's floor point (x, y), or None.
     """
     uv = np.atleast_2d(np.asarray(lowest_px, dtype=float))
-    p = calibration.image_to_floor(uv)
     if radius_m == 0.0:
-        return p
-    along = calibration.image_to_floor(uv + [1.0, 0.0]) - p  # the image row on the floor
-    down = calibration.image_to_floor(uv + [0.0, 1.0]) - p  # towards the camera
+        return calibration.image_to_floor(uv)
+    # The pixels and their right and lower neighbours in one call (row by row, as three calls).
+    n_pts = len(uv)
+    three = calibration.image_to_floor(np.concatenate([uv, uv + [1.0, 0.0], uv + [0.0, 1.0]]))
+    p = three[:n_pts]
+    along = three[n_pts : 2 * n_pts] - p  # the image row on the floor
+    down = three[2 * n_pts :] - p  # towards the camera
     n = np.column_stack([along[:, 1], -along[:, 0]])
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
     n *= -np.sign(np.sum(n * down, axis=1, keepdims=True))  # away from the camera
