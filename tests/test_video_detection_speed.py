@@ -69,3 +69,34 @@ def test_plain_float_lean_matches_the_numpy_projection(u: float, v: float) -> No
     det._lean_coeffs = None  # the numpy path: floor point, then two projected points
     plain = det._lean(u, v)
     assert abs(fast - plain) <= 1e-9 * max(1.0, abs(plain))
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(1, 30), st.integers(0, 2**31 - 1))
+def test_pixel_median_is_numpys(count: int, seed: int) -> None:
+    from vantage.core.video.pipeline import _pixel_median
+
+    rng = np.random.default_rng(seed)
+    frames = [rng.integers(0, 256, (6, 5, 3), dtype=np.uint8) for _ in range(count)]
+    want = np.median(np.stack(frames), axis=0).astype(np.uint8)
+    assert np.array_equal(_pixel_median(frames), want)
+
+
+def test_median_background_reads_the_same_frames_through_or_by_seeking(tmp_path, monkeypatch):
+    import cv2
+
+    from vantage.core.video import pipeline
+
+    path = str(tmp_path / "clip.avi")
+    wr = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (64, 48))
+    rng = np.random.default_rng(3)
+    for k in range(60):
+        f = np.full((48, 64, 3), 100, np.uint8)
+        f[:, k % 64] = rng.integers(0, 256, 3)  # a moving stripe over a still scene
+        wr.write(f)
+    wr.release()
+    through = pipeline.median_background(path)
+    monkeypatch.setattr(pipeline, "SEQUENTIAL_SAMPLE_FRAMES", 0)  # force the seeks
+    seeking = pipeline.median_background(path)
+    assert through is not None and seeking is not None
+    assert np.array_equal(through, seeking)
