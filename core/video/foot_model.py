@@ -40,11 +40,14 @@ def foot_under_body(
         nadir: the camera's floor point (x, y), or None.
     """
     uv = np.atleast_2d(np.asarray(lowest_px, dtype=float))
-    p = calibration.image_to_floor(uv)
     if radius_m == 0.0:
-        return p
-    along = calibration.image_to_floor(uv + [1.0, 0.0]) - p  # the image row on the floor
-    down = calibration.image_to_floor(uv + [0.0, 1.0]) - p  # towards the camera
+        return calibration.image_to_floor(uv)
+    # The pixels and their right and lower neighbours in one call (row by row, as three calls).
+    n_pts = len(uv)
+    three = calibration.image_to_floor(np.concatenate([uv, uv + [1.0, 0.0], uv + [0.0, 1.0]]))
+    p = three[:n_pts]
+    along = three[n_pts : 2 * n_pts] - p  # the image row on the floor
+    down = three[2 * n_pts :] - p  # towards the camera
     n = np.column_stack([along[:, 1], -along[:, 0]])
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
     n *= -np.sign(np.sum(n * down, axis=1, keepdims=True))  # away from the camera
@@ -83,9 +86,10 @@ def run_bottom(rows_ok: np.ndarray, start: int, max_gap: int = 2) -> int | None:
     Gaps of up to `max_gap` rows are bridged (a closing that missed a row, the knee of a grey
     leg); a longer gap ends the body (what lies below is floor: a shadow or another blob).
     """
-    idx = np.flatnonzero(rows_ok)
-    idx = idx[idx >= start]
-    if len(idx) == 0:
+    ok = np.asarray(rows_ok)
+    s = max(int(start), 0)
+    idx = ok[s:].nonzero()[0]  # (methods, not np.flatnonzero / np.diff: called per person)
+    if idx.size == 0:
         return None
-    breaks = np.flatnonzero(np.diff(idx) > max_gap + 1)
-    return int(idx[breaks[0]] if len(breaks) else idx[-1])
+    breaks = (idx[1:] - idx[:-1] > max_gap + 1).nonzero()[0]
+    return int(idx[breaks[0]] if breaks.size else idx[-1]) + s
