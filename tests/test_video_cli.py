@@ -42,6 +42,20 @@ def test_output_file_and_options(tmp_path, capsys) -> None:
     assert "tracks" not in doc
 
 
+def test_merge_spread_sets_which_repeats_merge(tmp_path, capsys) -> None:
+    # Three people along y = 1.0, 1.1 and 1.6: the first two are one route, the third is 0.6 m
+    # off. Default 0.3 m: two walks (weights 2 and 1); --merge-spread-m 1: one of weight 3.
+    p = tmp_path / "u.txt"
+    rows = [(10 * k, i, 0.5 * k, y) for i, y in ((1, 1.0), (2, 1.1), (3, 1.6)) for k in range(12)]
+    p.write_text("\n".join("\t".join(str(v) for v in r) for r in rows))
+    weights = {}
+    for spread in ("0.3", "1"):
+        assert main(["paths", str(p), "--format", "ucy", "-q", "--merge-spread-m", spread]) == 0
+        doc = json.loads(capsys.readouterr().out)
+        weights[spread] = sorted(w["weight"] for w in doc["paths"])
+    assert weights == {"0.3": [1.0, 2.0], "1": [3.0]}
+
+
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
