@@ -234,11 +234,15 @@ class SyntheticVideo:
     def truth_positions(self, k: int) -> list[tuple[int, float, float]]:
         """(walker index, x, y) of everyone on the floor in frame `k` (for MOTA)."""
         out = []
-        for i, w in enumerate(self.walkers):
+        for i, w in enumerate(self._movers()):
             p = w.position(k / self.fps)
             if p is not None:
                 out.append((i, float(p[0]), float(p[1])))
         return out
+
+    def _movers(self) -> Sequence[Walker | RouteWalker]:
+        """The people whose `position(t)` is the truth (straight walkers here, routes below)."""
+        return self.walkers
 
     def gain(self, t: float) -> float:
         """Global lighting drift (auto-exposure, clouds): a slow swing of +-`drift`."""
@@ -593,13 +597,8 @@ class RouteVideo(SyntheticVideo):
     def truth_pieces(self) -> list[TruthPiece]:
         return [(a, b, i) for i, r in enumerate(self.routes) for a, b in r.legs]
 
-    def truth_positions(self, k: int) -> list[tuple[int, float, float]]:
-        out = []
-        for i, r in enumerate(self.routes):
-            p = r.position(k / self.fps)
-            if p is not None:
-                out.append((i, float(p[0]), float(p[1])))
-        return out
+    def _movers(self) -> Sequence[Walker | RouteWalker]:
+        return self.routes
 
     def people(self, t: float) -> list[tuple[RouteWalker, list[tuple[str, np.ndarray]]]]:
         """The walkers present at time t with their body parts, farthest from the camera first."""
