@@ -37,7 +37,7 @@ import numpy as np
 
 from vantage.app.state import DesignState
 from vantage.core.model.scene import Scene, Walk
-from vantage.core.model.walk_merge import with_video_walks
+from vantage.core.model.walk_merge import off_floor_warning, walks_off_floor, with_video_walks
 from vantage.core.video import (
     MAX_VIDEO_BYTES,
     TRACK_FORMATS,
@@ -634,9 +634,17 @@ class VideoSession:
         replace_old = self.replace_video_walks
         self.state.edit(lambda scene: with_video_walks(scene, walks, replace_earlier=replace_old))
         self._changed()
+        scene = self.state.scene
+        outside = walks_off_floor(scene, scene.walks[len(scene.walks) - len(walks) :])
+        note = (
+            f" {off_floor_warning(outside, len(walks))}: is the calibration in the plan's "
+            "floor frame?"
+            if outside
+            else ""
+        )
         return Outcome(
             "done",
-            f"{origin}: {len(walks)} walks from {len(tracks)} tracks added to the design.",
+            f"{origin}: {len(walks)} walks from {len(tracks)} tracks added to the design.{note}",
             walks=len(walks),
         )
 

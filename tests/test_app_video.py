@@ -6,6 +6,7 @@ import asyncio
 import json
 import socket
 import threading
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -23,7 +24,7 @@ from vantage.app.video_session import (
 )
 from vantage.core.io import load_scene
 from vantage.core.model.placements import CameraReport, Placements
-from vantage.core.model.scene import CameraPose, CameraRules, Scene, Sensor, Walk
+from vantage.core.model.scene import CameraPose, CameraRules, Floor, Scene, Sensor, Walk
 from vantage.core.video import (
     AnalysisCancelled,
     CalibrationError,
@@ -315,6 +316,25 @@ def test_import_tracks_adds_walks(session, state) -> None:
     with pytest.raises(TrackFileError, match=r"^bad\.txt: "):
         session.import_tracks("bad.txt", b"1 2 3\n", "eth")
     assert [w for w in state.scene.walks if w.source == "video"] == video
+
+
+def test_imported_walks_off_the_floor_are_named_in_the_outcome() -> None:
+    floor = Floor(outline=((-1.0, -1.0), (10.0, -1.0), (10.0, 6.0), (-1.0, 6.0)))
+    s = DesignState(replace(_scene(), floor=floor), engine=_engine())
+    session = VideoSession(s)
+    try:
+        rows = [(6 * k, 1, 1.0 + 0.5 * k, 0.0, 2.0, 0, 0, 0) for k in range(12)]  # on the floor
+        rows += [(6 * k, 2, 1.0 + 0.5 * k, 0.0, -9.0, 0, 0, 0) for k in range(12)]  # beside it
+        text = "\n".join("  ".join(f"{v:.7e}" for v in r) for r in rows).encode()
+        outcome = session.import_tracks("obsmat.txt", text, "eth")
+        assert outcome.kind == "done" and outcome.walks == 2
+        assert "1 walk(s) of 2 fall outside the floor" in outcome.message
+        # On the floor only: no warning.
+        on = "\n".join("  ".join(f"{v:.7e}" for v in r) for r in rows[:12]).encode()
+        assert "outside" not in session.import_tracks("on.txt", on, "eth").message
+    finally:
+        session.close()
+        s.close()
 
 
 def test_with_video_walks_renames_colliding_ids() -> None:

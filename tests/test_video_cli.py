@@ -164,3 +164,20 @@ def test_paths_into_a_bad_scene_exits_2_before_reading_tracks(tmp_path, capsys) 
     assert rc == 2 and "bad.json" in err and "\n" not in err
     rc = main(["paths", str(_ucy(tmp_path)), "--format", "ucy", "--keep-video-walks", "-q"])
     assert rc == 2 and "--into" in capsys.readouterr().err
+
+
+def test_paths_into_warns_about_walks_off_the_floor(tmp_path, capsys) -> None:
+    # The demo's floor is 36 x 22 m from (0, 0); a track at y = -5 lies beside it.
+    from pathlib import Path
+
+    p = tmp_path / "u.txt"
+    rows = [(10 * k, 1, 2.0 + 0.5 * k, -5.0) for k in range(12)]
+    rows += [(10 * k, 2, 2.0 + 0.5 * k, 5.0) for k in range(12)]
+    p.write_text("\n".join("\t".join(str(v) for v in r) for r in rows))
+    demo = Path(__file__).resolve().parents[1] / "assets" / "demo_scene.json"
+    out = tmp_path / "scene.json"
+    args = ["paths", str(p), "--format", "ucy", "--into", str(demo), "-o", str(out), "-q"]
+    assert main(args) == 0  # still written: the user decides
+    err = capsys.readouterr().err
+    assert "1 walk(s) of 2 fall outside the floor" in err and "calibration" in err
+    assert json.loads(out.read_text())["format"] == "vantage-scene"

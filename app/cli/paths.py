@@ -106,12 +106,21 @@ def _merged_scene(args: argparse.Namespace, scene, walks) -> dict[str, Any]:
     """The `--into` scene with the walks merged by the app's rule, as a scene document; it is
     checked as the reader would check it, so the file written always opens again."""
     from vantage.core.io import check_scene, scene_to_dict
-    from vantage.core.model.walk_merge import with_video_walks
+    from vantage.core.model.walk_merge import off_floor_warning, walks_off_floor, with_video_walks
 
     merged = with_video_walks(scene, walks, replace_earlier=not args.keep_video_walks)
     check_scene(merged)
     kept = sum(1 for w in scene.walks if w in merged.walks)
     _log(args, f"{args.into}: {kept} walks kept, {len(walks)} added, {len(merged.walks)} in all")
+    added = merged.walks[len(merged.walks) - len(walks) :]
+    outside = walks_off_floor(merged, added)
+    if outside:
+        # Said even with -q: the scene is written, but these walks are where no camera looks.
+        print(
+            f"vantage paths: warning: {args.into}: {off_floor_warning(outside, len(walks))}; "
+            "is the calibration in the plan's floor frame?",
+            file=sys.stderr,
+        )
     return scene_to_dict(merged)
 
 

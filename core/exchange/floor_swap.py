@@ -4,15 +4,13 @@
 
 from __future__ import annotations
 
-import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
 from vantage.core.model.scene import Floor, Scene, Sensor
+from vantage.core.model.walk_merge import FIT_TOLERANCE_M, off_floor_warning, walks_off_floor
 
 __all__ = ["scene_with_floor"]
-
-FIT_TOLERANCE_M = 0.01
 
 
 def scene_with_floor(
@@ -33,18 +31,9 @@ def scene_with_floor(
         return scene, []
     region = Polygon(floor.outline).buffer(FIT_TOLERANCE_M)
     warnings = []
-    outside = [
-        w.id
-        for w in scene.walks
-        if not shapely.contains_xy(region, *np.array([w.start, w.end]).T).all()
-    ]
+    outside = walks_off_floor(scene)
     if outside:
-        shown = ", ".join(outside[:12]) + (
-            f" and {len(outside) - 12} more" if len(outside) > 12 else ""
-        )
-        warnings.append(
-            f"{len(outside)} walk(s) of {len(scene.walks)} now fall outside the floor: {shown}"
-        )
+        warnings.append(off_floor_warning(outside, len(scene.walks), now=True))
     cams = [
         p.id
         for p in scene.cameras.fixed

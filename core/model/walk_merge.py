@@ -17,7 +17,9 @@ from dataclasses import replace
 
 from vantage.core.model.scene import Scene, Walk
 
-__all__ = ["with_video_walks"]
+FIT_TOLERANCE_M = 0.01  # an end this close outside the outline still counts as on the floor
+
+__all__ = ["off_floor_warning", "walks_off_floor", "with_video_walks"]
 
 
 def with_video_walks(scene: Scene, walks: Sequence[Walk], *, replace_earlier: bool = True) -> Scene:
@@ -40,3 +42,31 @@ def with_video_walks(scene: Scene, walks: Sequence[Walk], *, replace_earlier: bo
         taken.add(ident)
         added.append(replace(w, id=ident, source="video"))
     return replace(scene, walks=(*kept, *added))
+
+
+def walks_off_floor(scene: Scene, walks: Sequence[Walk] | None = None) -> list[str]:
+    """Ids of `walks` (default: the scene's) with an end outside the scene's floor outline.
+
+    Video walks land where their calibration's floor frame says; a calibration made in another
+    frame than the plan's puts them beside the plan, where no camera sees them. A scene without
+    an outline has none to be outside of.
+    """
+    if scene.floor.outline is None:
+        return []
+    import numpy as np
+    import shapely
+    from shapely.geometry import Polygon
+
+    region = Polygon(scene.floor.outline).buffer(FIT_TOLERANCE_M)
+    return [
+        w.id
+        for w in (scene.walks if walks is None else walks)
+        if not shapely.contains_xy(region, *np.array([w.start, w.end]).T).all()
+    ]
+
+
+def off_floor_warning(ids: Sequence[str], total: int, *, now: bool = False) -> str:
+    """'N walk(s) of M fall outside the floor: a, b, ...', naming at most 12."""
+    shown = ", ".join(ids[:12]) + (f" and {len(ids) - 12} more" if len(ids) > 12 else "")
+    fall = "now fall" if now else "fall"
+    return f"{len(ids)} walk(s) of {total} {fall} outside the floor: {shown}"
