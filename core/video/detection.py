@@ -61,6 +61,7 @@ import cv2
 import numpy as np
 
 from .calibration import Calibration, PinholeCamera, camera_from_homography
+from .cast_shadow import ShadowRatio, ratios_to_background
 from .foot_model import foot_row_below_head, foot_under_body, run_bottom
 
 __all__ = ["DEFAULT_WORKING_WIDTH", "Detection", "PersonDetector"]
@@ -69,6 +70,7 @@ DEFAULT_WORKING_WIDTH = 384
 PERSON_HEIGHT_M = 1.7
 PERSON_WIDTH_M = 0.55  # shoulders plus swinging arms, as a blob
 _LUT_STEP = 4  # working pixels between entries of the expected-height table
+_BG_EVERY = 20  # frames between refreshes of the background image the shadow ratio compares with
 
 
 @dataclass(frozen=True)
@@ -118,6 +120,31 @@ def _extent(mask: np.ndarray) -> tuple[int, int, int, int]:
         return 0, 0, 0, 0
     x, y, w, h = cv2.boundingRect(mask.view(np.uint8))
     return (int(x), int(y), int(w), int(h)) if w else (0, 0, 0, 0)
+
+
+def _column_groups(spans: list[tuple[int, int]], overlap: float = 0.5) -> list[list[int]]:
+    """Indices of (left, width) column spans grouped where they overlap (>= `overlap` of the
+    narrower): the confident parts of one upright person (a head above trousers, the shirt
+    between them labelled shadow) stack in one column; people side by side do not.
+    """
+    parent = list(range(len(spans)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i, (a, wa) in enumerate(spans):
+        for j in range(i):
+            b, wb = spans[j]
+            common = min(a + wa, b + wb) - max(a, b)
+            if common >= overlap * min(wa, wb):
+                parent[root(i)] = root(j)
+    out: dict[int, list[int]] = {}
+    for i in range(len(spans)):
+        out.setdefault(root(i), []).append(i)
+    return list(out.values())
 
 
 def _lean_scalar(
@@ -177,6 +204,10 @@ class PersonDetector:
         cut_visible_ratio: float = 0.5,
         core_shape_share: float = 0.3,
         depth_far: bool = True,
+        hard_shadows: bool = True,
+        shadow_ratio: float | None = None,
+        learning_rate: float | None = None,
+        join_stacked: bool = True,
     ):
         self.calibration = calibration
         self.image_size = (int(image_size[0]), int(image_size[1]))
@@ -236,7 +267,24 @@ class PersonDetector:
         self._mog.setShadowThreshold(shadow_threshold)
         self._open = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (max(1, open_px),) * 2)
         self._close = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 7))
+        self._rim = cv2.getStructuringElement(cv2.MORPH_RECT, (5, 5))
         self._ref_level: float | None = None
+        # Hard cast shadows (`cast_shadow`): the scene's shadow ratio, learnt (or given), and
+        # MOG2's background image to compare with (refreshed every `_BG_EVERY` frames).
+        self.join_stacked = join_stacked
+        self._hard: ShadowRatio | None = ShadowRatio() if hard_shadows else None
+        if self._hard is not None and shadow_ratio is not None:
+            self._hard.ratio = float(shadow_ratio)
+            self._hard.decay = 1.0
+            self._hard.min_pixels = float("inf")  # fixed: never re-estimated
+        self._bg_image: np.ndarray | None = None
+        self._n_frames = 0
+        # With a clean background given, learn at the rate MOG2 settles at (1 / history) from the
+        # first frame: its own rate starts at 1 / (2 x frames seen), so in a short clip a person
+        # standing still for half a second became background (issue 18).
+        if learning_rate is None:
+            learning_rate = 1.0 / history if background is not None else -1.0
+        self._rate = float(learning_rate)
         if background is not None:
             # Start from a clean background (e.g. the median of sampled frames) rather than from a
             # first frame full of people, which would leave ghosts until they are learnt away.
@@ -277,18 +325,46 @@ class PersonDetector:
     def _masks(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(foreground or shadow, confident foreground), both closed, working resolution."""
         g = self._prepare(frame)
-        fg = self._mog.apply(g)
+        fg = self._mog.apply(g, learningRate=self._rate)
         # MOG2's labels are 0, 127 (shadow) and 255: thresholds pick them (faster than np.where).
-        core = self._clean(cv2.threshold(fg, 254, 255, cv2.THRESH_BINARY)[1])
         if self.camera is None or not self.shadow_geometry:
+            core = self._clean(cv2.threshold(fg, 254, 255, cv2.THRESH_BINARY)[1])
             return core, core
         few = fg[::4, ::4]
         if np.count_nonzero(few == 127) > self.max_shadow_share * few.size:
             # The model's first frames (everything "shadow") or a sudden lighting change: the
             # label says nothing about people here.
+            core = self._clean(cv2.threshold(fg, 254, 255, cv2.THRESH_BINARY)[1])
             return core, core
+        if self._hard is not None and g.ndim == 3:
+            self._label_hard_shadows(g, fg)
+        core = self._clean(cv2.threshold(fg, 254, 255, cv2.THRESH_BINARY)[1])
         union = self._clean(cv2.threshold(fg, 126, 255, cv2.THRESH_BINARY)[1])
         return cv2.bitwise_or(union, core), core
+
+    def _label_hard_shadows(self, g: np.ndarray, fg: np.ndarray) -> None:
+        """Clear (in place) the foreground pixels at the scene's hard-shadow ratio: floor."""
+        assert self._hard is not None
+        if self._bg_image is None or self._n_frames % _BG_EVERY == 0:
+            self._bg_image = self._mog.getBackgroundImage()
+        self._n_frames += 1
+        flat = fg.reshape(-1)
+        idx = np.flatnonzero(flat)
+        if idx.size == 0 or self._bg_image is None or self._bg_image.shape != g.shape:
+            return
+        a, spread = ratios_to_background(g.reshape(-1, 3)[idx], self._bg_image.reshape(-1, 3)[idx])
+        if self._hard.min_pixels != float("inf"):
+            self._hard.update(a, spread)
+        hit = self._hard.is_shadow(a, spread)
+        if not hit.any():
+            return
+        # The shadow's blurred rim (between g and the floor's own level) lies beside it: cleared
+        # too, or it outlines the shadow and the closing joins it to the feet.
+        near = np.zeros(fg.shape, np.uint8)
+        near.reshape(-1)[idx[hit]] = 255
+        near = cv2.dilate(near, self._rim)
+        rim = self._hard.is_rim(a, spread) & (near.reshape(-1)[idx] > 0)
+        flat[idx[hit | rim]] = 0
 
     def _clean(self, mask: np.ndarray) -> np.ndarray:
         """An optional opening, then a vertical closing (legs and torso join)."""
@@ -307,17 +383,83 @@ class PersonDetector:
         st = stats[1:]
         keep = np.flatnonzero((st[:, cv2.CC_STAT_AREA] >= 12) & (st[:, cv2.CC_STAT_HEIGHT] >= 4))
         found: list[tuple[_Person, int, bool]] = []
-        for i, (x, y, w, h, area) in zip((keep + 1).tolist(), st[keep].tolist(), strict=True):
-            e = self._expected_work(x + w / 2, y + h)
-            if e is not None and h < 0.5 * self.min_height_ratio * e:
-                continue  # far too short for anyone standing there (noise), checked cheaply
-            sub = labels[y : y + h, x : x + w] == i
+        boxes = {i: tuple(b) for i, b in zip((keep + 1).tolist(), st[keep].tolist(), strict=True)}
+        for group in self._stacked(boxes):
+            if len(group) == 1:
+                i = group[0]
+                x, y, w, h, area = boxes[i]
+                e = self._expected_work(x + w / 2, y + h)
+                if e is not None and h < 0.5 * self.min_height_ratio * e:
+                    continue  # far too short for anyone standing there (noise), checked cheaply
+                sub = labels[y : y + h, x : x + w] == i
+            else:
+                sub, (x, y, w, h), area = self._joined(labels, boxes, group)
             sub_core = sub & (core[y : y + h, x : x + w] > 0)
             for p in self._blob_people(sub, sub_core, x, y):
                 # On the last row the feet may be below the image: only a whole person's height
                 # says they are (about) on that row (module docstring).
                 found.append((p, area, p.bottom >= hh - 1))
         return self._check_all(found)
+
+    def _stacked(self, boxes: dict[int, tuple[int, ...]]) -> list[list[int]]:
+        """Components grouped where one is a person's upper body and another their feet.
+
+        Why (issue 18): trousers the colour of the floor are not foreground at all, so a person
+        falls apart into head and torso above and shoes (with their shadow) below. A component too
+        short to be an adult on its own is joined with the nearest component below it that lies
+        in its column (the image of a vertical line) and reaches the rows where the feet of a
+        person with that head can be (`min_person_height_m` .. `max_person_height_m`).
+        """
+        if self.camera is None or not self.join_stacked or len(boxes) < 2:
+            return [[i] for i in boxes]
+        used: set[int] = set()
+        groups: list[list[int]] = []
+        for a, (x, y, w, h, _) in sorted(boxes.items(), key=lambda kv: kv[1][1]):
+            if a in used:
+                continue
+            ua, bot = x + w / 2, y + h - 1
+            v_min = self._head_foot(ua, y, self.min_person_height_m)
+            if not np.isfinite(v_min) or bot + 1 >= v_min:
+                continue  # tall enough alone (or no geometry)
+            v_max = self._head_foot(ua, y, self.max_person_height_m)
+            e = self._expected_work(ua, v_min)
+            if e is None:
+                continue
+            half = 0.5 * e * PERSON_WIDTH_M / PERSON_HEIGHT_M
+            lean = self._lean(ua, bot)
+            best, best_gap = None, np.inf
+            for b, (bx, by, bw, bh, _) in boxes.items():
+                if b == a or b in used or by <= bot or by > v_max or by + bh < v_min:
+                    continue
+                u_at = ua + lean * (by - bot)
+                if bx - half <= u_at <= bx + bw + half and by - bot < best_gap:
+                    best, best_gap = b, by - bot
+            if best is not None:
+                groups.append([a, best])
+                used.update((a, best))
+        groups += [[i] for i in boxes if i not in used]
+        return groups
+
+    def _joined(
+        self, labels: np.ndarray, boxes: dict[int, tuple[int, ...]], group: list[int]
+    ) -> tuple[np.ndarray, tuple[int, int, int, int], int]:
+        """(mask, box, area) of an upper body and feet joined: the gap between them is bridged in
+        the upper part's lowest columns (the unseen trousers, as uncertain pixels)."""
+        a, b = group
+        ax, ay, aw, ah, aa = boxes[a]
+        bx, by, bw, bh, ba = boxes[b]
+        x, y = min(ax, bx), ay
+        w, h = max(ax + aw, bx + bw) - x, by + bh - y
+        lab = labels[y : y + h, x : x + w]
+        sub = (lab == a) | (lab == b)
+        a_bottom = ah - 1
+        lo_rows = sub[max(0, a_bottom - 2) : a_bottom + 1] & (
+            lab[max(0, a_bottom - 2) : a_bottom + 1] == a
+        )
+        c0, _, cw, _ = _extent(lo_rows)
+        if cw:
+            sub[a_bottom + 1 : by - y, c0 : c0 + cw] = True
+        return sub, (x, y, w, h), aa + ba
 
     def _blob_people(self, sub: np.ndarray, core: np.ndarray, x0: int, y0: int) -> list[_Person]:
         """People in one blob; each confident part on its own if shadow pixels join several.
@@ -337,11 +479,17 @@ class PersonDetector:
             core.view(np.uint8), connectivity=8, ltype=self._ltype
         )
         big = [j for j in range(1, n) if stats[j, cv2.CC_STAT_AREA] >= 12]
-        if len(big) <= 1:
+        groups = _column_groups(
+            [(int(stats[j, cv2.CC_STAT_LEFT]), int(stats[j, cv2.CC_STAT_WIDTH])) for j in big]
+        )
+        if len(groups) <= 1:
             return self._people(sub, core, x0, y0)
         out: list[_Person] = []
-        for j in big:
-            out.extend(self._people(sub, lab == j, x0, y0, force_core=True))
+        for grp in groups:
+            part = lab == big[grp[0]]
+            for g in grp[1:]:
+                part |= lab == big[g]
+            out.extend(self._people(sub, part, x0, y0, force_core=True))
         return out
 
     def _expected_work(self, u: float, v: float) -> float | None:
