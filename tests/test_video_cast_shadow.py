@@ -1,4 +1,4 @@
-"""Hard cast shadows, people whose trousers are the floor's colour, people standing still (issue 18).
+"""Hard cast shadows, trousers the floor's colour, people standing still (issue 18).
 
 The shadow ratio estimator on drawn histograms (a property test over the light's strength), the
 detector on rendered box frames where the truth is the box, and a walking scene whose point
@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
-from test_video_shadows import CAL, CAM, FLOOR, _box, _detector, _floor_patch
+from test_video_shadows import CAM, FLOOR, _box, _detector, _floor_patch
 from video_grey_scenes import grey_video
 
 from vantage.core.video import Calibration
@@ -67,8 +67,9 @@ def _towards_camera_shadow(foot: np.ndarray) -> np.ndarray:
     to_cam = CAM.position[:2] - foot
     to_cam /= np.linalg.norm(to_cam)
     side = np.array([-to_cam[1], to_cam[0]])
-    return np.array([foot - 0.22 * side, foot + 0.22 * side,
-                     foot + 0.22 * side + 1.2 * to_cam, foot - 0.22 * side + 1.2 * to_cam])  # fmt: skip
+    near = foot + 1.2 * to_cam
+    w = 0.22 * side
+    return np.array([foot - w, foot + w, near + w, near - w])
 
 
 def test_shadow_towards_the_camera_is_floor_at_the_scene_ratio() -> None:

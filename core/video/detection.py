@@ -360,9 +360,9 @@ class PersonDetector:
             return
         # The shadow's blurred rim (between g and the floor's own level) lies beside it: cleared
         # too, or it outlines the shadow and the closing joins it to the feet.
-        near = np.zeros(fg.shape, np.uint8)
-        near.reshape(-1)[idx[hit]] = 255
-        near = cv2.dilate(near, self._rim)
+        seed = np.zeros(fg.shape, np.uint8)
+        seed.reshape(-1)[idx[hit]] = 255
+        near = cv2.dilate(seed, self._rim)
         rim = self._hard.is_rim(a, spread) & (near.reshape(-1)[idx] > 0)
         flat[idx[hit | rim]] = 0
 
