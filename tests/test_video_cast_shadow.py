@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
-from test_video_shadows import CAM, FLOOR, _box, _detector, _floor_patch
+from test_video_shadows import CAL, CAM, FLOOR, _box, _detector, _floor_patch
 from video_grey_scenes import grey_video
 
 from vantage.core.video import Calibration
@@ -164,3 +164,22 @@ def test_a_person_standing_still_stays_foreground() -> None:
 
     assert frames_seen() == 25
     assert frames_seen(learning_rate=-1.0) < 20  # MOG2's own start: 1 / (2 x frames seen)
+
+
+def test_a_dark_top_over_grey_trousers_keeps_the_feet() -> None:
+    """A close, tall person: the dark top alone is 0.7 of a person standing at its lower edge
+    (strong perspective), but no adult with that head has feet there; the grey trousers below
+    (labelled shadow) carry the feet down to the box's bottom."""
+    foot = (0.3, 0.3)  # 3.4 m from the camera, 3.5 m up
+    det, bg = _detector()
+    frame = bg.copy()
+    uv = CAL.floor_to_image(np.array([foot]))[0]
+    full = float(det.expected_height_px(np.array([foot]))[0])
+    hh, ww = round(full), round(full * 0.55 / 1.7 / 1.3)
+    u, v = round(uv[0]), round(uv[1])
+    split = v - round(0.37 * hh)  # top 63 % dark, trousers 37 % grey
+    frame[v - hh + 1 : split, u - ww // 2 : u + ww // 2] = (0, 0, 200)
+    frame[split : v + 1, u - ww // 2 : u + ww // 2] = (int(0.8 * FLOOR),) * 3
+    dets = det.detect(frame)
+    assert len(dets) == 1
+    assert dets[0].foot_px[1] == pytest.approx(v, abs=2.0)

@@ -172,6 +172,31 @@ def test_mp4_round_trip_is_readable_and_close(tmp_path, suite) -> None:
     assert max(err) < 6.0  # lossy, but the same pictures
 
 
+def test_true_positions_as_detections_give_the_truth_pieces(suite) -> None:
+    """The truth is what the frames show: fed the true positions, tracking and piece fitting give
+    the truth pieces' ends (route ends cut to the first and last frame a walker is in; before
+    that cut they were 6 cm short, median, a frame's walk the camera never saw)."""
+    from vantage.core.video.tracking import FloorTracker, TrackerSettings
+    from vantage.core.video.walks import pieces_from_tracks
+
+    errs = []
+    for seed in (0, 1, 2, 3):
+        v = suite[seed]
+        trk = FloorTracker(v.fps, TrackerSettings(appearance_weight=0))
+        for k in range(v.n_frames):
+            z = np.array([[x, y] for _, x, y in v.truth_positions(k)]).reshape(-1, 2)
+            trk.step(k, z, np.repeat(1e-4 * np.eye(2)[None], len(z), 0), None)
+        pieces = pieces_from_tracks(trk.finish())
+        from vantage.core.video.evaluation import match_segments
+
+        m = match_segments(
+            [(a, b) for a, b, _ in v.truth_pieces], [(p.start, p.end) for p in pieces]
+        )
+        assert m.matched_share >= 0.9
+        errs += m.endpoint_err_m.tolist()
+    assert float(np.median(errs)) < 0.02, np.median(errs)
+
+
 def test_seeds_are_deterministic_and_differ() -> None:
     a, b, c = make_suite_clip(4), make_suite_clip(4), make_suite_clip(5)
     assert a.truth_pieces == b.truth_pieces and a.light == b.light and a.fps == b.fps

@@ -269,10 +269,13 @@ class PersonDetector:
         self._close = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 7))
         self._rim = cv2.getStructuringElement(cv2.MORPH_RECT, (5, 5))
         self._ref_level: float | None = None
-        # Hard cast shadows (`cast_shadow`): the scene's shadow ratio, learnt (or given), and
-        # MOG2's background image to compare with (refreshed every `_BG_EVERY` frames).
         self.join_stacked = join_stacked
-        self._hard: ShadowRatio | None = ShadowRatio() if hard_shadows else None
+        # Hard cast shadows (`cast_shadow`): the scene's shadow ratio, learnt (or given), and
+        # MOG2's background image to compare with (refreshed every `_BG_EVERY` frames). Only
+        # below MOG2's own shadow range: shadows lighter than that are MOG2's label, which the
+        # geometric test handles, and uniform grey clothes on a plain floor (one ratio, like a
+        # shadow) are mostly lighter than that too.
+        self._hard: ShadowRatio | None = ShadowRatio(hi=shadow_threshold) if hard_shadows else None
         if self._hard is not None and shadow_ratio is not None:
             self._hard.ratio = float(shadow_ratio)
             self._hard.decay = 1.0
@@ -419,8 +422,8 @@ class PersonDetector:
                 continue
             ua, bot = x + w / 2, y + h - 1
             v_min = self._head_foot(ua, y, self.min_person_height_m)
-            if not np.isfinite(v_min) or bot + 1 >= v_min:
-                continue  # tall enough alone (or no geometry)
+            if not np.isfinite(v_min) or bot + 1 >= self._head_foot(ua, y, self.person_height_m):
+                continue  # a whole person of typical height alone (or no geometry)
             v_max = self._head_foot(ua, y, self.max_person_height_m)
             e = self._expected_work(ua, v_min)
             if e is None:
@@ -667,8 +670,18 @@ class PersonDetector:
             e_core = self._expected_work(
                 x0 + ax[0] + ax[2] * (b_core - ax[1]) + 0.5, y0 + b_core + 1
             )
-            if e_core is not None and b_core - top + 1 >= self.core_whole_ratio * e_core:
-                bottom = b_core  # the confident pixels already reach the feet: shadow is floor
+            adult = self._head_foot(
+                x0 + ax[0] + ax[2] * (top - ax[1]) + 0.5, y0 + top, self.min_person_height_m
+            )
+            if (
+                e_core is not None
+                and b_core - top + 1 >= self.core_whole_ratio * e_core
+                and y0 + b_core + 1 >= adult
+            ):
+                # The confident pixels already reach the feet of an adult with this head: what is
+                # below is shadow on the floor. (Not a dark top over grey trousers: the top alone
+                # is 0.7 of a person standing at its lower edge, but no adult's feet are there.)
+                bottom = b_core
             else:
                 bottom = max(b_core, min(b_all, self._feet_cap(x0 + ax[0], y0 + top, y0)))
         else:

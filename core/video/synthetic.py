@@ -595,7 +595,28 @@ class RouteVideo(SyntheticVideo):
 
     @property
     def truth_pieces(self) -> list[TruthPiece]:
-        return [(a, b, i) for i, r in enumerate(self.routes) for a, b in r.legs]
+        """The legs between the route's vertices, the first and last cut to what the frames show.
+
+        A walker appears at `t0_s` and leaves at the route's end, but the clip samples them only
+        at its frames: the first leg starts where they are in the first frame they are in (up to
+        one frame's walk, 0.1-0.2 m, after the route's first vertex) and the last ends at the
+        last such frame. With true positions as detections, uncut ends were 6 cm short (median).
+        """
+        out: list[TruthPiece] = []
+        for i, r in enumerate(self.routes):
+            legs = [list(leg) for leg in r.legs]
+            k0 = math.ceil(r.t0_s * self.fps - 1e-9)
+            k1 = math.floor((r.t0_s + r.duration_s) * self.fps + 1e-9)
+            first, last = (
+                r.position(k0 / self.fps),
+                r.position(min(k1, self.n_frames - 1) / self.fps),
+            )
+            if first is not None:
+                legs[0][0] = (float(first[0]), float(first[1]))
+            if last is not None:
+                legs[-1][1] = (float(last[0]), float(last[1]))
+            out += [(a, b, i) for a, b in legs]
+        return out
 
     def _movers(self) -> Sequence[Walker | RouteWalker]:
         return self.routes
