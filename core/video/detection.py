@@ -71,6 +71,7 @@ PERSON_HEIGHT_M = 1.7
 PERSON_WIDTH_M = 0.55  # shoulders plus swinging arms, as a blob
 _LUT_STEP = 4  # working pixels between entries of the expected-height table
 _BG_EVERY = 20  # frames between refreshes of the background image the shadow ratio compares with
+_HIST_STEP = 4  # every n-th foreground pixel feeds the shadow-ratio histogram
 
 
 @dataclass(frozen=True)
@@ -355,9 +356,16 @@ class PersonDetector:
         idx = np.flatnonzero(flat)
         if idx.size == 0 or self._bg_image is None or self._bg_image.shape != g.shape:
             return
-        a, spread = ratios_to_background(g.reshape(-1, 3)[idx], self._bg_image.reshape(-1, 3)[idx])
-        if self._hard.min_pixels != float("inf"):
-            self._hard.update(a, spread)
+        pixels, bg = g.reshape(-1, 3), self._bg_image.reshape(-1, 3)
+        learn = self._hard.min_pixels != float("inf")
+        if learn:
+            # The histogram from every 4th pixel (weighted 4: the same counts): its statistics are
+            # all it needs, and in a scene without hard shadows this is all the work done.
+            few = idx[::_HIST_STEP]
+            self._hard.update(*ratios_to_background(pixels[few], bg[few]), weight=_HIST_STEP)
+        if self._hard.ratio is None:
+            return
+        a, spread = ratios_to_background(pixels[idx], bg[idx])
         hit = self._hard.is_shadow(a, spread)
         if not hit.any():
             return
