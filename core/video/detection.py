@@ -21,6 +21,16 @@ inside the band looks like feet and moves the foot point towards the camera (bou
 tallest-person rule). Frames with most pixels "shadow" (the model's first frames) use the
 confident pixels only. `shadow_geometry=False` drops every shadow pixel as before.
 
+Hard cast shadows (issue 18, `cast_shadow`): shadows darker than MOG2's shadow range are
+confident foreground to MOG2. One dominant light darkens the floor by one ratio, so the scene's
+ratio is learnt from the same-hue foreground pixels (a sharp histogram peak) and pixels at it, with
+their blurred rim, are cleared as floor before the components are found (`hard_shadows`, or a
+known `shadow_ratio`). A person whose trousers are the floor's colour falls apart into head and
+torso above and shoes below: parts stacked in one column that together make a 1.5-2.0 m person
+are joined (`join_stacked`). Started from a clean background, MOG2 learns at 1 / `history` from
+the first frame (its own start, 1 / (2 x frames seen), made a person standing still for half a
+second background in a short clip).
+
 Foot point: on the blob's lowest row, in the column where the body's axis meets it: the centroid
 of the blob's upper `upper_frac` (above a shadow at the feet) carried down along the image of a
 vertical line (the recovered camera gives the lean), not the centroid itself (it projects far
