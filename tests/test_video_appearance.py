@@ -164,9 +164,15 @@ def crossing():
     return v, list(v.frames())
 
 
-def _analyse(v, frames, weight: float):
+def _analyse(v, frames, weight: float, **detector):
     cal = Calibration(homography=v.camera.homography)
-    return analyze_frames(frames, cal, fps=v.fps, tracker=TrackerSettings(appearance_weight=weight))
+    return analyze_frames(
+        frames,
+        cal,
+        fps=v.fps,
+        tracker=TrackerSettings(appearance_weight=weight),
+        detector_options=detector,
+    )
 
 
 def test_crossing_keeps_identities_with_appearance(crossing) -> None:
@@ -179,12 +185,18 @@ def test_crossing_keeps_identities_with_appearance(crossing) -> None:
 
 
 def test_crossing_swaps_without_appearance(crossing) -> None:
-    """The same X on kinematics alone: the tracks swap walkers (so the test above can fail)."""
+    """Where the two are one blob at the crossing, kinematics alone swap them and appearance
+    keeps them (so the test above can fail). The two-heads split (`detection._head_valley`) now
+    keeps them apart here even without appearance: switched off to make the blob one again."""
     v, frames = crossing
-    on = _identities(v, _analyse(v, frames, 10.0))
-    off = _identities(v, _analyse(v, frames, 0.0))
+    on = _identities(v, _analyse(v, frames, 10.0, two_heads=False))
+    off = _identities(v, _analyse(v, frames, 0.0, two_heads=False))
     assert min(off[1]) < 0.7, off
     assert off[0] > on[0] and min(off[1]) < min(on[1])
+    assert on[0] == 0 and min(on[1]) >= 0.9, on
+    # With the split, kinematics alone keep the identities through this X too.
+    split = _identities(v, _analyse(v, frames, 0.0))
+    assert split[0] == 0 and min(split[1]) >= 0.9, split
 
 
 def test_side_by_side_one_track_each() -> None:

@@ -183,3 +183,34 @@ def test_a_dark_top_over_grey_trousers_keeps_the_feet() -> None:
     dets = det.detect(frame)
     assert len(dets) == 1
     assert dets[0].foot_px[1] == pytest.approx(v, abs=2.0)
+
+
+def _person_with_head(frame: np.ndarray, det: PersonDetector, foot, colour) -> None:
+    """A box body with a narrower head on top (a person's top profile: head, neck, shoulders)."""
+    uv = CAL.floor_to_image(np.array([foot]))[0]
+    full = float(det.expected_height_px(np.array([foot]))[0])
+    u, v, hh = round(uv[0]), round(uv[1]), round(full)
+    ww, head, hw = round(full * 0.3), round(0.13 * full), max(2, round(0.1 * full))
+    frame[v - hh + head : v + 1, u - ww // 2 : u + ww // 2] = colour
+    frame[v - hh + 1 : v - hh + head, u - hw // 2 : u + hw // 2] = colour
+
+
+def test_two_heads_side_by_side_are_two_people() -> None:
+    """Two people 0.5 m apart touch in the image: one blob about 1.8 person widths wide, under
+    the width rule (2.2); their two heads split it."""
+    feet = [np.array([3.0, 4.0]), None]
+    side = CAL.image_to_floor(CAL.floor_to_image(feet[0][None]) + [[1.0, 0.0]])[0] - feet[0]
+    feet[1] = feet[0] + 0.5 * side / np.linalg.norm(side)
+
+    def found(**kw) -> list:
+        det, bg = _detector(**kw)
+        frame = bg.copy()
+        for f, c in zip(feet, ((0, 0, 200), (200, 0, 0)), strict=True):
+            _person_with_head(frame, det, tuple(f), c)
+        return det.detect(frame)
+
+    two = found()
+    assert len(two) == 2
+    got = sorted((np.array(d.floor) for d in two), key=lambda p: float(p @ side))
+    assert all(np.linalg.norm(g - f) < 0.15 for g, f in zip(got, feet, strict=True)), got
+    assert len(found(two_heads=False)) == 1

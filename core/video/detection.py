@@ -133,6 +133,37 @@ def _extent(mask: np.ndarray) -> tuple[int, int, int, int]:
     return (int(x), int(y), int(w), int(h)) if w else (0, 0, 0, 0)
 
 
+def _head_valley(shape: np.ndarray, wp: float, exp_h: float) -> int | None:
+    """The column between two heads at the top of a blob, or None (one head).
+
+    Why (issue 18): two people walking side by side 0.5-0.8 m apart make a blob 1.9-2.5 person
+    widths wide, often below the width rule. Their heads still show as two tops: the blob's top
+    profile (first row per column) has two peaks at about the same height (within `0.12 x` a
+    person's height: shoulders are ~0.18 below the head), at least 0.6 person widths apart, with
+    a dip of at least 0.08 x height between them (the necks and shoulders).
+    """
+    h, w = shape.shape
+    if w < 3:
+        return None
+    any_col = shape.any(axis=0)
+    top = np.where(any_col, shape.argmax(axis=0), h).astype(float)
+    k = max(1, round(0.15 * wp)) * 2 + 1  # smooth over ~a head's width / 3
+    top = np.convolve(np.pad(top, k // 2, mode="edge"), np.ones(k) / k, mode="valid")
+    c1 = int(np.argmin(top))
+    sep = max(1, int(0.6 * wp))
+    others = [c for c in range(w) if abs(c - c1) >= sep]
+    if not others:
+        return None
+    c2 = min(others, key=lambda c: top[c])
+    if top[c2] - top[c1] > 0.12 * exp_h:
+        return None
+    lo, hi = sorted((c1, c2))
+    valley = lo + int(np.argmax(top[lo : hi + 1]))
+    if top[valley] - max(top[c1], top[c2]) < 0.08 * exp_h:
+        return None
+    return valley
+
+
 def _column_groups(spans: list[tuple[int, int]], overlap: float = 0.5) -> list[list[int]]:
     """Indices of (left, width) column spans grouped where they overlap (>= `overlap` of the
     narrower): the confident parts of one upright person (a head above trousers, the shirt
@@ -219,6 +250,8 @@ class PersonDetector:
         shadow_ratio: float | None = None,
         learning_rate: float | None = None,
         join_stacked: bool = True,
+        two_heads: bool = True,
+        min_pair_width: float = 1.5,
     ):
         self.calibration = calibration
         self.image_size = (int(image_size[0]), int(image_size[1]))
@@ -281,6 +314,8 @@ class PersonDetector:
         self._rim = cv2.getStructuringElement(cv2.MORPH_RECT, (5, 5))
         self._ref_level: float | None = None
         self.join_stacked = join_stacked
+        self.two_heads = two_heads
+        self.min_pair_width = min_pair_width
         # Hard cast shadows (`cast_shadow`): the scene's shadow ratio, learnt (or given), and
         # MOG2's background image to compare with (refreshed every `_BG_EVERY` frames). Only
         # below MOG2's own shadow range: shadows lighter than that are MOG2's label, which the
@@ -584,6 +619,10 @@ class PersonDetector:
         k = 1
         if b - a > self.max_width_ratio * wp:
             k = max(1, round((b - a) / wp))
+        elif self.two_heads and b - a > self.min_pair_width * wp:
+            cut = _head_valley(shape[:, a:b], wp, exp_h)
+            if cut is not None:
+                return self._strips(sub, core, x0, y0, exp_h, a, b, 2, shape, cuts=[a + cut])
         return self._strips(sub, core, x0, y0, exp_h, a, b, k, shape)
 
     def _strips(
@@ -597,10 +636,11 @@ class PersonDetector:
         b: int,
         k: int,
         shape: np.ndarray | None = None,
+        cuts: list[int] | None = None,
     ) -> list[_Person]:
         out: list[_Person] = []
-        for j in range(k):
-            lo, hi = a + round(j * (b - a) / k), a + round((j + 1) * (b - a) / k)
+        edges = [a, *cuts, b] if cuts else [a + round(j * (b - a) / k) for j in range(k + 1)]
+        for lo, hi in zip(edges[:-1], edges[1:], strict=True):
             p = self._one(sub, core, x0, y0, exp_h, lo, hi, clip=k > 1, shape=shape)
             if p is not None:
                 out.extend(self._split_depth(sub, p, x0, y0, lo, hi, clip=k > 1))
