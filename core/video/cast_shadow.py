@@ -72,11 +72,18 @@ class ShadowRatio:
         self._hist = np.zeros(len(_BINS) - 1)
         self.ratio: float | None = None
 
-    def update(self, ratio: np.ndarray, spread: np.ndarray, weight: float = 1.0) -> float | None:
+    def update(
+        self,
+        ratio: np.ndarray,
+        spread: np.ndarray,
+        weight: float = 1.0,
+        decay: float | None = None,
+    ) -> float | None:
         """Add one frame's foreground pixels (their ratio and spread; each counts `weight`, for a
-        sample of every `weight`-th pixel); returns the current g."""
+        sample of every `weight`-th pixel; `decay` for the frames since the last update, default
+        one frame's); returns the current g."""
         ok = (spread <= self.max_spread) & (ratio >= self.lo) & (ratio <= self.hi)
-        self._hist *= self.decay
+        self._hist *= self.decay if decay is None else decay
         self._hist += weight * np.histogram(ratio[ok], _BINS)[0]
         self.ratio = self._peak()
         return self.ratio

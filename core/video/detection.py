@@ -81,7 +81,7 @@ PERSON_HEIGHT_M = 1.7
 PERSON_WIDTH_M = 0.55  # shoulders plus swinging arms, as a blob
 _LUT_STEP = 4  # working pixels between entries of the expected-height table
 _BG_EVERY = 20  # frames between refreshes of the background image the shadow ratio compares with
-_HIST_STEP = 4  # every n-th foreground pixel feeds the shadow-ratio histogram
+_HIST_STEP = 4  # the shadow-ratio histogram sees 1 in 4 pixels (every 2nd row and column)
 
 
 @dataclass(frozen=True)
@@ -397,19 +397,25 @@ class PersonDetector:
         if self._bg_image is None or self._n_frames % _BG_EVERY == 0:
             self._bg_image = self._mog.getBackgroundImage()
         self._n_frames += 1
-        flat = fg.reshape(-1)
-        idx = np.flatnonzero(flat)
-        if idx.size == 0 or self._bg_image is None or self._bg_image.shape != g.shape:
+        bgi = self._bg_image
+        if bgi is None or bgi.shape != g.shape:
             return
-        pixels, bg = g.reshape(-1, 3), self._bg_image.reshape(-1, 3)
-        learn = self._hard.min_pixels != float("inf")
-        if learn:
-            # The histogram from every 4th pixel (weighted 4: the same counts): its statistics are
-            # all it needs, and in a scene without hard shadows this is all the work done.
-            few = idx[::_HIST_STEP]
-            self._hard.update(*ratios_to_background(pixels[few], bg[few]), weight=_HIST_STEP)
+        if self._hard.min_pixels != float("inf") and self._n_frames % 2:
+            # The histogram from every 2nd row and column of every 2nd frame (each pixel weighted
+            # 4, the frame 2: the same counts): its statistics are all it needs, and in a scene
+            # without hard shadows (no ratio learnt) this is all the work done.
+            ys, xs = np.nonzero(fg[::2, ::2])
+            if ys.size:
+                ys, xs = 2 * ys, 2 * xs
+                a, spread = ratios_to_background(g[ys, xs], bgi[ys, xs])
+                self._hard.update(a, spread, weight=2 * _HIST_STEP, decay=self._hard.decay**2)
         if self._hard.ratio is None:
             return
+        flat = fg.reshape(-1)
+        idx = np.flatnonzero(flat)
+        if idx.size == 0:
+            return
+        pixels, bg = g.reshape(-1, 3), bgi.reshape(-1, 3)
         a, spread = ratios_to_background(pixels[idx], bg[idx])
         hit = self._hard.is_shadow(a, spread)
         if not hit.any():
