@@ -27,7 +27,9 @@ ratio is learnt from the same-hue foreground pixels (a sharp histogram peak) and
 their blurred rim, are cleared as floor before the components are found (`hard_shadows`, or a
 known `shadow_ratio`). A person whose trousers are the floor's colour falls apart into head and
 torso above and shoes below: parts stacked in one column that together make a 1.5-2.0 m person
-are joined (`join_stacked`). Started from a clean background, MOG2 learns at 1 / `history` from
+are joined (`join_stacked`). Two people side by side often make a blob narrower than the width
+rule: two heads at its top (the top profile's two peaks, a dip between) split it (`two_heads`).
+Started from a clean background, MOG2 learns at 1 / `history` from
 the first frame (its own start, 1 / (2 x frames seen), made a person standing still for half a
 second background in a short clip).
 
