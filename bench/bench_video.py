@@ -5,7 +5,7 @@ homography is fitted from the ground truth itself (bottom-centre of each gt box 
 so it measures detection + tracking + walk fitting, not calibration. The gt positions are the
 boxes' bottom-centres on the floor (H(box bottom) reproduces gt x, y within 3 cm), so our foot point
 is taken the same way (`BOX_FOOT`: lowest row's lower edge, no step back under the body); the
-default foot point (centre of the lowest row + 5 cm away from the camera) is reported too.
+default foot point (centre of the lowest row, under a 0.12 m two-shoe footprint) is reported too.
   - tracking: motmetrics MOTA, IDF1, ID switches, distance in world metres, 1 m threshold;
   - walks: gt tracks and ours are split by the same rule into straight pieces >= 2 m and matched
     one-to-one (centre <= 1.5 m, angle <= 30 deg): share matched, median centre and angle error.
@@ -35,7 +35,7 @@ from vantage.core.video.calibration import (
 )
 from vantage.core.video.evaluation import match_segments
 from vantage.core.video.pipeline import analyze_frames, analyze_video
-from vantage.core.video.synthetic import make_synthetic_video
+from vantage.core.video.synthetic import BOX_FOOT_RADIUS_M, make_synthetic_video
 from vantage.core.video.tracking import TrackerSettings
 from vantage.core.video.tracks import load_tracks
 from vantage.core.video.walks import fit_piece, pieces_from_tracks
@@ -216,7 +216,14 @@ def bench_synthetic(seeds: range) -> dict[str, float]:
             ),
         }
         for name, cal in cals.items():
-            res = analyze_frames(frames, cal, fps=v.fps, total_frames=len(frames))
+            # The first generator's bodies stand on a 5 cm post, not two shoes: say so.
+            res = analyze_frames(
+                frames,
+                cal,
+                fps=v.fps,
+                total_frames=len(frames),
+                detector_options={"foot_offset_m": BOX_FOOT_RADIUS_M},
+            )
             m = match_segments(
                 [(w.start, w.end) for w in v.walks], [(w.start, w.end) for w in res.walks]
             )

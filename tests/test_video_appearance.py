@@ -10,7 +10,7 @@ from scipy.optimize import linear_sum_assignment
 
 from vantage.core.video import Calibration, FloorTracker, TrackerSettings, analyze_frames
 from vantage.core.video.appearance import DIM, AppearanceExtractor, Appearances, hellinger
-from vantage.core.video.synthetic import Walker, make_synthetic_video
+from vantage.core.video.synthetic import BOX_FOOT_RADIUS_M, Walker, make_synthetic_video
 
 RED, BLUE = (40, 40, 170), (160, 90, 30)  # BGR
 
@@ -171,7 +171,7 @@ def _analyse(v, frames, weight: float, **detector):
         cal,
         fps=v.fps,
         tracker=TrackerSettings(appearance_weight=weight),
-        detector_options=detector,
+        detector_options={"foot_offset_m": BOX_FOOT_RADIUS_M, **detector},
     )
 
 

@@ -19,6 +19,7 @@ from video_grey_scenes import grey_video
 from vantage.core.video import Calibration
 from vantage.core.video.cast_shadow import ShadowRatio, ratios_to_background
 from vantage.core.video.detection import PersonDetector
+from vantage.core.video.synthetic import BOX_FOOT_RADIUS_M
 
 
 def _frame_pixels(rng: np.random.Generator, g: float, n_shadow: int, n_cloth: int):
@@ -102,6 +103,7 @@ def _per_frame_errors(video, **kw) -> tuple[float, float, PersonDetector]:
     cal = Calibration(homography=video.camera.homography)
     frames = list(video.frames())
     size = (frames[0].shape[1], frames[0].shape[0])
+    kw.setdefault("foot_offset_m", BOX_FOOT_RADIUS_M)  # the first generator's bodies
     det = PersonDetector(cal, size, background=video.background, **kw)
     errs: list[float] = []
     n = miss = 0

@@ -24,7 +24,10 @@ from vantage.core.video import (
     check_video_size,
 )
 from vantage.core.video.evaluation import match_segments
-from vantage.core.video.synthetic import Walker, make_synthetic_video
+from vantage.core.video.synthetic import BOX_FOOT_RADIUS_M, Walker, make_synthetic_video
+
+# The first generator's bodies stand on a 5 cm post, not two shoes (synthetic.BOX_FOOT_RADIUS_M).
+BOX = {"foot_offset_m": BOX_FOOT_RADIUS_M}
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +43,9 @@ def _score(v, res):
 
 def test_true_homography_walks_within_5cm_and_half_degree(clip) -> None:
     v, frames = clip
-    res = analyze_frames(frames, Calibration(homography=v.camera.homography), fps=v.fps)
+    res = analyze_frames(
+        frames, Calibration(homography=v.camera.homography), fps=v.fps, detector_options=BOX
+    )
     m = _score(v, res)
     assert m.matched_share == 1.0
     assert len(res.walks) == len(v.walks)  # no duplicate or broken walks
@@ -55,7 +60,7 @@ def test_chessboard_calibration_walks_within_12cm(clip) -> None:
     cal = calibrate_from_chessboard(
         frames[0], inner_corners=b["inner_corners"], square_m=b["square_m"], origin_m=b["origin_m"]
     )
-    res = analyze_frames(frames, cal, fps=v.fps)
+    res = analyze_frames(frames, cal, fps=v.fps, detector_options=BOX)
     m = _score(v, res)
     assert m.matched_share == 1.0
     assert float(np.median(m.endpoint_err_m)) <= 0.12, m.endpoint_err_m

@@ -17,7 +17,7 @@ from vantage.core.video import Calibration
 from vantage.core.video.calibration import camera_from_homography
 from vantage.core.video.detection import PERSON_HEIGHT_M, PERSON_WIDTH_M, PersonDetector
 from vantage.core.video.foot_model import foot_row_below_head, foot_under_body, run_bottom
-from vantage.core.video.synthetic import SyntheticCamera
+from vantage.core.video.synthetic import BOX_FOOT_RADIUS_M, SyntheticCamera
 
 CAM = SyntheticCamera.looking_at(
     position=(-1.5, -3.0, 3.5), target=(3.5, 4.0, 0.0), image_size=(640, 480), hfov_deg=70.0
@@ -86,6 +86,8 @@ FLOOR = 128
 
 
 def _detector(**kw) -> tuple[PersonDetector, np.ndarray]:
+    """A detector settled on the empty floor; box people stand on a post, not two shoes."""
+    kw.setdefault("foot_offset_m", BOX_FOOT_RADIUS_M)
     w, h = CAM.image_size
     bg = np.full((h, w, 3), FLOOR, np.uint8)
     det = PersonDetector(CAL, (w, h), background=bg, working_width=w, **kw)
@@ -193,6 +195,7 @@ def test_grey_walkers_are_found_end_to_end() -> None:
     truth = [(w.start, w.end) for w in v.walks]
 
     def run(**kw):
+        kw.setdefault("foot_offset_m", BOX_FOOT_RADIUS_M)
         res = analyze_frames(frames, cal, fps=v.fps, detector_options=kw)
         return match_segments(truth, [(w.start, w.end) for w in res.walks])
 

@@ -39,10 +39,10 @@ vertical line (the recovered camera gives the lean), not the centroid itself (it
 behind the feet) nor the mean column of the lowest rows (feet swing apart while walking: on PETS
 S2L1 the axis lowers the median column error from 3.7 to 2.9 px). `foot_column="feet"` keeps the
 lowest rows' mean column. The lowest row is the image bottom of the feet; the point under the body
-is the centre of an upright cylinder of radius `foot_offset_m` (0.05 m) whose image bottom is there
-(`foot_model.foot_under_body`: on the radial line of the axis, r / cos of its angle to the image
-row's floor normal). `bottom_frac=1.0, foot_offset_m=0` gives a box's bottom-centre instead, the
-convention of MOT-style ground truth.
+is the centre of an upright cylinder of radius `foot_offset_m` (`FOOT_RADIUS_M`, 0.12 m: two
+shoes, not one post) whose image bottom is there (`foot_model.foot_under_body`: on the radial
+line of the axis, r / cos of its angle to the image row's floor normal). `bottom_frac=1.0,
+foot_offset_m=0` gives a box's bottom-centre instead, the convention of MOT-style ground truth.
 
 Plausibility: how tall a 1.7 m person looks at the foot point comes from a pinhole camera recovered
 from the homography (`camera_from_homography`: square pixels, centred principal point). Blobs
@@ -76,11 +76,17 @@ from .calibration import Calibration, PinholeCamera, camera_from_homography
 from .cast_shadow import ShadowRatio, ratios_to_background
 from .foot_model import foot_row_below_head, foot_under_body, run_bottom
 
-__all__ = ["DEFAULT_WORKING_WIDTH", "Detection", "PersonDetector"]
+__all__ = ["DEFAULT_WORKING_WIDTH", "FOOT_RADIUS_M", "Detection", "PersonDetector"]
 
 DEFAULT_WORKING_WIDTH = 384
 PERSON_HEIGHT_M = 1.7
 PERSON_WIDTH_M = 0.55  # shoulders plus swinging arms, as a blob
+# How far the near edge of a person's feet lies from the body's axis, seen from the camera: two
+# shoes (0.10 m wide, 0.27 m long, the ankle ~0.1 m from the heel) about 0.1-0.2 m apart; from the
+# side of a walker 0.10 m (half the step width + half a shoe), from behind or in front 0.11-0.17 m
+# plus the stride. The lower end of that range, so the foot point is not pushed past the axis;
+# the suite's walkers are still 3 cm nearer the camera with it (docs/video.md, third session).
+FOOT_RADIUS_M = 0.12
 _LUT_STEP = 4  # working pixels between entries of the expected-height table
 _BG_EVERY = 20  # frames between refreshes of the background image the shadow ratio compares with
 _HIST_STEP = 4  # the shadow-ratio histogram sees 1 in 4 pixels (every 2nd row and column)
@@ -230,7 +236,7 @@ class PersonDetector:
         person_height_m: float = PERSON_HEIGHT_M,
         foot_rows: float = 0.08,
         open_px: int = 0,
-        foot_offset_m: float = 0.05,
+        foot_offset_m: float = 0.12,
         foot_column: str = "axis",
         bottom_frac: float = 0.5,
         shadow_geometry: bool = True,

@@ -23,6 +23,7 @@ import numpy as np
 from vantage.core.model.scene import Walk
 
 __all__ = [
+    "BOX_FOOT_RADIUS_M",
     "SUITE_SEEDS",
     "Clothing",
     "RouteVideo",
@@ -39,8 +40,12 @@ __all__ = [
     "write_video",
 ]
 
+# The first generator's body stands on one narrow post, not two feet: detections of it are told so
+# (`PersonDetector(foot_offset_m=BOX_FOOT_RADIUS_M)`); the detector's default is a real person's
+# footprint (`detection.FOOT_RADIUS_M`), which the suite's walkers (`body_parts`) have.
+BOX_FOOT_RADIUS_M = 0.05
 # (height m, radius m) of the body's horizontal sections: a person 1.75 m tall with narrow feet.
-_BODY = ((0.0, 0.05), (0.1, 0.07), (0.5, 0.1), (0.9, 0.17), (1.35, 0.21), (1.5, 0.13),
+_BODY = ((0.0, BOX_FOOT_RADIUS_M), (0.1, 0.07), (0.5, 0.1), (0.9, 0.17), (1.35, 0.21), (1.5, 0.13),
          (1.58, 0.09), (1.75, 0.09))  # fmt: skip
 
 
