@@ -112,6 +112,7 @@ class VantageApp:
         self.framed_clients: set[int] = set()
         self._frame_initial_camera(scene)
         self.server.on_client_connect(self._on_client_connect)
+        self.state.show_design()  # the floor and walks at once; cameras follow with the result
         self.state.recompute()
 
     @property

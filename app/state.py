@@ -41,7 +41,8 @@ from vantage.core.model.scene import CameraPose, Scene, Walk
 
 log = logging.getLogger(__name__)
 
-Stage = Literal["evaluate", "quick", "global", "drag"]
+# "waiting": the design before its first result (floor, walls, walks and fixed cameras only).
+Stage = Literal["waiting", "evaluate", "quick", "global", "drag"]
 
 SURFACE_RESOLUTION = 64  # cells on the floor's long side with the global result
 QUICK_SURFACE_RESOLUTION = 24  # with the quick first result: ~20 ms on the demo
@@ -594,6 +595,21 @@ class DesignState:
             # Re-scored as a fresh result: the quick stage's report has no tolerance block.
             return self._engine.evaluate(scene, shown.poses)
         return result
+
+    def show_design(self) -> None:
+        """Push the design as it stands before its first result, if nothing is shown yet.
+
+        Why: with no cameras on screen the first result is a global search, seconds on a warm
+        server and minutes while the kernels compile; until then a page showed an empty 3D view.
+        The floor, walls, walks and fixed cameras need no optimizer.
+        """
+        with self._publish_lock:
+            if self._shown is not None:
+                return
+            with self._lock:
+                now = time.perf_counter()
+                snap = self._snapshot_locked("waiting", self._worker.generation, now)
+            self._push(snap)
 
     def _republish(self) -> None:
         """Push the current state again (selection or error changed, nothing to recompute)."""

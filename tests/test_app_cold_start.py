@@ -67,3 +67,30 @@ def test_the_page_says_it_compiles_until_the_first_optimised_result(cold):
     finally:
         release.set()
         app.stop()
+
+
+def test_the_design_is_drawn_before_its_first_result():
+    """With no camera on screen the first result is a global search (minutes while the kernels
+    compile): the floor, walls and walks are drawn at once, and the summary says it optimises."""
+    from vantage.app.server import VantageApp
+
+    scene = Scene(sensor=Sensor(), walks=(Walk("w1", (0.0, 0.0), (4.0, 0.0)),),
+                  cameras=CameraRules(count=1))  # fmt: skip
+    release = threading.Event()
+    app = VantageApp(scene, port=_port(), env_map=False, engine=_blocking_engine(release),
+                     cold_start=True)  # fmt: skip
+    try:
+        shown = app.state.shown()
+        assert shown is not None and shown.stage == "waiting"
+        assert shown.scene.walks == scene.walks and shown.placements.cameras == ()
+        assert app.view._floor_key is not None  # drawn before any result
+        assert app.view._walks_key == (scene.walks, None)
+        summary = app.ctx.handles["summary"].content
+        assert "optimising" in summary and "0.000" not in summary
+        release.set()
+        assert app.state.wait_idle(60)
+        assert app.state.shown().stage == "global"
+        assert "Normalized observability: 0.000" in app.ctx.handles["summary"].content
+    finally:
+        release.set()
+        app.stop()

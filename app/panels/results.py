@@ -17,6 +17,7 @@ from vantage.app.panels.context import AppContext
 from vantage.app.state import Snapshot
 
 STAGE_TEXT = {
+    "waiting": "optimising…",
     "quick": "refining…",
     "global": "optimised",
     "drag": "placed by hand",
@@ -50,6 +51,13 @@ def results_panel(ctx: AppContext) -> None:
 def summary_markdown(snap: Snapshot) -> str:
     """The normalized observability, the objective, how the figures came about, the tolerance."""
     p = snap.placements
+    if snap.stage == "waiting":  # no result yet: figures of the fixed cameras alone would mislead
+        why = (
+            "no result: the optimizer stopped (why: under the progress bar)"
+            if snap.error
+            else "optimising: the first result is on its way"
+        )
+        return f"**Normalized observability: …**  \n{why}"
     kind = "best camera" if p.objective_kind == "best" else "paper sum"
     stage = STAGE_TEXT[snap.stage]
     proof = p.extra.get("optimality") if snap.stage == "global" else None
