@@ -32,7 +32,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-__all__ = ["configure", "is_warm", "source_digest"]
+__all__ = ["configure", "is_warm", "numba_subdirectory", "source_digest"]
 
 _ROOT = Path(__file__).resolve().parent
 
@@ -102,11 +102,24 @@ def cache_dir() -> Path:
     return _CACHE_DIR if _CACHE_DIR is not None else Path("")
 
 
+def numba_subdirectory(package_dir: Path) -> str:
+    """The folder, inside the cache directory, where numba keeps the kernels of the modules in
+    `package_dir`: the folder's name and a SHA-1 of its absolute path (numba's
+    `_CacheLocator.get_suitable_cache_subpath`, computed here so that numba is not imported)."""
+    path = os.path.abspath(package_dir)
+    digest = hashlib.sha1(path.encode()).hexdigest()
+    return f"{os.path.basename(path)}_{digest}"
+
+
 def is_warm() -> bool:
-    """True once this source's kernels have been compiled into the cache at least once.
+    """True once this install's kernels have been compiled into the cache at least once.
 
     False means the next optimisation compiles them (minutes on two cores), which the app and
-    the set-up script say so that a first run does not look hung.
+    the set-up script say so that a first run does not look hung. Two checkouts of the same
+    source share the cache directory (it is named after the source), but numba files each
+    checkout's kernels under its own path: a second clone found the first one's kernels, was
+    called warm, skipped the warm-up and then compiled for 4 minutes in the app's first
+    optimisation without a word (2026-12-25). So the kernels package's own folder is checked.
     """
-    directory = cache_dir()
-    return directory.is_dir() and any(directory.rglob("*.nbi"))
+    folder = cache_dir() / numba_subdirectory(_ROOT / "kernels")
+    return folder.is_dir() and any(folder.glob("*.nbi"))

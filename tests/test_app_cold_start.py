@@ -21,10 +21,32 @@ from vantage.core.model.scene import CameraPose, CameraRules, Scene, Sensor, Wal
 def test_is_warm_only_once_a_kernel_is_cached(tmp_path, monkeypatch):
     monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "cache"))
     assert not jit_cache.is_warm()  # no directory yet
-    (tmp_path / "cache" / "core_x").mkdir(parents=True)
+    ours = tmp_path / "cache" / jit_cache.numba_subdirectory(jit_cache._ROOT / "kernels")
+    ours.mkdir(parents=True)
     assert not jit_cache.is_warm()  # a directory, no compiled kernel
-    (tmp_path / "cache" / "core_x" / "kernels.best_yaw-416.py311.nbi").write_bytes(b"")
+    (ours / "kernels.best_yaw-416.py311.nbi").write_bytes(b"")
     assert jit_cache.is_warm()
+
+
+def test_another_checkouts_kernels_do_not_make_this_one_warm(tmp_path, monkeypatch):
+    """Two clones of one source share the cache directory; numba files each clone's kernels
+    under its own path, so the second clone still compiles (and must say so)."""
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "cache"))
+    other = tmp_path / "cache" / jit_cache.numba_subdirectory(tmp_path / "clone2" / "kernels")
+    other.mkdir(parents=True)
+    (other / "kernels.best_yaw-416.py311.nbi").write_bytes(b"")
+    assert not jit_cache.is_warm()
+
+
+def test_the_subdirectory_is_where_numba_caches(tmp_path, monkeypatch):
+    """Our copy of numba's folder rule against numba itself (a numba upgrade that changes it
+    would make every install look cold: this fails first)."""
+    from numba.core.caching import _CacheLocator
+
+    py_file = jit_cache._ROOT / "kernels" / "__init__.py"
+    assert jit_cache.numba_subdirectory(py_file.parent) == (
+        _CacheLocator.get_suitable_cache_subpath(str(py_file))
+    )
 
 
 def _blocking_engine(release: threading.Event) -> Engine:
