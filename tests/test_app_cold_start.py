@@ -5,8 +5,11 @@ Compiling the kernels takes minutes on two cores; without a word the page would 
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import threading
+from collections.abc import Iterator
+from typing import TYPE_CHECKING
 
 import numba
 import pytest
@@ -16,6 +19,9 @@ from vantage.app.state import Engine
 from vantage.core import jit_cache
 from vantage.core.model.placements import CameraReport, Placements
 from vantage.core.model.scene import CameraPose, CameraRules, Scene, Sensor, Walk
+
+if TYPE_CHECKING:
+    from vantage.app.server import VantageApp
 
 
 def test_is_warm_only_once_a_kernel_is_cached(tmp_path, monkeypatch):
@@ -70,38 +76,41 @@ def _port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.mark.parametrize("cold", [True, False])
-def test_the_page_says_it_compiles_until_the_first_optimised_result(cold):
+ONE_WALK = Scene(sensor=Sensor(), walks=(Walk("w1", (0.0, 0.0), (4.0, 0.0)),),
+                 cameras=CameraRules(count=1))  # fmt: skip
+
+
+@contextlib.contextmanager
+def _held_app(*, cold: bool) -> Iterator[tuple[VantageApp, threading.Event]]:
+    """A server on ONE_WALK whose global search waits for the returned event; stopped after."""
     from vantage.app.server import VantageApp
 
-    scene = Scene(sensor=Sensor(), walks=(Walk("w1", (0.0, 0.0), (4.0, 0.0)),),
-                  cameras=CameraRules(count=1))  # fmt: skip
     release = threading.Event()
-    app = VantageApp(scene, port=_port(), env_map=False, engine=_blocking_engine(release),
+    app = VantageApp(ONE_WALK, port=_port(), env_map=False, engine=_blocking_engine(release),
                      cold_start=cold)  # fmt: skip
     try:
+        yield app, release
+    finally:
+        release.set()
+        app.stop()
+
+
+@pytest.mark.parametrize("cold", [True, False])
+def test_the_page_says_it_compiles_until_the_first_optimised_result(cold):
+    with _held_app(cold=cold) as (app, release):
         status = app.ctx.handles["status"]
         assert status.content == (COMPILING_NOTE if cold else "")
         release.set()
         assert app.state.wait_idle(60)
         assert app.state.shown().stage == "global"
         assert status.content == ""
-    finally:
-        release.set()
-        app.stop()
 
 
 def test_the_design_is_drawn_before_its_first_result():
     """With no camera on screen the first result is a global search (minutes while the kernels
     compile): the floor, walls and walks are drawn at once, and the summary says it optimises."""
-    from vantage.app.server import VantageApp
-
-    scene = Scene(sensor=Sensor(), walks=(Walk("w1", (0.0, 0.0), (4.0, 0.0)),),
-                  cameras=CameraRules(count=1))  # fmt: skip
-    release = threading.Event()
-    app = VantageApp(scene, port=_port(), env_map=False, engine=_blocking_engine(release),
-                     cold_start=True)  # fmt: skip
-    try:
+    scene = ONE_WALK
+    with _held_app(cold=True) as (app, release):
         shown = app.state.shown()
         assert shown is not None and shown.stage == "waiting"
         assert shown.scene.walks == scene.walks and shown.placements.cameras == ()
@@ -113,6 +122,3 @@ def test_the_design_is_drawn_before_its_first_result():
         assert app.state.wait_idle(60)
         assert app.state.shown().stage == "global"
         assert "Normalized observability: 0.000" in app.ctx.handles["summary"].content
-    finally:
-        release.set()
-        app.stop()

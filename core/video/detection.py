@@ -236,7 +236,7 @@ class PersonDetector:
         person_height_m: float = PERSON_HEIGHT_M,
         foot_rows: float = 0.08,
         open_px: int = 0,
-        foot_offset_m: float = 0.12,
+        foot_offset_m: float = FOOT_RADIUS_M,
         foot_column: str = "axis",
         bottom_frac: float = 0.5,
         shadow_geometry: bool = True,
