@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from exchange_helpers import lines, new_drawing, room_drawing, room_segments
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
@@ -243,6 +243,7 @@ def test_mirrored_and_scaled_inserts_and_minsert(tmp_path):
     st.floats(-50, 50), st.floats(-50, 50), st.floats(-180, 180), st.floats(0.3, 3.0),
     st.floats(-20, 20), st.floats(-20, 20), st.floats(-180, 180), st.floats(0.3, 3.0),
 )  # fmt: skip
+@example(0.0, 0.0, 0.0, 1.0, 1.171875, 0.0, 6.103515625e-05, 1.0)  # found by hypothesis in CI
 def test_nested_insert_equals_the_composed_transforms(tmp_path_factory, x1, y1, r1, s1,
                                                       x2, y2, r2, s2):  # fmt: skip
     """A square in block INNER, inserted in OUTER, inserted in model space: its corners land at
@@ -263,12 +264,18 @@ def test_nested_insert_equals_the_composed_transforms(tmp_path_factory, x1, y1, 
                                        "yscale": s1}
     )  # fmt: skip
     m = ref_inner.matrix44() @ ref_outer.matrix44()
-    expected = sorted(tuple(np.round(tuple(m.transform((x, y, 0)))[:2], 5)) for x, y in square)
+    expected = np.array([tuple(m.transform((x, y, 0)))[:2] for x, y in square])
     doc.saveas(tmp / "n.dxf")
     floor, _ = read_dxf(tmp / "n.dxf")
     (obstacle,) = floor.obstacles
-    got = sorted(tuple(np.round(p, 5)) for p in obstacle.polygon)
-    np.testing.assert_allclose(got, expected, atol=1e-4)
+    got = np.asarray(obstacle.polygon, dtype=float)
+    # Each corner matched to its nearest expected corner, one to one. (Sorting rounded tuples
+    # was order-fragile: a rotation of 6e-5 deg put 2.17187 and 2.17188 in different orders.)
+    assert got.shape == expected.shape
+    gap = np.linalg.norm(got[:, None, :] - expected[None, :, :], axis=2)
+    nearest = gap.argmin(axis=1)
+    assert sorted(nearest) == [0, 1, 2, 3]
+    np.testing.assert_allclose(gap.min(axis=1), 0.0, atol=1e-4)
 
 
 def test_bulges_and_arcs_become_chords_on_the_arc(tmp_path):
