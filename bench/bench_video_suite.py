@@ -9,7 +9,10 @@ routes' legs) matched one-to-one by the found unmerged pieces (`match_segments`:
 angle <= 30 deg), median endpoint and angle error of the matches, the worst spread of a merged
 walk (largest Hausdorff distance between two of its member pieces, from analysis.walk_pieces) and
 how many merged walks spread over 0.3 m; MOTA (motmetrics, 1 m, if installed) from the truth
-positions; frames/s of the pipeline alone (decode included, rendering and encoding not).
+positions; per frame (`evaluation.foot_point_errors`): the foot points the tracks measured against
+the true positions, median error, median error towards the camera and share of true positions
+missed (overall: the median of the clips' figures); frames/s of the pipeline alone (decode
+included, rendering and encoding not).
 Targets (issue 18): found >= 95 %, median endpoint <= 10 cm, angle <= 1 deg, spread <= 0.3 m.
 
 Usage: python bench/bench_video_suite.py [--quick] [--seeds 0-11 | 0,3,5] [--no-shadows]
@@ -33,6 +36,7 @@ from vantage.core.video.calibration import Calibration
 from vantage.core.video.evaluation import (
     SUITE_TARGETS,
     ClipScore,
+    foot_point_errors,
     score_clip,
     suite_ratios,
     summarize_suite,
@@ -97,9 +101,10 @@ def main() -> int:
     print(f"machine: {os.cpu_count()} cores, OpenCV {cv2.__version__}, load {os.getloadavg()}")
     scores: list[ClipScore] = []
     motas = []
+    per_frame: list[tuple[float, float, float]] = []
     print(
         "seed  fps  cam_h  walkers found/truth  endpoint_cm  angle_deg  worst_spread_m  >0.3"
-        "  MOTA  frames/s"
+        "  MOTA  foot_cm  towards_cam_cm  missed_%  frames/s"
     )
     with tempfile.TemporaryDirectory() as tmp:
         for seed in seeds:
@@ -109,16 +114,25 @@ def main() -> int:
             mo = mota(video, res)
             motas.append(mo)
             scores.append(sc)
+            feet = foot_point_errors(
+                video.truth_positions, res.tracks, video.n_frames, video.fps,
+                video.camera.position[:2],
+            )  # fmt: skip
+            per_frame.append((feet.median_error_m, feet.median_towards_camera_m, feet.missed_share))
             print(
                 f"{seed:4d} {video.fps:4.0f} {video.camera.position[2]:6.2f} {len(video.routes):8d}"
                 f" {sc.found:6d}/{sc.truth:<5d} {fmt(s['median_endpoint_err_m'], 100, 1):>12s}"
                 f" {fmt(s['median_angle_err_deg'], 1, 2):>10s} {fmt(s['worst_spread_m']):>15s}"
                 f" {fmt(s['merged_over_spread'], 1, 0):>5s} {fmt(mo, 100, 1):>5s}"
+                f" {fmt(per_frame[-1][0], 100, 1):>8s} {fmt(per_frame[-1][1], 100, 1):>15s}"
+                f" {fmt(per_frame[-1][2], 100, 1):>9s}"
                 f" {res.frames_per_second:9.1f}  ({codec}, {time.perf_counter() - t0:.1f} s)",
                 flush=True,
             )
     tot = summarize_suite(scores)
     tot["median_clip_mota"] = statistics.median(motas) if motas else math.nan
+    for k, name in enumerate(("foot_err_m", "foot_towards_camera_m", "foot_missed_share")):
+        tot[f"median_clip_{name}"] = statistics.median(f[k] for f in per_frame)
     print(f"overall ({len(seeds)} clips):")
     for k, v in tot.items():
         print(f"  {k:24s} {fmt(v, 1, 4):>10s}")

@@ -7,7 +7,7 @@ reproduced from a Python prompt.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +16,9 @@ from scipy.optimize import linear_sum_assignment
 __all__ = [
     "SUITE_TARGETS",
     "ClipScore",
+    "FootPointErrors",
     "WalkMatch",
+    "foot_point_errors",
     "match_segments",
     "meets_suite_targets",
     "score_clip",
@@ -237,3 +239,82 @@ def meets_suite_targets(summary: dict[str, float]) -> dict[str, bool]:
         "median_angle_err_deg": summary["median_angle_err_deg"] <= t["median_angle_err_deg"],
         "worst_spread_m": summary["worst_spread_m"] <= t["worst_spread_m"],
     }
+
+
+# --- per frame: the foot points the tracks measured against the true floor positions ----------
+
+
+@dataclass(frozen=True)
+class FootPointErrors:
+    """Per-frame foot points against the truth (see `foot_point_errors`).
+
+    Attributes:
+        error_m: per matched true position, the distance to its measured foot point.
+        towards_camera_m: the same error's component towards the camera's floor point (+ =
+            nearer the camera than the truth: the silhouette's lowest row is the nearer foot).
+        missed: true positions with no measured point within the gate; truth: all of them.
+    """
+
+    error_m: np.ndarray
+    towards_camera_m: np.ndarray
+    missed: int
+    truth: int
+
+    @property
+    def missed_share(self) -> float:
+        return self.missed / self.truth if self.truth else math.nan
+
+    @property
+    def median_error_m(self) -> float:
+        return float(np.median(self.error_m)) if len(self.error_m) else math.nan
+
+    @property
+    def median_towards_camera_m(self) -> float:
+        return float(np.median(self.towards_camera_m)) if len(self.towards_camera_m) else math.nan
+
+
+def foot_point_errors(
+    truth_at: Callable[[int], Sequence[tuple[int, float, float]]],
+    tracks: Sequence[object],
+    n_frames: int,
+    fps: float,
+    camera_xy: Sequence[float],
+    *,
+    gate_m: float = 1.0,
+) -> FootPointErrors:
+    """Each frame's true positions (`truth_at(k)`: rows (person, x, y)) matched one-to-one to the
+    foot points the tracks measured in that frame (`Track.measured`, before any smoothing;
+    Hungarian on distance, `gate_m`). This isolates the detector's foot point from the tracker
+    and the walk fit: the figure the suite's endpoint error is built on."""
+    by_frame: dict[int, list[tuple[float, float]]] = {}
+    for tr in tracks:
+        rows = getattr(tr, "measured", None)
+        if rows is None:
+            rows = getattr(tr, "points", np.zeros((0, 3)))
+        for t, x, y in np.asarray(rows, dtype=float).reshape(-1, 3):
+            by_frame.setdefault(int(round(t * fps)), []).append((x, y))
+    cam = np.asarray(camera_xy, dtype=float)[:2]
+    errors: list[float] = []
+    towards: list[float] = []
+    missed = total = 0
+    for k in range(n_frames):
+        truth = truth_at(k)
+        if not truth:
+            continue
+        gx = np.array([[x, y] for _, x, y in truth], dtype=float)
+        ox = np.array(by_frame.get(k, []), dtype=float).reshape(-1, 2)
+        total += len(gx)
+        if not len(ox):
+            missed += len(gx)
+            continue
+        d = np.linalg.norm(gx[:, None, :] - ox[None, :, :], axis=2)
+        rows_i, cols_j = linear_sum_assignment(np.where(d <= gate_m, d, 1e6))
+        ok = d[rows_i, cols_j] <= gate_m
+        missed += len(gx) - int(ok.sum())
+        for i, j in zip(rows_i[ok], cols_j[ok], strict=True):
+            err = ox[j] - gx[i]
+            radial = cam - gx[i]
+            norm = float(np.linalg.norm(radial))
+            errors.append(float(np.linalg.norm(err)))
+            towards.append(float(err @ radial) / norm if norm > 1e-9 else 0.0)
+    return FootPointErrors(np.array(errors), np.array(towards), missed, total)
