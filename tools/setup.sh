@@ -42,17 +42,64 @@ if [[ -x .venv/bin/python ]] || externally_managed "$PY"; then
 fi
 
 # Compile the optimizer's numba kernels now, once, with a word about it: on an empty cache the
-# first optimisation takes about 2 minutes on two cores, which would otherwise look like a hang.
+# first optimisation takes minutes (about 2 on a fast two-core machine, 8 on a slow one), which
+# would otherwise look like a hang. numba compiles on one core, so two processes compile side by
+# side (vantage.app.kernel_warmup: the demo's optimisation, and the position proof).
 warm_kernels() {
     if "$PY" -c "import sys, vantage.core.jit_cache as j; sys.exit(0 if j.is_warm() else 1)" 2>/dev/null; then
         return
     fi
-    echo "compiling the optimizer's kernels (once per install, about 2 minutes on two cores)..." >&2
-    local out
-    out=$(mktemp)
-    "$PY" -m vantage.app.cli optimize assets/demo_scene.json -o "$out" >/dev/null 2>&1 \
-        || echo "warning: the warm-up run failed; kernels will compile on first use" >&2
-    rm -f "$out"
+    echo "compiling the optimizer's kernels (once per install, 2-8 minutes on two cores)..." >&2
+    local started=$SECONDS search proof log_search log_proof failed=0
+    log_search=$(mktemp)
+    log_proof=$(mktemp)
+    "$PY" -m vantage.app.kernel_warmup search >"$log_search" 2>&1 &
+    search=$!
+    "$PY" -m vantage.app.kernel_warmup proof >"$log_proof" 2>&1 &
+    proof=$!
+    if ! wait "$search"; then failed=1; tail -5 "$log_search" >&2; fi
+    if ! wait "$proof"; then failed=1; tail -5 "$log_proof" >&2; fi
+    rm -f "$log_search" "$log_proof"
+    if [[ $failed -ne 0 ]]; then
+        echo "warning: the warm-up failed; kernels will compile on first use" >&2
+    else
+        echo "kernels compiled in $(( SECONDS - started )) s" >&2
+    fi
+}
+
+# Debian's chromium for the browser tests, installed in the background while pip and the
+# compiler work (it needs the network and the disk, they need the CPU).
+chromium_pid=""
+chromium_log=""
+start_chromium_install() {
+    if command -v chromium >/dev/null 2>&1; then
+        return
+    fi
+    echo "installing Debian's chromium for the browser tests (in the background)..." >&2
+    local sudo_cmd=""
+    if [[ $(id -u) -ne 0 ]]; then
+        sudo_cmd="sudo"
+        sudo -v  # ask for the password now, in the foreground, not from the background job
+    fi
+    chromium_log=$(mktemp)
+    (
+        $sudo_cmd apt-get update -qq \
+            && DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq chromium
+    ) >"$chromium_log" 2>&1 &
+    chromium_pid=$!
+}
+
+finish_chromium_install() {
+    if [[ -z "$chromium_pid" ]]; then
+        return
+    fi
+    if ! wait "$chromium_pid" || ! command -v chromium >/dev/null 2>&1; then
+        echo "error: installing chromium with apt-get failed:" >&2
+        tail -20 "$chromium_log" >&2
+        rm -f "$chromium_log"
+        exit 1
+    fi
+    rm -f "$chromium_log"
 }
 
 where() {
@@ -68,12 +115,8 @@ if [[ "${1:-}" != "--test" ]]; then
     exit 0
 fi
 
+start_chromium_install
 "$PY" -m pip install --quiet --disable-pip-version-check -e ".[test]"
 warm_kernels
-if ! command -v chromium >/dev/null 2>&1; then
-    echo "installing Debian's chromium for the browser tests..." >&2
-    if [[ $(id -u) -eq 0 ]]; then SUDO=""; else SUDO="sudo"; fi
-    $SUDO apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium >/dev/null
-fi
+finish_chromium_install
 where
