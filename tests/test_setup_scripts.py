@@ -6,7 +6,9 @@ Python the README's first command failed with externally-managed-environment (PE
 
 from __future__ import annotations
 
+import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -121,3 +123,61 @@ def test_setup_installs_into_a_venv_on_debians_python(tmp_path):
     again = setup()
     assert again.returncode == 0, again.stderr
     assert "installing into a virtual environment" not in again.stderr  # .venv reused
+
+
+def _setup_functions(*names: str) -> str:
+    text = (REPO / "tools" / "setup.sh").read_text()
+    out = ["chromium_pid=''", "chromium_log=''"]
+    for name in names:
+        function = re.search(rf"^{name}\(\) \{{.*?^\}}", text, re.S | re.M)
+        assert function is not None, name
+        out.append(function.group(0))
+    return "\n".join(out)
+
+
+@pytest.mark.parametrize("apt_works", [True, False])
+def test_chromium_installs_in_the_background_and_a_failure_fails_setup(tmp_path, apt_works):
+    """setup.sh's background apt-get: its result is waited for, and a failure stops set-up with
+    apt's own words. apt-get is a stand-in here (no network, no root changes)."""
+    if os.getuid() != 0:
+        pytest.skip("the stand-in apt-get is run without sudo only as root")
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    fake = bin_dir / "apt-get"
+    if apt_works:
+        fake.write_text(
+            f'#!/bin/sh\n[ "$1" = install ] && printf "#!/bin/sh\\n" > {bin_dir}/chromium'
+            f" && chmod +x {bin_dir}/chromium\nexit 0\n"
+        )
+    else:
+        fake.write_text("#!/bin/sh\necho 'E: Unable to locate package chromium' >&2\nexit 100\n")
+    fake.chmod(0o755)
+    # Only the tools the functions use are on PATH: a real chromium must not be found.
+    for tool in ("sh", "mktemp", "tail", "rm", "chmod", "id", "cat"):
+        found = shutil.which(tool)
+        assert found is not None, tool
+        (bin_dir / tool).symlink_to(found)
+    script = (
+        "set -euo pipefail\n"
+        + _setup_functions("start_chromium_install", "finish_chromium_install")
+        + "\nstart_chromium_install\necho 'pip and the compiler run meanwhile'\n"
+        + "finish_chromium_install\necho done\n"
+    )
+    out = subprocess.run(
+        [shutil.which("bash") or "bash", "-c", script],
+        capture_output=True,
+        text=True,
+        check=False,
+        env={"PATH": str(bin_dir), "HOME": str(tmp_path)},
+        timeout=60,
+    )
+    assert "in the background" in out.stderr
+    if apt_works:
+        assert out.returncode == 0, out.stderr
+        assert out.stdout.splitlines() == ["pip and the compiler run meanwhile", "done"]
+        assert (bin_dir / "chromium").exists()
+    else:
+        assert out.returncode == 1
+        assert "installing chromium with apt-get failed" in out.stderr
+        assert "Unable to locate package chromium" in out.stderr
+        assert "done" not in out.stdout
