@@ -329,10 +329,10 @@ def test_score_clip_counts_found_pieces_errors_and_spreads() -> None:
 
 # What the pipeline reaches on the suite today (docs/video.md "Issue 18"), with a margin for the
 # noise between machines: issue 18's targets are 95 %, 0.10 m and 1 deg, NOT met yet (seeds 0-9
-# reach 87.8 %, 0.172 m, 1.07 deg; the per-frame foot point is 8-18 cm off, a few cm of it the
+# reach 88.8 %, 0.170 m, 1.02 deg; the per-frame foot point is 8-18 cm off, a few cm of it the
 # gait beyond the two-shoe footprint: the lowest row is the foot nearest the camera, not the
 # body's axis). The merge target (no merged walk wider than 0.3 m) is met and asserted as such.
-REACHED = {"found_share": 0.80, "median_endpoint_err_m": 0.21, "median_angle_err_deg": 1.5}
+REACHED = {"found_share": 0.82, "median_endpoint_err_m": 0.20, "median_angle_err_deg": 1.4}
 
 
 def test_suite_levels_and_the_merge_target(tmp_path, suite) -> None:

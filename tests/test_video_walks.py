@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from vantage.core.video.tracks import Track
 from vantage.core.video.walks import (
     Piece,
+    _rejoin_straight,
     fit_piece,
     merge_groups,
     merge_pieces,
@@ -214,3 +215,49 @@ def test_tracked_turns_keep_their_corner(turn_deg: float) -> None:
         errs.append(max(np.linalg.norm(np.asarray(pieces[0].end) - v1),
                         np.linalg.norm(np.asarray(pieces[1].start) - v1)))  # fmt: skip
     assert float(np.median(errs)) <= 0.07, errs
+
+
+# --- a cut in the middle of a straight walk is undone (walks._rejoin_straight) -----------------
+
+
+def _kinked(kink_deg: float, n_each: int = 21, leg_m: float = 1.45) -> np.ndarray:
+    """(t, x, y) rows: two legs of `leg_m` sharing point n_each - 1, the second turned by
+    `kink_deg`, 10 samples a second."""
+    a = math.radians(kink_deg)
+    first = _line((0.0, 0.0), (leg_m, 0.0), n_each)
+    second = first[-1] + _line((0.0, 0.0), (leg_m * math.cos(a), leg_m * math.sin(a)), n_each)
+    xy = np.vstack([first, second[1:]])
+    return np.column_stack([np.arange(len(xy)) * 0.1, xy])
+
+
+@pytest.mark.parametrize("kink_deg", [0.0, 2.0, 4.0, 8.0])
+def test_two_halves_of_a_straight_walk_become_one(kink_deg):
+    # Both halves are under the 2 m minimum: kept apart, the 2.9 m walk would be lost.
+    pts = _kinked(kink_deg)
+    assert _rejoin_straight(pts, [(0, 20), (20, 40)], 0.3) == [(0, 40)]
+    (piece,) = pieces_from_tracks([Track("a", pts)])
+    assert piece.length == pytest.approx(2.9, abs=0.02)
+
+
+@pytest.mark.parametrize("kink_deg", [15.0, 30.0, 90.0, 180.0])
+def test_a_real_turn_is_not_rejoined(kink_deg):
+    pts = _kinked(kink_deg)
+    assert _rejoin_straight(pts, [(0, 20), (20, 40)], 0.3) == [(0, 20), (20, 40)]
+
+
+def test_a_gentle_bend_is_rejoined_only_while_it_stays_straight():
+    # 8 degrees over 2 x 1.45 m bows 0.05 m from the joined line; over 2 x 6 m, 0.21 m: more
+    # than half the 0.3 m tolerance, so the long walk keeps its turn.
+    assert _rejoin_straight(_kinked(8.0), [(0, 20), (20, 40)], 0.3) == [(0, 40)]
+    long = _kinked(8.0, n_each=61, leg_m=6.0)
+    assert _rejoin_straight(long, [(0, 60), (60, 120)], 0.3) == [(0, 60), (60, 120)]
+
+
+def test_pieces_that_do_not_share_a_point_stay_apart():
+    pts = _kinked(0.0)
+    assert _rejoin_straight(pts, [(0, 18), (22, 40)], 0.3) == [(0, 18), (22, 40)]
+
+
+def test_three_collinear_pieces_become_one():
+    pts = _kinked(0.0, n_each=31)
+    assert _rejoin_straight(pts, [(0, 20), (20, 40), (40, 60)], 0.3) == [(0, 60)]

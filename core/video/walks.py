@@ -10,12 +10,13 @@ gently curving walk with a few centimetres of noise, so two tracks of the same w
 different places. Then any piece still farther than `tolerance_m` from the chord *segment* of its
 ends is split by Douglas-Peucker (`split_points`; a walk out and back fits one line perfectly, but
 its far end is far from the short chord, so reversals split; the check runs on points smoothed over
-0.5 s so that single-point jitter does not split). Each piece is fitted by total least squares (PCA;
-y-on-x regression fails on walks along y), its endpoints are the projections of its extreme points,
-and pieces shorter than `min_length_m` are dropped. Pieces that are really the same walk merge
-into one walk whose weight is how many pieces it stands for: complete linkage on the segments'
-undirected Hausdorff distance, so every two members are within the accuracy target (0.3 m) and no
-merged walk averages different routes (`merge_groups`).
+0.5 s so that single-point jitter does not split), and a cut between two pieces that together are
+straight (under 10 degrees apart, within half the tolerance) is undone. Each piece is fitted by
+total least squares (PCA; y-on-x regression fails on walks along y), its endpoints are the
+projections of its extreme points, and pieces shorter than `min_length_m` are dropped. Pieces
+that are really the same walk merge into one walk whose weight is how many pieces it stands for:
+complete linkage on the segments' undirected Hausdorff distance, so every two members are within
+the accuracy target (0.3 m) and no merged walk averages different routes (`merge_groups`).
 """
 
 from __future__ import annotations
@@ -136,7 +137,8 @@ def segment_track(
     Optimal partition minimising sum over pieces of (time-weighted squared distance of the points
     to the piece's total-least-squares line) + `split_penalty` (m^2 s) per piece; adjacent pieces
     share their breakpoint. Pieces still farther than `tolerance_m` from their chord segment are
-    split further by `split_points`. O(N^2) per track (vectorised over the piece start).
+    split further by `split_points`; consecutive pieces that are one straight walk after all are
+    joined again (`_rejoin_straight`). O(N^2) per track (vectorised over the piece start).
     """
     pts = np.asarray(points, dtype=float)
     n = len(pts)
@@ -175,6 +177,38 @@ def segment_track(
     out: list[tuple[int, int]] = []
     for a, b in zip(bps[:-1], bps[1:], strict=True):
         out.extend((a + i, a + j) for i, j in split_points(sm[a : b + 1], tolerance_m))
+    return _rejoin_straight(pts, out, tolerance_m)
+
+
+REJOIN_MAX_DEG = 10.0  # consecutive pieces closer than this in direction may be one walk
+
+
+def _rejoin_straight(
+    pts: np.ndarray, ranges: list[tuple[int, int]], tolerance_m: float
+) -> list[tuple[int, int]]:
+    """Undo cuts between consecutive pieces that are one straight walk: less than
+    `REJOIN_MAX_DEG` apart in direction, and 90 % of the joined points within half the tolerance
+    of the joined line.
+
+    The optimal split cuts wherever a cut saves more than the penalty, and a local wobble of the
+    foot point (a partner's blob, a moment of occlusion) can do that in the middle of a straight
+    walk. On a short walk both halves then fell under the minimum length and the walk was lost
+    (issue 18's suite: a 2.9 m leg cut into 1.5 + 1.3 m at a 4 degree kink)."""
+    out: list[tuple[int, int]] = []
+    for a, b in ranges:
+        if out and out[-1][1] == a and b > a and a > out[-1][0]:
+            prev = fit_piece(pts[out[-1][0] : a + 1])
+            this = fit_piece(pts[a : b + 1])
+            cos = float(np.clip(prev.direction @ this.direction, -1.0, 1.0))
+            if math.degrees(math.acos(cos)) <= REJOIN_MAX_DEG:
+                xy = pts[out[-1][0] : b + 1, 1:3]
+                joined = fit_piece(pts[out[-1][0] : b + 1])
+                d = joined.direction
+                off = np.abs((xy - joined.centre) @ np.array([-d[1], d[0]]))
+                if float(np.percentile(off, 90)) <= 0.5 * tolerance_m:
+                    out[-1] = (out[-1][0], b)
+                    continue
+        out.append((a, b))
     return out
 
 
