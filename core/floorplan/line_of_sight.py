@@ -299,8 +299,9 @@ def blocking_range(top, h, aim_h):
 
 
 @nb.njit(cache=True, inline="always")
-def _clip(alpha, beta, lo, hi):
-    """Liang-Barsky step: [lo, hi] intersected with {t : alpha + beta t >= 0}."""
+def clip_interval(alpha, beta, lo, hi):
+    """Liang-Barsky step: [lo, hi] intersected with {t : alpha + beta t >= 0} (hi = -1: empty
+    because alpha < 0 with beta = 0). Shared with the horizon's clipping in `visibility`."""
     if beta > 0.0:
         t = -alpha / beta
         lo = t if t > lo else lo
@@ -326,8 +327,8 @@ def wall_hidden_interval(ax, ay, bx, by, s_lo, s_hi, sx, sy, dx, dy):
     lo = 0.0
     hi = 1.0
     # Inside the wedge: cross(A, P) >= 0 and cross(P, B) >= 0, P = S + t D.
-    lo, hi = _clip(ax * sy - ay * sx, ax * dy - ay * dx, lo, hi)
-    lo, hi = _clip(sx * by - sy * bx, dx * by - dy * bx, lo, hi)
+    lo, hi = clip_interval(ax * sy - ay * sx, ax * dy - ay * dx, lo, hi)
+    lo, hi = clip_interval(sx * by - sy * bx, dx * by - dy * bx, lo, hi)
     # P = s X with X on the wall's line: s = n . P / n . A for n normal to B - A; with
     # n = (by - ay, ax - bx), n . A = n . B = cross(A, B) > 0.
     nx = by - ay
@@ -335,9 +336,9 @@ def wall_hidden_interval(ax, ay, bx, by, s_lo, s_hi, sx, sy, dx, dy):
     inv = 1.0 / cross
     s0 = (nx * sx + ny * sy) * inv
     s1 = (nx * dx + ny * dy) * inv
-    lo, hi = _clip(s0 - s_lo, s1, lo, hi)
+    lo, hi = clip_interval(s0 - s_lo, s1, lo, hi)
     if s_hi < np.inf:
-        lo, hi = _clip(s_hi - s0, -s1, lo, hi)
+        lo, hi = clip_interval(s_hi - s0, -s1, lo, hi)
     return lo, hi
 
 
@@ -456,6 +457,7 @@ __all__ = [
     "Sight",
     "blocking_range",
     "box_share_bound",
+    "clip_interval",
     "has_blockers",
     "no_sight",
     "sight_of",

@@ -39,6 +39,7 @@ from vantage.core.floorplan.line_of_sight import (
     TOP,
     Sight,
     blocking_range,
+    clip_interval,
     has_blockers,
     sight_of,
     union_length,
@@ -397,19 +398,6 @@ def build_horizon(sight, work, x, y, h, aim_h, cap):
 
 
 @nb.njit(cache=True, inline="always")
-def _clip1(alpha, beta, lo, hi):
-    if beta > 0.0:
-        t = -alpha / beta
-        lo = t if t > lo else lo
-    elif beta < 0.0:
-        t = -alpha / beta
-        hi = t if t < hi else hi
-    elif alpha < 0.0:
-        hi = -1.0
-    return lo, hi
-
-
-@nb.njit(cache=True, inline="always")
 def _range_pieces(hk, hw, m, line, ka, kb, sx, sy, dx, dy, buf, count):
     """Hidden pieces of the walk S + t D from the horizon intervals over keys [ka, kb] (no
     wrap): inside each interval's wedge and beyond its wall."""
@@ -421,9 +409,9 @@ def _range_pieces(hk, hw, m, line, ka, kb, sx, sy, dx, dy, buf, count):
             b = hk[i + 1] if hk[i + 1] < kb else kb
             ux, uy = direction_of(a)
             vx, vy = direction_of(b)
-            lo, hi = _clip1(ux * sy - uy * sx, ux * dy - uy * dx, 0.0, 1.0)
-            lo, hi = _clip1(sx * vy - sy * vx, dx * vy - dy * vx, lo, hi)
-            lo, hi = _clip1(line[owner, 0] * sx + line[owner, 1] * sy - line[owner, 2],
+            lo, hi = clip_interval(ux * sy - uy * sx, ux * dy - uy * dx, 0.0, 1.0)
+            lo, hi = clip_interval(sx * vy - sy * vx, dx * vy - dy * vx, lo, hi)
+            lo, hi = clip_interval(line[owner, 0] * sx + line[owner, 1] * sy - line[owner, 2],
                             line[owner, 0] * dx + line[owner, 1] * dy, lo, hi)  # fmt: skip
             if hi > lo:
                 buf[count, 0] = lo
