@@ -181,3 +181,41 @@ def test_chromium_installs_in_the_background_and_a_failure_fails_setup(tmp_path,
         assert "installing chromium with apt-get failed" in out.stderr
         assert "Unable to locate package chromium" in out.stderr
         assert "done" not in out.stdout
+
+
+@pytest.mark.parametrize("failing_part", [None, "proof"])
+def test_the_warm_up_runs_both_parts_and_reports_a_failed_one(tmp_path, failing_part):
+    """setup.sh's warm_kernels with a stand-in interpreter: both parts are started, both are
+    waited for, and a failed part is named by its own last lines and a warning, not a crash."""
+    fake = tmp_path / "python"
+    fake.write_text(
+        "#!/bin/sh\n"
+        f'echo "$@" >> {tmp_path}/calls\n'
+        'if [ "$1" = -c ]; then exit 1; fi\n'  # is_warm: no
+        f'if [ "$3" = "{failing_part}" ]; then echo "boom in $3" >&2; exit 3; fi\n'
+        "exit 0\n"
+    )
+    fake.chmod(0o755)
+    script = (
+        "set -euo pipefail\n"
+        + _setup_functions("warm_kernels")
+        + f"\nPY={fake}\nwarm_kernels\necho after\n"
+    )
+    out = subprocess.run(
+        [shutil.which("bash") or "bash", "-c", script],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=60,
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "after"
+    calls = (tmp_path / "calls").read_text().splitlines()
+    assert "-m vantage.app.kernel_warmup search" in calls
+    assert "-m vantage.app.kernel_warmup proof" in calls
+    assert "compiling the optimizer's kernels" in out.stderr
+    if failing_part is None:
+        assert "kernels compiled in" in out.stderr and "warning" not in out.stderr
+    else:
+        assert "boom in proof" in out.stderr
+        assert "warning: the warm-up failed; kernels will compile on first use" in out.stderr

@@ -57,6 +57,14 @@ warm_kernels() {
     search=$!
     "$PY" -m vantage.app.kernel_warmup proof >"$log_proof" 2>&1 &
     proof=$!
+    local next=30
+    while kill -0 "$search" 2>/dev/null || kill -0 "$proof" 2>/dev/null; do
+        sleep 1
+        if ((SECONDS - started >= next)); then
+            echo "  ... still compiling ($((SECONDS - started)) s)" >&2
+            next=$((next + 30))
+        fi
+    done
     if ! wait "$search"; then failed=1; tail -5 "$log_search" >&2; fi
     if ! wait "$proof"; then failed=1; tail -5 "$log_proof" >&2; fi
     rm -f "$log_search" "$log_proof"
