@@ -153,7 +153,7 @@ def test_chromium_installs_in_the_background_and_a_failure_fails_setup(tmp_path,
         fake.write_text("#!/bin/sh\necho 'E: Unable to locate package chromium' >&2\nexit 100\n")
     fake.chmod(0o755)
     # Only the tools the functions use are on PATH: a real chromium must not be found.
-    for tool in ("sh", "mktemp", "tail", "rm", "chmod", "id", "cat"):
+    for tool in ("sh", "mktemp", "tail", "rm", "chmod", "id", "cat", "env"):
         found = shutil.which(tool)
         assert found is not None, tool
         (bin_dir / tool).symlink_to(found)
@@ -218,4 +218,4 @@ def test_the_warm_up_runs_both_parts_and_reports_a_failed_one(tmp_path, failing_
         assert "kernels compiled in" in out.stderr and "warning" not in out.stderr
     else:
         assert "boom in proof" in out.stderr
-        assert "warning: the warm-up failed; kernels will compile on first use" in out.stderr
+        assert "warning: a warm-up part failed; kernels will compile on first use" in out.stderr

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from vantage.core.video.evaluation import foot_point_errors
@@ -73,6 +73,8 @@ def test_measured_points_are_used_not_the_smoothed_ones():
 )  # fmt: skip
 def test_a_constant_offset_is_its_length_and_its_radial_part(ox, oy, cx, cy):
     n = 8
+    # A camera exactly on a true position has no direction towards it (the code counts 0).
+    assume(all(math.dist((cx, cy), _walker(k, p)) > 1e-6 for k in range(n) for p in range(2)))
     tracks = [_track(p, range(n), (ox, oy)) for p in range(2)]
     f = foot_point_errors(_truth(n, 2), tracks, n, FPS, (cx, cy))
     assert f.missed == 0 and len(f.error_m) == 2 * n

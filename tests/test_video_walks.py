@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from vantage.core.video import walks as walks_module
 from vantage.core.video.tracks import Track
 from vantage.core.video.walks import (
     Piece,
@@ -18,6 +19,7 @@ from vantage.core.video.walks import (
     merge_pieces,
     pieces_from_tracks,
     segment_distances,
+    segment_track,
     split_points,
     walks_from_tracks,
 )
@@ -237,6 +239,15 @@ def test_two_halves_of_a_straight_walk_become_one(kink_deg):
     assert _rejoin_straight(pts, [(0, 20), (20, 40)], 0.3) == [(0, 40)]
     (piece,) = pieces_from_tracks([Track("a", pts)])
     assert piece.length == pytest.approx(2.9, abs=0.02)
+
+
+def test_segment_track_joins_what_its_optimal_split_cut(monkeypatch):
+    # A penalty this small makes the optimal split cut at a 3 degree kink; the rejoin in
+    # segment_track undoes it. Without the rejoin the two 1.45 m halves stay apart.
+    pts = _kinked(3.0)
+    assert segment_track(pts, split_penalty=1e-6) == [(0, 40)]
+    monkeypatch.setattr(walks_module, "REJOIN_MAX_DEG", -1.0)
+    assert len(segment_track(pts, split_penalty=1e-6)) >= 2
 
 
 @pytest.mark.parametrize("kink_deg", [15.0, 30.0, 90.0, 180.0])

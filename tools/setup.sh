@@ -57,6 +57,7 @@ warm_kernels() {
     search=$!
     "$PY" -m vantage.app.kernel_warmup proof >"$log_proof" 2>&1 &
     proof=$!
+    warmup_pids="$search $proof"  # stopped by on_exit if set-up ends early (Ctrl-C)
     local next=30
     while kill -0 "$search" 2>/dev/null || kill -0 "$proof" 2>/dev/null; do
         sleep 1
@@ -67,9 +68,10 @@ warm_kernels() {
     done
     if ! wait "$search"; then failed=1; tail -5 "$log_search" >&2; fi
     if ! wait "$proof"; then failed=1; tail -5 "$log_proof" >&2; fi
+    warmup_pids=""
     rm -f "$log_search" "$log_proof"
     if [[ $failed -ne 0 ]]; then
-        echo "warning: the warm-up failed; kernels will compile on first use" >&2
+        echo "warning: a warm-up part failed; kernels will compile on first use" >&2
     else
         echo "kernels compiled in $(( SECONDS - started )) s" >&2
     fi
@@ -86,14 +88,16 @@ start_chromium_install() {
     echo "installing Debian's chromium for the browser tests (in the background)..." >&2
     local sudo_cmd=""
     if [[ $(id -u) -ne 0 ]]; then
-        sudo_cmd="sudo"
-        sudo -v  # ask for the password now, in the foreground, not from the background job
+        # A password, if sudo wants one, is asked now in the foreground; the background job
+        # never prompts (-n: it fails into its log instead).
+        sudo -n true 2>/dev/null || sudo -v
+        sudo_cmd="sudo -n"
     fi
     chromium_log=$(mktemp)
     (
         $sudo_cmd apt-get update -qq \
-            && DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq chromium
-    ) >"$chromium_log" 2>&1 &
+            && $sudo_cmd env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium
+    ) >"$chromium_log" 2>&1 </dev/null &
     chromium_pid=$!
 }
 
@@ -101,14 +105,34 @@ finish_chromium_install() {
     if [[ -z "$chromium_pid" ]]; then
         return
     fi
-    if ! wait "$chromium_pid" || ! command -v chromium >/dev/null 2>&1; then
+    local pid=$chromium_pid
+    chromium_pid=""
+    if ! wait "$pid"; then
         echo "error: installing chromium with apt-get failed:" >&2
         tail -20 "$chromium_log" >&2
         rm -f "$chromium_log"
         exit 1
     fi
     rm -f "$chromium_log"
+    if ! command -v chromium >/dev/null 2>&1; then
+        echo "error: apt-get installed chromium but no 'chromium' command is on PATH" >&2
+        exit 1
+    fi
 }
+
+# If set-up ends early (a failed pip install, Ctrl-C), stop the compiler processes (background
+# jobs ignore Ctrl-C) and say where apt-get, which must not be interrupted, writes.
+warmup_pids=""
+on_exit() {
+    if [[ -n "$warmup_pids" ]]; then
+        kill $warmup_pids 2>/dev/null || true
+    fi
+    if [[ -n "$chromium_pid" ]] && kill -0 "$chromium_pid" 2>/dev/null; then
+        echo "note: apt-get is still installing chromium in the background (log: $chromium_log)" >&2
+    fi
+}
+trap on_exit EXIT
+trap 'exit 130' INT TERM
 
 where() {
     if [[ "$PY" == "$PWD/.venv/bin/python" ]]; then
