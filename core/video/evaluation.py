@@ -284,8 +284,9 @@ def foot_point_errors(
 ) -> FootPointErrors:
     """Each frame's true positions (`truth_at(k)`: rows (person, x, y)) matched one-to-one to the
     foot points the tracks measured in that frame (`Track.measured`, before any smoothing;
-    Hungarian on distance, `gate_m`). This isolates the detector's foot point from the tracker
-    and the walk fit: the figure the suite's endpoint error is built on."""
+    Hungarian on distance, `gate_m`). The foot point before the tracker's smoothing and the walk
+    fit, the figure the suite's endpoint error is built on; a detection on no kept track counts
+    as missed, and points of false tracks are not penalised (MOTA counts those)."""
     by_frame: dict[int, list[tuple[float, float]]] = {}
     for tr in tracks:
         rows = getattr(tr, "measured", None)

@@ -186,9 +186,9 @@ REJOIN_MAX_DEG = 10.0  # consecutive pieces closer than this in direction may be
 def _rejoin_straight(
     pts: np.ndarray, ranges: list[tuple[int, int]], tolerance_m: float
 ) -> list[tuple[int, int]]:
-    """Undo cuts between consecutive pieces that are one straight walk: less than
-    `REJOIN_MAX_DEG` apart in direction, and 90 % of the joined points within half the tolerance
-    of the joined line.
+    """Undo cuts between consecutive pieces that are one straight walk: at most `REJOIN_MAX_DEG`
+    apart in direction, and 90 % of the joined points within half the tolerance of the joined
+    line (the other 10 % may be farther: a wobble, not a turn).
 
     The optimal split cuts wherever a cut saves more than the penalty, and a local wobble of the
     foot point (a partner's blob, a moment of occlusion) can do that in the middle of a straight
