@@ -44,7 +44,9 @@ class VantageApp:
 
     Args:
         scene: the design to open.
-        host, port: where to listen; the port must be free.
+        host, port: where to listen; the port must be free (0: any free port, chosen by the
+            system when viser binds, so two servers started at once never race for a number;
+            `port` then says which).
         save_path: the autosave file (None: no autosave).
         env_map: light the scene with viser's environment map (off by default: software-
             rendered browsers, headless ones included, draw every frame several times slower
@@ -68,7 +70,7 @@ class VantageApp:
         verbose: bool = False,
         cold_start: bool | None = None,
     ):
-        if not port_is_free(host, port):
+        if port != 0 and not port_is_free(host, port):
             # Checked before viser starts: viser would take the next port and print its banner
             # for it before this message (issue 14).
             raise PortInUseError(
@@ -76,14 +78,14 @@ class VantageApp:
                 "other server)"
             )
         self.server = viser.ViserServer(host=host, port=port, verbose=verbose)
-        if self.server.get_port() != port:  # taken between the check and viser's bind
+        if port != 0 and self.server.get_port() != port:  # taken after the check
             taken = self.server.get_port()
             self.server.stop()
             raise PortInUseError(
                 f"port {port} on {host} is already in use (try --port {taken} or stop the other "
                 "server)"
             )
-        self.host, self.port = host, port
+        self.host, self.port = host, self.server.get_port()
         self.state = DesignState(scene, save_path=save_path, live=live, engine=engine)
         self._drag_lock = threading.Lock()
         self._drag_active: set[str] = set()  # cameras whose handle is being dragged

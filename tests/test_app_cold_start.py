@@ -6,7 +6,6 @@ Compiling the kernels takes minutes on two cores; without a word the page would 
 from __future__ import annotations
 
 import contextlib
-import socket
 import threading
 from collections.abc import Iterator
 from typing import TYPE_CHECKING
@@ -70,12 +69,6 @@ def _blocking_engine(release: threading.Event) -> Engine:
     return Engine(optimize=optimize, evaluate=placements, surface=None)
 
 
-def _port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 ONE_WALK = Scene(sensor=Sensor(), walks=(Walk("w1", (0.0, 0.0), (4.0, 0.0)),),
                  cameras=CameraRules(count=1))  # fmt: skip
 
@@ -86,7 +79,7 @@ def _held_app(*, cold: bool) -> Iterator[tuple[VantageApp, threading.Event]]:
     from vantage.app.server import VantageApp
 
     release = threading.Event()
-    app = VantageApp(ONE_WALK, port=_port(), env_map=False, engine=_blocking_engine(release),
+    app = VantageApp(ONE_WALK, port=0, env_map=False, engine=_blocking_engine(release),
                      cold_start=cold)  # fmt: skip
     try:
         yield app, release

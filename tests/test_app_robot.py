@@ -4,12 +4,11 @@ rosbridge simulator, live views, the localiser's final fix, cancel, faults as cl
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Iterator
 from dataclasses import replace
 
 import pytest
-from robot_helpers import closed_port, wait_until
+from robot_helpers import refused_port, silent_port, wait_until
 
 from vantage.app.panels.robot import status_markdown
 from vantage.app.robot_session import RobotRequestError, RobotSession, RobotView
@@ -82,10 +81,11 @@ def session(state) -> Iterator[RobotSession]:
 def test_sim_goal_succeeds_with_live_views_and_a_localised_end(session) -> None:
     views: list[RobotView] = []
     session.on_change(views.append)
-    started = time.monotonic()
     first = session.send(FAST, "cam1")
-    assert time.monotonic() - started < 0.5, "send must not wait on the robot"
+    # send must not wait on the robot: the drive takes a while even at 50x, so a send that
+    # waited would return it settled.
     assert first.status in (GoalStatus.PENDING, GoalStatus.ACTIVE, GoalStatus.ACCEPTED)
+    assert not first.settled
     assert first.camera_id == "cam1" and first.planned == PLANNED
     view = session.wait(30)
     assert view.status is GoalStatus.SUCCEEDED and view.settled
@@ -234,11 +234,22 @@ def test_a_goal_off_the_floor_is_refused() -> None:
         state.close()
 
 
+def test_send_to_a_robot_that_never_answers_returns_pending_then_times_out(session) -> None:
+    # The endpoint accepts the connection and says nothing: the client waits its connect
+    # timeout (1 s) on each of two attempts. A send that waited on the network would return
+    # the goal settled.
+    with silent_port() as port:
+        first = session.send(f"ws://127.0.0.1:{port}", "cam1")
+        assert first.status is GoalStatus.PENDING and not first.settled
+        view = session.wait(20)
+    assert view.status is GoalStatus.FAILED and view.settled
+    assert "after 2 attempt(s): timed out" in view.message
+
+
 def test_refused_connection_ends_failed_with_a_clear_message(session) -> None:
-    started = time.monotonic()
-    session.send(f"ws://127.0.0.1:{closed_port()}", "cam1")
-    assert time.monotonic() - started < 0.5, "send must not wait on the network"
-    view = session.wait(20)
+    with refused_port() as port:
+        session.send(f"ws://127.0.0.1:{port}", "cam1")
+        view = session.wait(20)
     assert view.status is GoalStatus.FAILED and view.settled
     assert "connection refused" in view.message
     assert view.status_line().startswith("cam1: failed: could not connect to ws://127.0.0.1:")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import socket
 from dataclasses import replace
 
@@ -96,19 +97,16 @@ def test_an_unreadable_save_file_is_kept_aside_and_the_session_starts(tmp_path, 
     assert "focal_length_mm" in kept.read_text()
 
 
-def test_serve_starts_on_a_bad_save_file(tmp_path, capsys):
+def test_serve_starts_on_a_bad_save_file_on_any_free_port(tmp_path, capsys):
     import threading
 
     save = tmp_path / "project.json"
     save.write_text('{"format": "vantage-scene", "version": 1, "sensor": {}, "paths": 3}')
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
     ready, stop = threading.Event(), threading.Event()
     result: list[int] = []
 
     def serve() -> None:
-        result.append(run(_args("--port", str(port), "--save", str(save)), ready=ready, stop=stop))
+        result.append(run(_args("--port", "0", "--save", str(save)), ready=ready, stop=stop))
         ready.set()  # returned early: do not wait for a start that will not come
 
     thread = threading.Thread(target=serve, daemon=True)
@@ -116,9 +114,13 @@ def test_serve_starts_on_a_bad_save_file(tmp_path, capsys):
     try:
         assert ready.wait(600), "the server did not start"
         assert not result, f"serve exited with {result}"
+        err = capsys.readouterr().err
+        # --port 0: the system picks a free port, and the banner names the one it picked.
+        url = re.search(r"at http://127\.0\.0\.1:(\d+);", err)
+        assert url is not None and int(url.group(1)) > 0, err
+        socket.create_connection(("127.0.0.1", int(url.group(1))), timeout=5).close()
     finally:
         stop.set()
         thread.join(60)
     assert result == [0]
-    err = capsys.readouterr().err
     assert "warning: the save file does not read" in err and "project.json.bad" in err

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import socket
 import threading
 from dataclasses import replace
 from pathlib import Path
@@ -366,10 +365,7 @@ def test_frame_plane_maps_clicks_to_pixels() -> None:
 def app(tmp_path):
     from vantage.app.server import VantageApp
 
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        port = sock.getsockname()[1]
-    server = VantageApp(_scene(), port=port, env_map=False, engine=_engine())
+    server = VantageApp(_scene(), port=0, env_map=False, engine=_engine())
     assert server.state.wait_idle(30)
     yield server
     server.stop()

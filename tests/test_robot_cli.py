@@ -12,7 +12,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from robot_helpers import closed_port
+from robot_helpers import refused_port
 
 from vantage.app.cli import main
 from vantage.app.cli.send import (
@@ -120,7 +120,8 @@ def test_exit_codes_of_a_rejected_a_stalled_and_an_unreachable_robot(files, caps
     assert json.loads(capsys.readouterr().out)["status"] == "rejected"
     assert main([*base, "--endpoint", FAST + "&fault=stall", "--timeout", "0.5"]) == EXIT_TIMED_OUT
     assert json.loads(capsys.readouterr().out)["status"] == "timed_out"
-    code = main([*base, "--endpoint", f"ws://127.0.0.1:{closed_port()}", "--connect-timeout", "1"])
+    with refused_port() as port:
+        code = main([*base, "--endpoint", f"ws://127.0.0.1:{port}", "--connect-timeout", "1"])
     out, err = capsys.readouterr()
     assert code == EXIT_FAILED and json.loads(out)["status"] == "failed"
     assert "connection refused" in err

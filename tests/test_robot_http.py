@@ -8,7 +8,7 @@ import urllib.request
 from collections.abc import Iterator
 
 import pytest
-from robot_helpers import closed_port, wait_until
+from robot_helpers import refused_port, wait_until
 
 from vantage.core.robot import ClientOptions, GoalStatus, Pose2D, Secret, SimOptions, connect
 from vantage.core.robot.simulator import BackgroundSimulator
@@ -93,7 +93,7 @@ def test_a_rejected_goal_over_http() -> None:
 
 def test_a_refused_http_connection_fails() -> None:
     options = ClientOptions(connect_attempts=2, backoff_s=0.05, connect_timeout_s=1.0)
-    with connect(f"http://127.0.0.1:{closed_port()}", options) as client:
+    with refused_port() as port, connect(f"http://127.0.0.1:{port}", options) as client:
         state = client.send_goal(Pose2D(0.5, 0.0)).wait(10.0)
     assert state.status == GoalStatus.FAILED and "connection refused" in state.message
 

@@ -15,7 +15,7 @@ import time
 from collections.abc import Iterator
 
 import pytest
-from robot_helpers import closed_port, wait_until
+from robot_helpers import refused_port, wait_until
 from websockets.sync.client import connect as ws_connect
 from websockets.sync.server import serve as ws_serve
 
@@ -246,7 +246,7 @@ def test_faults_end_in_a_clear_status_within_the_deadline(
 def test_a_refused_connection_fails_after_bounded_retries() -> None:
     options = ClientOptions(connect_attempts=3, backoff_s=0.05, connect_timeout_s=1.0)
     t0 = time.monotonic()
-    with connect(f"ws://127.0.0.1:{closed_port()}", options) as client:
+    with refused_port() as port, connect(f"ws://127.0.0.1:{port}", options) as client:
         state = client.send_goal(Pose2D(1.0, 0.0)).wait(10.0)
     assert state.status == GoalStatus.FAILED
     assert "after 3 attempt(s): connection refused" in state.message

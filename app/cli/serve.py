@@ -40,7 +40,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     parser.add_argument("scene", nargs="?", metavar="SCENE", help="scene file (default: demo)")
     parser.add_argument("--host", default="127.0.0.1", help="interface to listen on")
-    parser.add_argument("--port", type=int, default=8080, help="port (must be free)")
+    parser.add_argument(
+        "--port", type=int, default=8080, help="port (must be free; 0: any free port, printed)"
+    )
     parser.add_argument(
         "--save",
         default=DEFAULT_SAVE,
@@ -133,8 +135,12 @@ def run(
     except VantageInputError as exc:
         print(f"vantage serve: {exc}", file=sys.stderr)
         return 2
-    if not 0 < args.port < 65536:
-        print(f"vantage serve: --port: {args.port} is not a port number", file=sys.stderr)
+    if not 0 <= args.port < 65536:
+        print(
+            f"vantage serve: --port: {args.port} is not a port number (1..65535, or 0 for any "
+            "free port)",
+            file=sys.stderr,
+        )
         return 2
     try:
         app = VantageApp(

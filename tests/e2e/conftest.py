@@ -7,7 +7,6 @@ Headless chromium renders WebGL in software (SwiftShader); without viser's envir
 from __future__ import annotations
 
 import shutil
-import socket
 from collections.abc import Iterator
 from dataclasses import replace
 
@@ -29,12 +28,6 @@ CHROMIUM_ARGS = [
 VIEWPORT = {"width": 640, "height": 360}
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def small_scene() -> Scene:
     """The demo hall with eight walks and two cameras: all of the UI at a fraction of the cost."""
     scene = demo_scene()
@@ -46,7 +39,7 @@ def app(request, tmp_path_factory) -> Iterator[VantageApp]:
     """One server per test module, on the module's `SCENE()` (default: the small scene)."""
     make = getattr(request.module, "SCENE", small_scene)
     save = tmp_path_factory.mktemp("serve") / "project.json"
-    server = VantageApp(make(), port=free_port(), save_path=save, env_map=False)
+    server = VantageApp(make(), port=0, save_path=save, env_map=False)
     # On a fresh machine the first server also compiles the numba kernels (about 2 minutes on 2
     # cores, empty cache): a generous wait on the condition, not a sleep.
     assert server.state.wait_idle(600)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from test_app_cold_start import _blocking_engine
 
-from e2e.conftest import VIEWPORT, free_port, small_scene
+from e2e.conftest import VIEWPORT, small_scene
 from e2e.helpers import SUMMARY, wait_for
 from vantage.app.server import VantageApp
 
@@ -30,7 +30,7 @@ def _drawn_share(png: bytes) -> float:
 
 def test_floor_and_walks_show_while_the_first_result_is_pending(browser):
     release = threading.Event()
-    app = VantageApp(small_scene(), port=free_port(), env_map=False,
+    app = VantageApp(small_scene(), port=0, env_map=False,
                      engine=_blocking_engine(release), cold_start=True)  # fmt: skip
     page = browser.new_page(viewport=VIEWPORT)
     try:

@@ -7,15 +7,14 @@ from __future__ import annotations
 import math
 import os
 import re
-import socket
 import subprocess
 import sys
 from collections.abc import Iterator
 from dataclasses import replace
 
 import pytest
+from robot_helpers import refused_port
 
-from e2e.conftest import free_port
 from e2e.helpers import (
     ARTIFACTS,
     click_button,
@@ -43,26 +42,25 @@ def SCENE() -> Scene:  # noqa: N802 - the e2e fixtures' per-module scene hook
 
 @pytest.fixture
 def robot_sim(tmp_path) -> Iterator[str]:
-    """`vantage robot-sim` as a real process on 127.0.0.1 at a free port (stopped here)."""
-    port = free_port()
-    log = (tmp_path / "robot-sim.log").open("w")
+    """`vantage robot-sim` as a real process on 127.0.0.1, on a port the system picks (its
+    banner says which; stopped here)."""
+    log_path = tmp_path / "robot-sim.log"
+    log = log_path.open("w")
     proc = subprocess.Popen(
         [sys.executable, "-m", "vantage.app.cli", "robot-sim", "--host", "127.0.0.1",
-         "--port", str(port), "--time-scale", "50", "--seed", "3"],
+         "--port", "0", "--time-scale", "50", "--seed", "3"],
         stdout=log, stderr=subprocess.STDOUT, env={**os.environ, "PYTHONUNBUFFERED": "1"},
     )  # fmt: skip
 
-    def listening() -> bool:
-        assert proc.poll() is None, (tmp_path / "robot-sim.log").read_text()
-        try:
-            socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
-        except OSError:
-            return False
-        return True
+    def banner() -> re.Match[str] | None:
+        assert proc.poll() is None, log_path.read_text()
+        return re.search(r"listening on (ws://127\.0\.0\.1:\d+)", log_path.read_text())
 
     try:
-        wait_for(listening, timeout=60)
-        yield f"ws://127.0.0.1:{port}"
+        wait_for(banner, timeout=60)
+        match = banner()
+        assert match is not None
+        yield match.group(1)
     finally:
         proc.terminate()
         proc.wait(15)
@@ -168,10 +166,12 @@ def test_live_pose_and_cancel(open_page, design, robot):
 def test_refused_connection_and_host_not_allowed_are_clear_messages(open_page, design, robot):
     page, _ = open_page()
     _open_robot_panel(page)
-    closed = free_port()  # bound and released: nobody listens there
-    _set_text(page, design, "Endpoint", f"ws://127.0.0.1:{closed}")
-    goal = _send(page, robot)
-    _shows(page, rf"cam1: failed: could not connect to ws://127\.0\.0\.1:{closed}/ .*refused", goal)
+    with refused_port() as closed:  # bound, not listening: nobody can take it meanwhile
+        _set_text(page, design, "Endpoint", f"ws://127.0.0.1:{closed}")
+        goal = _send(page, robot)
+        _shows(
+            page, rf"cam1: failed: could not connect to ws://127\.0\.0\.1:{closed}/ .*refused", goal
+        )
     # Another machine, not listed: refused before anything goes out, said in the panel and in
     # a notification to this browser.
     _set_text(page, design, "Endpoint", "ws://192.0.2.7:9090")
