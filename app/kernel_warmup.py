@@ -7,7 +7,10 @@ own process, that reach disjoint kernels first:
 - `search`: the bundled demo's whole optimisation, as a user's first run does it (objective
   surface, orientation ascent, compass search, then the team's proof);
 - `proof`: the position branch and bound on the same scene (node bounds and values, the children
-  of a box) and a compass polish of its answer.
+  of a box) and a compass polish of its answer, then the same scene in the paper's planar model
+  (cameras at aim height, the path check), whose level kernels are separate functions: without
+  it a user's first planar design compiled for a minute and a half after set-up had said the
+  kernels were ready, and in CI both test workers compiled them at once (2026-12-25).
 
 Both write to the same cache (`jit_cache`); a kernel the other process has finished is loaded,
 one it is still compiling is compiled twice, so the parts start at opposite ends. Whatever the
@@ -48,6 +51,15 @@ def _proof(scene) -> None:
         tol=CERTIFY_TOL, pitch_lim=PITCH_LIMIT_RAD, max_nodes=_PROOF_NODES,
     )  # fmt: skip
     refine(scene, problem, (cert.x, cert.y), problem.weight, step=0.05, region=region)
+    _search(planar_model(scene))
+
+
+def planar_model(scene):
+    """`scene` in the paper's planar model: level cameras at the aim height, the path check."""
+    from dataclasses import replace
+
+    height = scene.subject.aim_height_m
+    return replace(scene, view_check="path", cameras=replace(scene.cameras, mount_height_m=height))
 
 
 def run(part: str, scene_path: Path | None = None) -> None:

@@ -90,6 +90,26 @@ def test_evaluate_to_stdout_logs_to_stderr(tmp_path, capsys):
     assert captured.err.strip() and "objective" in captured.err
 
 
+def test_fields_given_and_not_read_are_warned_and_the_run_goes_on(tmp_path, capsys):
+    scene_doc = copy.deepcopy(SCENE)
+    scene_doc["sensor"]["focal_lenght_mm"] = 8.0  # misspelt: the lens stays 4 mm
+    scene = write(tmp_path / "typo.json", scene_doc)
+    placements_doc = copy.deepcopy(PLACEMENTS)
+    placements_doc["cameras"][0]["pitch_dg"] = -30.0  # misspelt: the pitch stays -15
+    placements = write(tmp_path / "p.json", placements_doc)
+    assert main(["evaluate", scene, placements, "-o", str(tmp_path / "out.json")]) == 0
+    err = capsys.readouterr().err
+    assert (
+        f"warning: {scene}: sensor.focal_lenght_mm: not a field Vantage reads: did you mean "
+        "'focal_length_mm'?"
+    ) in err
+    assert f"warning: {placements}: cameras[0].pitch_dg:" in err and "'pitch_deg'?" in err
+    out = json.loads((tmp_path / "out.json").read_text())
+    assert out["cameras"][0]["pitch_deg"] == -15.0 and out["cameras"][0]["focal_length_mm"] == 4.0
+    assert main(["evaluate", write(tmp_path / "ok.json", SCENE), placements]) == 0
+    assert "sensor." not in capsys.readouterr().err  # the clean scene says nothing
+
+
 def test_optimize_options_cameras_and_sum(tmp_path, capsys):
     scene = write(tmp_path / "scene.json", SCENE)
     assert main(["optimize", scene, "--cameras", "2", "--objective", "sum"]) == 0

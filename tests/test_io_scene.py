@@ -6,6 +6,7 @@ import copy
 import json
 import os
 import pickle
+import re
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +22,7 @@ from vantage.core.io import (
     save_scene,
     scene_from_dict,
     scene_to_dict,
+    unknown_field_notes,
     validate_against_schema,
 )
 from vantage.core.model import limits
@@ -364,6 +366,98 @@ def test_round_trip_preserves_every_value_exactly(document: dict[str, Any]) -> N
     text = _jsonfile.dumps_document(written)
     assert exact(scene_to_dict(scene_from_dict(json.loads(text)))) == exact(document)
     validate_against_schema(written, "vantage-scene")
+
+
+# --- fields given and not read: kept, and said -------------------------------------------------
+
+
+def notes_of(data: Any, file: str | None = "scene.json") -> list[str]:
+    with unknown_field_notes() as notes:
+        scene_from_dict(data, file=file)
+    return notes
+
+
+def test_a_misspelt_field_is_said_with_the_field_it_resembles() -> None:
+    data = copy.deepcopy(EXAMPLE)
+    data["sensor"]["focal_lenght_mm"] = 8.0
+    data["cameras"]["countt"] = 3
+    scene = scene_from_dict(data)
+    assert scene.sensor.focal_length_mm == 4.0  # the key is not read ...
+    assert scene.sensor.extra == {"focal_lenght_mm": 8.0}  # ... but kept
+    notes = notes_of(data)
+    assert len(notes) == 2
+    assert notes[0].startswith("scene.json: sensor.focal_lenght_mm: not a field Vantage reads")
+    assert "did you mean 'focal_length_mm'?" in notes[0]
+    assert "cameras.countt" in notes[1] and "did you mean 'count'?" in notes[1]
+
+
+def test_foreign_keys_are_said_once_per_place_however_many_walks_carry_them() -> None:
+    data = copy.deepcopy(EXAMPLE)
+    data["paths"] = [
+        {"id": f"p{i}", "start": [0, i], "end": [4, i], "colour": "red"} for i in range(40)
+    ]
+    data["project"] = "B-12"
+    notes = notes_of(data, file=None)
+    assert notes == [
+        "paths[0].colour (and 39 more like it): not a field Vantage reads: kept in the file, "
+        "not used",
+        "project: not a field Vantage reads: kept in the file, not used",
+    ]
+
+
+def test_what_vantage_itself_writes_is_not_unknown() -> None:
+    data = copy.deepcopy(EXAMPLE)
+    data["robot"] = {"allowed_hosts": ["10.0.0.5"]}  # read by robot_settings
+    data["floor"]["source"] = {"file": "plan.dxf", "format": "dxf", "units": "mm"}
+    data["floor"]["underlay"] = {"file": "plan.png"}
+    data["paths"][0].update({"source": "video", "tracks": ["3", "7"], "spread_m": 0.12})
+    assert notes_of(data) == []
+    for bundled in ("demo_scene.json", "office_scene.json"):
+        with unknown_field_notes() as notes:
+            load_scene(Path(__file__).resolve().parents[1] / "assets" / bundled)
+        assert notes == [], bundled
+    assert scene_from_dict(data).floor.extra["underlay"] == {"file": "plan.png"}
+
+
+def test_notes_are_collected_only_inside_the_block() -> None:
+    data = copy.deepcopy(EXAMPLE)
+    data["sensor"]["focal_lenght_mm"] = 8.0
+    scene_from_dict(data)  # outside: silent, as library code expects
+    with unknown_field_notes() as notes:
+        assert notes == []  # filled when the block closes
+        scene_from_dict(data)
+    assert len(notes) == 1
+
+
+def _foreign_fields(node: dict[str, Any], prefix: str = "") -> list[str]:
+    """Where the generated documents' own extras are: keys "x-..." (not inside their values)."""
+    out = []
+    for key, value in node.items():
+        field = prefix + key
+        if key.startswith("x-"):
+            out.append(field)
+        elif isinstance(value, dict):
+            out += _foreign_fields(value, field + ".")
+        elif isinstance(value, list):
+            for i, item in enumerate(value):
+                if isinstance(item, dict):
+                    out += _foreign_fields(item, f"{field}[{i}].")
+    return out
+
+
+@settings(max_examples=60, deadline=None)
+@given(scene_documents())
+def test_every_foreign_key_and_only_those_are_said(document: dict[str, Any]) -> None:
+    # One note per place a foreign key sits (walks alike counted once), naming its first field.
+    first: dict[str, str] = {}
+    for field in _foreign_fields(document):
+        first.setdefault(re.sub(r"\[\d+\]", "[*]", field), field)
+    notes = notes_of(document, file=None)
+    assert len(notes) == len(first)
+    for field in first.values():
+        assert any(
+            note.startswith(field + ":") or note.startswith(field + " (and") for note in notes
+        )
 
 
 # --- bad input ----------------------------------------------------------------------------------

@@ -32,3 +32,25 @@ def test_an_unknown_part_is_refused_with_the_choices(capsys):
     assert "search|proof" in capsys.readouterr().err
     with pytest.raises(ValueError, match="search, proof"):
         kernel_warmup.run("everything")
+
+
+def test_the_proof_part_also_runs_the_paper_planar_model(monkeypatch):
+    """The planar model's level kernels are functions of their own: a warm-up that skipped them
+    left a user's first planar design compiling for a minute and a half (and both CI workers
+    compiling them at once)."""
+    from types import SimpleNamespace
+
+    import vantage.core.optimize.certify as certify
+    import vantage.core.optimize.placement as placement
+    from vantage.core.io.demo import demo_scene
+    from vantage.core.kernels.problem import build_problem
+
+    searched = []
+    monkeypatch.setattr(kernel_warmup, "_search", searched.append)
+    monkeypatch.setattr(certify, "certify_single_camera", lambda *a, **k: SimpleNamespace(x=0, y=0))
+    monkeypatch.setattr(placement, "refine", lambda *a, **k: None)
+    kernel_warmup.run("proof")
+    assert [build_problem(s).level for s in searched] == [True]
+    planar = searched[0]
+    assert planar.walks == demo_scene().walks and planar.view_check == "path"
+    assert not build_problem(demo_scene()).level  # the search part's demo is the mounted model

@@ -6,7 +6,7 @@ import argparse
 from typing import Any
 
 from vantage.app.cli.args import EXIT_OK
-from vantage.app.cli.output import check_output, emit, log
+from vantage.app.cli.output import check_output, emit, log, unknown_fields_warned
 from vantage.app.cli.tolerance_flags import (
     add_tolerance_options,
     log_tolerance,
@@ -43,8 +43,11 @@ def run(args: argparse.Namespace) -> int:
     from vantage.core.objective import evaluate, with_tolerance_report
 
     check_output(args.output)
-    scene = load_scene(args.scene)
-    poses, kind, scored_with = load_placements_input(args.placements, default_sensor=scene.sensor)
+    with unknown_fields_warned():
+        scene = load_scene(args.scene)
+        poses, kind, scored_with = load_placements_input(
+            args.placements, default_sensor=scene.sensor
+        )
     where = f"{args.placements}: tolerance" if scored_with is not None else ""
     scene = scene_with_tolerance(scene, args, scored_with, where, poses)
     # The file's objective unless --objective says otherwise: evaluate reproduces the file.

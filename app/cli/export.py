@@ -12,7 +12,7 @@ import os
 from typing import Any
 
 from vantage.app.cli.args import EXIT_OK
-from vantage.app.cli.output import check_output, log
+from vantage.app.cli.output import check_output, log, unknown_fields_warned
 
 FORMATS = ("dxf", "pdf", "png", "svg")
 
@@ -61,8 +61,9 @@ def run(args: argparse.Namespace) -> int:
             "give --format dxf, pdf, png or svg",
         )
     check_output(args.output)
-    scene = load_scene(args.scene)
-    poses, kind, tolerance = load_placements_input(args.placements, default_sensor=scene.sensor)
+    with unknown_fields_warned():
+        scene = load_scene(args.scene)
+        poses, kind, tolerance = load_placements_input(args.placements, default_sensor=scene.sensor)
     if tolerance is not None:
         scene = with_tolerance(scene, tolerance)
     placements = evaluate(scene, poses, objective=kind)

@@ -11,7 +11,7 @@ import os
 from typing import Any
 
 from vantage.app.cli.args import EXIT_OK, bounded_float
-from vantage.app.cli.output import check_output, emit, log
+from vantage.app.cli.output import check_output, emit, log, unknown_fields_warned
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -128,7 +128,8 @@ def run(args: argparse.Namespace) -> int:
     from vantage.core.io import load_scene, scene_to_dict
 
     check_output(args.output)
-    into = load_scene(args.into) if args.into else None
+    with unknown_fields_warned():
+        into = load_scene(args.into) if args.into else None
     scene_dir = os.path.dirname(os.path.abspath(args.output)) if args.output else os.getcwd()
     floor, report = read_floor_plan(
         args.file,

@@ -7,7 +7,7 @@ import time
 from typing import Any
 
 from vantage.app.cli.args import EXIT_OK, camera_count, seed
-from vantage.app.cli.output import check_output, emit, log
+from vantage.app.cli.output import check_output, emit, log, unknown_fields_warned
 from vantage.app.cli.tolerance_flags import (
     add_tolerance_options,
     log_tolerance,
@@ -55,7 +55,8 @@ def run(args: argparse.Namespace) -> int:
     from vantage.core.optimize import optimize
 
     check_output(args.output)
-    scene = scene_with_tolerance(load_scene(args.scene), args)
+    with unknown_fields_warned():
+        scene = scene_with_tolerance(load_scene(args.scene), args)
     total = args.cameras or scene.cameras.count
     fixed = len(scene.cameras.fixed)
     if fixed >= total:

@@ -2,13 +2,30 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
+from collections.abc import Iterator
 
 
 def log(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
+
+
+@contextlib.contextmanager
+def unknown_fields_warned() -> Iterator[None]:
+    """Warn on stderr about each field the files read inside are given and do not use.
+
+    Kept on a round trip by the file contract, so not an error; but `focal_lenght_mm` left the
+    default lens in the design without a word. Nothing is said when reading fails (its error
+    is the message)."""
+    from vantage.core.io import unknown_field_notes
+
+    with unknown_field_notes() as notes:
+        yield
+    for note in notes:
+        log(f"warning: {note}")
 
 
 def emit(document: dict, out: str | None) -> None:

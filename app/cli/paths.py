@@ -20,6 +20,7 @@ import sys
 from typing import Any
 
 from vantage.app.cli.args import bounded_float
+from vantage.app.cli.output import unknown_fields_warned
 from vantage.core.video.errors import MAX_VIDEO_BYTES
 from vantage.core.video.tracks import TRACK_FORMATS
 
@@ -190,7 +191,8 @@ def run(args: argparse.Namespace) -> int:
         return _bad("--keep-video-walks: only with --into SCENE")
     try:
         # The scene is read first: a bad --into must fail before minutes of video analysis.
-        scene = load_scene(args.into) if args.into else None
+        with unknown_fields_warned():
+            scene = load_scene(args.into) if args.into else None
     except VantageInputError as e:
         return _bad(str(e))
     try:

@@ -13,7 +13,7 @@ import time
 from typing import Any
 
 from vantage.app.cli.args import EXIT_BAD_INPUT, EXIT_OK, bounded_float
-from vantage.app.cli.output import check_output, emit, log
+from vantage.app.cli.output import check_output, emit, log, unknown_fields_warned
 
 EXIT_REJECTED = 3
 EXIT_ABORTED = 4
@@ -123,7 +123,8 @@ def run(args: argparse.Namespace) -> int:
     )
 
     check_output(args.output)
-    scene = load_scene(args.scene) if args.scene else None
+    with unknown_fields_warned():
+        scene = load_scene(args.scene) if args.scene else None
     settings = robot_settings(scene, file=args.scene) if scene is not None else None
     allowed = tuple(args.allow_host) + (settings.allowed_hosts if settings else ())
     try:
@@ -131,7 +132,8 @@ def run(args: argparse.Namespace) -> int:
     except EndpointError as exc:
         log(f"vantage send: error: --endpoint: {exc}")
         return EXIT_BAD_INPUT
-    poses = load_camera_poses(args.placements, default_sensor=scene.sensor if scene else None)
+    with unknown_fields_warned():
+        poses = load_camera_poses(args.placements, default_sensor=scene.sensor if scene else None)
     index, camera = _pick_camera(poses, args.camera, args.placements)
     frames = RobotFrames.from_lists(
         args.map_from_scene or (settings.map_from_scene if settings else (0.0, 0.0, 0.0)),

@@ -80,7 +80,7 @@ def choose_scene(scene_arg: str | None, save: Path, *, warn=None):
     An unreadable save file is moved aside (`set_aside`), `warn(text)` is told so, and SCENE or
     the demo opens instead. A bad SCENE is still an error (`VantageInputError`).
     """
-    from vantage.core.io import VantageInputError, load_scene
+    from vantage.core.io import VantageInputError, load_scene, unknown_field_notes
     from vantage.core.io.demo import demo_scene_path
 
     if save.exists():
@@ -94,7 +94,12 @@ def choose_scene(scene_arg: str | None, save: Path, *, warn=None):
                     f"from {scene_arg or 'the bundled demo'}"
                 )
     if scene_arg:
-        return load_scene(scene_arg), scene_arg
+        with unknown_field_notes() as notes:  # the save file's were said when it was opened
+            scene = load_scene(scene_arg)
+        for note in notes:
+            if warn is not None:
+                warn(note)
+        return scene, scene_arg
     return load_scene(demo_scene_path()), "bundled demo"
 
 

@@ -63,6 +63,7 @@ class AppContext:
         body: str,
         *,
         error: bool = False,
+        warning: bool = False,
     ) -> None:
         """Tell the uploading browser what became of its file, in place of the page's own
         "File uploaded successfully" (which would stand green beside a red refusal)."""
@@ -71,7 +72,7 @@ class AppContext:
         if self.upload_toasts is not None:
             self.upload_toasts.hide(client, button)
         try:
-            notify(client, title, body, error=error)
+            notify(client, title, body, error=error, warning=warning)
         except Exception:  # the browser may have gone away meanwhile
             log.debug("notification to a closed client dropped", exc_info=True)
 
@@ -117,14 +118,16 @@ def notify(
     body: str,
     *,
     error: bool = False,
+    warning: bool = False,
     seconds: float = NOTIFICATION_SECONDS,
 ) -> None:
-    """A notification to one browser: red and kept until closed for an error, else `seconds`."""
+    """A notification to one browser: red for an error, yellow for a warning, both kept until
+    closed (something to read and act on); else gone after `seconds`."""
     if client is None:
         return
-    client.add_notification(
-        title, body, auto_close_seconds=None if error else seconds, color="red" if error else None
-    )
+    color = "red" if error else "yellow" if warning else None
+    keep = error or warning
+    client.add_notification(title, body, auto_close_seconds=None if keep else seconds, color=color)
 
 
 class ProblemNote:

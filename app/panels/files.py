@@ -14,7 +14,9 @@ import viser
 
 from vantage.app.files import placements_bytes, scene_bytes, scene_from_upload
 from vantage.app.panels.context import AppContext, user_event
-from vantage.core.io import VantageInputError
+from vantage.core.io import VantageInputError, unknown_field_notes
+
+MAX_NOTES_SHOWN = 5  # of the unknown-field notes, in the notification
 
 
 class FilePanel:
@@ -45,18 +47,25 @@ class FilePanel:
     def on_scene_upload(self, client: viser.ClientHandle) -> None:
         uploaded = self.upload.value
         try:
-            scene = scene_from_upload(uploaded.name, uploaded.content)
+            with unknown_field_notes() as notes:
+                scene = scene_from_upload(uploaded.name, uploaded.content)
         except VantageInputError as exc:
             self._ctx.upload_outcome(client, self.upload, "Scene not opened", str(exc), error=True)
             return
         self._state.replace_scene(scene)
-        self._ctx.upload_outcome(
-            client,
-            self.upload,
-            "Scene opened",
+        opened = (
             f"{scene.name}: {len(scene.walks)} walks. Undo (Ctrl+Z) goes back to the design "
-            "it replaced.",
+            "it replaced."
         )
+        if notes:  # a misspelt field leaves a default in the design: said until closed
+            shown = notes[:MAX_NOTES_SHOWN]
+            more = len(notes) - len(shown)
+            body = " ".join([opened, *shown]) + (f" (and {more} more)" if more else "")
+            self._ctx.upload_outcome(
+                client, self.upload, "Scene opened, with fields not used", body, warning=True
+            )
+            return
+        self._ctx.upload_outcome(client, self.upload, "Scene opened", opened)
 
 
 def file_panel(ctx: AppContext) -> None:

@@ -6,6 +6,7 @@ writer replaces its target atomically. Formats and fields: DESIGN.md section 4.
 
 from __future__ import annotations
 
+from vantage.core.io._checks import unknown_field_notes
 from vantage.core.io._jsonfile import (
     MAX_FILE_BYTES,
     read_json_file,
@@ -72,5 +73,6 @@ __all__ = [
     "save_scene",
     "scene_from_dict",
     "scene_to_dict",
+    "unknown_field_notes",
     "validate_against_schema",
 ]

@@ -6,9 +6,13 @@ Readers wrap the document in a `Node` and ask it for typed values; each check ra
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import difflib
 import math
+import re
 from collections.abc import Iterator, Mapping
+from contextvars import ContextVar
 from dataclasses import dataclass
 from typing import Any
 
@@ -93,9 +97,72 @@ def optional(node: Node, name: str) -> Node | None:
     return node.key(name) if name in as_object(node) else None
 
 
-def extras(node: Node, known: frozenset[str] | set[str]) -> dict[str, Any]:
-    """Unknown keys of an object, copied, so they survive a round trip untouched."""
-    return {k: copy.deepcopy(v) for k, v in as_object(node).items() if k not in known}
+def extras(
+    node: Node, known: frozenset[str] | set[str], *, also_known: frozenset[str] = frozenset()
+) -> dict[str, Any]:
+    """Unknown keys of an object, copied, so they survive a round trip untouched.
+
+    Inside `unknown_field_notes()` each one is also noted, except those in `also_known`: kept
+    here as extra data, but Vantage itself writes or reads them elsewhere (a scene's robot
+    block, an import's provenance, a video walk's tracks)."""
+    found = {k: copy.deepcopy(v) for k, v in as_object(node).items() if k not in known}
+    seen = _UNKNOWN.get()
+    if seen is not None:
+        for key in found:
+            if key not in also_known:
+                seen.append((node, key, known))
+    return found
+
+
+_UNKNOWN: ContextVar[list[tuple[Node, str, frozenset[str] | set[str]]] | None] = ContextVar(
+    "vantage_unknown_fields", default=None
+)
+CLOSE_MATCH = 0.75  # difflib ratio from which an unknown key is taken for a misspelt known one
+
+
+@contextlib.contextmanager
+def unknown_field_notes() -> Iterator[list[str]]:
+    """Collect a note per unknown key the readers meet while open (filled when it closes).
+
+    Unknown keys are kept on a round trip (the file contract), so they are not errors; but a
+    misspelt field (`focal_lenght_mm`) silently left the default lens in the design. The
+    caller shows the notes: the CLI as warnings, the app beside "Scene opened". One note per
+    key and place: `paths[*].colour` on 300 walks is one note that counts them.
+    """
+    seen: list[tuple[Node, str, frozenset[str] | set[str]]] = []
+    notes: list[str] = []
+    token = _UNKNOWN.set(seen)
+    try:
+        yield notes
+    finally:
+        _UNKNOWN.reset(token)
+        notes.extend(_unknown_notes(seen))
+
+
+def _unknown_notes(seen: list[tuple[Node, str, frozenset[str] | set[str]]]) -> list[str]:
+    groups: dict[tuple[str | None, str], list[str]] = {}
+    close: dict[tuple[str | None, str], list[str]] = {}
+    for node, key, known in seen:
+        field = node.key_path(key)
+        pattern = re.sub(r"\[\d+\]", "[*]", field)
+        groups.setdefault((node.file, pattern), []).append(field)
+        close[(node.file, pattern)] = difflib.get_close_matches(
+            key, sorted(known), n=1, cutoff=CLOSE_MATCH
+        )
+    notes = []
+    for (file, _), fields in groups.items():
+        where = f"{file}: " if file else ""
+        more = f" (and {len(fields) - 1} more like it)" if len(fields) > 1 else ""
+        match = close[(file, re.sub(r"\[\d+\]", "[*]", fields[0]))]
+        if match:
+            what = (
+                f"not a field Vantage reads: did you mean {match[0]!r}? Its value is kept in "
+                "the file but not used; rename the key to use it"
+            )
+        else:
+            what = "not a field Vantage reads: kept in the file, not used"
+        notes.append(f"{where}{fields[0]}{more}: {what}")
+    return notes
 
 
 def as_number(

@@ -32,6 +32,7 @@ from vantage.core.model.scene import CameraPose, InstallTolerance, Sensor, Walk
 
 LENS_FIELDS = ("focal_length_mm", "sensor_diagonal_mm", "aspect_ratio", "resolution_px")
 WALK_FIELDS = frozenset({"id", "start", "end", "weight", "source"})
+WALK_PROVENANCE = frozenset({"tracks", "spread_m"})  # what the video pipeline writes per walk
 WALK_SOURCES = ("user", "video")
 LENS_LIMITS = {
     "focal_length_mm": limits.FOCAL_LENGTH_MM,
@@ -130,7 +131,9 @@ def walk_from_node(node: Node) -> Walk:
     weight = 1.0 if weight_node is None else float(as_ranged(weight_node, limits.WALK_WEIGHT))
     source_node = optional(node, "source")
     source = "user" if source_node is None else as_choice(source_node, WALK_SOURCES)
-    return Walk(ident, start, end, weight, source, extras(node, WALK_FIELDS))
+    return Walk(
+        ident, start, end, weight, source, extras(node, WALK_FIELDS, also_known=WALK_PROVENANCE)
+    )
 
 
 def walks_from_node(node: Node) -> tuple[Walk, ...]:

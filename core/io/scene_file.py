@@ -77,6 +77,7 @@ _SCENE_FIELDS = frozenset(
      "objective", "paths"}
 )  # fmt: skip
 _FLOOR_FIELDS = frozenset({"outline", "walls", "obstacles"})
+_FLOOR_PROVENANCE = frozenset({"source", "underlay"})  # written by the floor-plan importers
 _WALL_FIELDS = frozenset({"a", "b", "height_m", "transparent"})
 _OBSTACLE_FIELDS = frozenset({"polygon", "height_m", "transparent"})
 _CAMERA_FIELDS = frozenset({"count", "mount_height_m", "mount", "zones", "fixed", "tolerance"})
@@ -118,7 +119,7 @@ def scene_from_dict(data: Any, *, file: str | None = None) -> Scene:
         subject=_optional_part(doc, "subject", _subject, Subject()),
         view_check=_choice(doc, "view_check", ("body", "path")),  # type: ignore[arg-type]
         objective=_choice(doc, "objective", ("best", "sum")),  # type: ignore[arg-type]
-        extra=extras(doc, _SCENE_FIELDS),
+        extra=extras(doc, _SCENE_FIELDS, also_known=frozenset({"robot"})),
     )
     _check_tolerance_fits(doc, scene)
     robot_node = optional(doc, "robot")  # kept as written in scene.extra; checked here
@@ -206,7 +207,7 @@ def _floor(node: Node) -> Floor:
         obstacles=()
         if obstacles_node is None
         else tuple(_obstacle(n) for n in obstacles_node.items()),
-        extra=extras(node, _FLOOR_FIELDS),
+        extra=extras(node, _FLOOR_FIELDS, also_known=_FLOOR_PROVENANCE),
     )
 
 

@@ -20,7 +20,7 @@ from e2e.helpers import (
     summary,
     wait_for,
 )
-from vantage.core.io import validate_against_schema
+from vantage.core.io import scene_to_dict, validate_against_schema
 
 pytestmark = pytest.mark.browser
 
@@ -130,6 +130,25 @@ def test_bad_upload_shows_error_and_keeps_design(open_page, design):
     )
     page.get_by_text(re.compile(r"junk\.json: line 1")).first.wait_for(timeout=20_000)
     assert design.state.scene == scene_before
+
+
+def test_opened_scene_with_a_misspelt_field_says_which_and_what_it_resembles(open_page, design):
+    page, _ = open_page()
+    scene_before = design.state.scene
+    doc = scene_to_dict(scene_before)
+    doc["sensor"]["focal_lenght_mm"] = 8.0
+    page.locator("input[type=file]").first.set_input_files(
+        files=[{"name": "typo.json", "mimeType": "application/json",
+                "buffer": json.dumps(doc).encode()}]
+    )  # fmt: skip
+    page.get_by_text("Scene opened, with fields not used").first.wait_for(timeout=20_000)
+    said = page.get_by_text(re.compile(r"typo\.json: sensor\.focal_lenght_mm: .*did you mean"))
+    assert said.count() >= 1
+    # The design opened (the lens as the file's known fields say), the misspelt key kept.
+    assert design.state.scene.sensor.focal_length_mm == scene_before.sensor.focal_length_mm
+    assert design.state.scene.sensor.extra == {"focal_lenght_mm": 8.0}
+    design.state.replace_scene(scene_before)
+    assert design.state.wait_idle(120)
 
 
 def test_two_pages_see_each_others_edits(open_page, design):
