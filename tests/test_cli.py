@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -285,6 +286,44 @@ def test_real_entry_point_flushes_all_output_before_its_fast_exit(tmp_path):
     out = tmp_path / "p.json"
     r = subprocess.run([*cmd, "-o", str(out)], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0 and json.loads(out.read_text()) == doc
+
+
+def _big_demo(tmp_path: Path) -> str:
+    """The demo with its walks repeated, shifted, eight times: an optimisation of seconds."""
+    demo = json.loads(
+        (Path(__file__).resolve().parents[1] / "assets" / "demo_scene.json").read_text()
+    )
+    walks = []
+    for k in range(8):
+        for w in demo["paths"]:
+            (ax, ay), (bx, by), dx, dy = w["start"], w["end"], 0.1 * k, -0.07 * k
+            walks.append({**w, "id": f"{w['id']}~{k}", "start": [ax + dx, ay + dy],
+                          "end": [bx + dx, by + dy]})  # fmt: skip
+    demo["paths"] = walks
+    return write(tmp_path / "big.json", demo)
+
+
+def test_ctrl_c_during_optimize_stops_cleanly_with_130_and_no_output(tmp_path):
+    # Python's KeyboardInterrupt inside numba's parallel kernels crashed the process
+    # (segmentation fault, or a SystemError traceback): Ctrl-C is now a request the optimizer
+    # takes between refinements (`vantage.app.cli.interrupt`).
+    out = tmp_path / "p.json"
+    cmd = [sys.executable, "-m", "vantage.app.cli", "optimize", _big_demo(tmp_path), "--cameras",
+           "4", "-o", str(out)]  # fmt: skip
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    assert proc.stderr is not None
+    seen = []
+    for line in proc.stderr:  # the first phase line: it is inside the optimisation now
+        seen.append(line)
+        if line.startswith("... "):
+            break
+    assert seen and seen[-1].startswith("... "), "".join(seen)
+    proc.send_signal(signal.SIGINT)
+    rest = proc.stderr.read()
+    assert proc.wait(60) == 130, "".join(seen) + rest
+    assert rest.strip().splitlines()[-1] == "interrupted", rest
+    assert "Traceback" not in rest and not out.exists()
+    assert [p.name for p in tmp_path.iterdir()] == ["big.json"]  # no temporary file either
 
 
 def test_optimize_reports_its_phases_on_long_runs_only(tmp_path, capsys, monkeypatch):

@@ -9,6 +9,7 @@ so that `vantage --help` and a warm `vantage optimize` start fast.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 from collections.abc import Sequence
@@ -28,9 +29,16 @@ from vantage.app.cli import (  # noqa: E402
     serve,
 )
 from vantage.app.cli.args import EXIT_BAD_INPUT, OneLineParser  # noqa: E402
+from vantage.app.cli.interrupt import EXIT_INTERRUPTED, interrupt_requests  # noqa: E402
 from vantage.app.cli.output import failed_path, log  # noqa: E402
 
 COMMANDS = (optimize, evaluate, paths, import_plan, export, serve, robot_sim, send, active_vision)
+# Commands that compute (numba kernels, OpenCV): Ctrl-C is a request they poll
+# (`args.should_cancel`), never an exception inside a kernel. The others wait on a server or a
+# robot and handle KeyboardInterrupt themselves (stop the server, cancel the goal).
+COMPUTING = frozenset(
+    m.__name__ for m in (optimize, evaluate, paths, import_plan, export, active_vision)
+)
 
 
 def build_parser() -> OneLineParser:
@@ -56,8 +64,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     from vantage.core.io import VantageInputError
 
+    computing = args.func.__module__ in COMPUTING
+    requests = interrupt_requests() if computing else contextlib.nullcontext(lambda: False)
     try:
-        return int(args.func(args) or 0)
+        with requests as should_cancel:
+            args.should_cancel = should_cancel
+            return int(args.func(args) or 0)
     except VantageInputError as exc:
         log(f"error: {exc}")
         return EXIT_BAD_INPUT
@@ -75,7 +87,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         log("interrupted")
-        return 130
+        return EXIT_INTERRUPTED
 
 
 def run() -> None:

@@ -7,6 +7,7 @@ import time
 from typing import Any
 
 from vantage.app.cli.args import EXIT_OK, camera_count, seed
+from vantage.app.cli.interrupt import EXIT_INTERRUPTED
 from vantage.app.cli.output import check_output, emit, log, unknown_fields_warned
 from vantage.app.cli.tolerance_flags import (
     add_tolerance_options,
@@ -53,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
     from vantage.core.io import load_scene, placements_to_dict
     from vantage.core.objective import with_tolerance_report
     from vantage.core.optimize import optimize
+    from vantage.core.optimize.placement import Cancelled
 
     check_output(args.output)
     with unknown_fields_warned():
@@ -74,9 +76,14 @@ def run(args: argparse.Namespace) -> int:
         if elapsed >= PROGRESS_AFTER_S:
             log(f"... {text} ({elapsed:.1f} s)")
 
-    result = optimize(
-        scene, cameras=args.cameras, objective=args.objective, seed=args.seed, progress=progress
-    )
+    try:
+        result = optimize(
+            scene, cameras=args.cameras, objective=args.objective, seed=args.seed,
+            progress=progress, should_cancel=getattr(args, "should_cancel", None),
+        )  # fmt: skip
+    except Cancelled:  # Ctrl-C, taken between two refinements (`interrupt`)
+        log("interrupted")
+        return EXIT_INTERRUPTED
     result = with_tolerance_report(scene, result)
     log(
         f"{len(result.cameras)} camera(s), {len(scene.walks)} walks: objective "

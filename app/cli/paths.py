@@ -20,6 +20,7 @@ import sys
 from typing import Any
 
 from vantage.app.cli.args import bounded_float
+from vantage.app.cli.interrupt import EXIT_INTERRUPTED
 from vantage.app.cli.output import unknown_fields_warned
 from vantage.core.video.errors import MAX_VIDEO_BYTES
 from vantage.core.video.tracks import TRACK_FORMATS
@@ -226,6 +227,7 @@ def run(args: argparse.Namespace) -> int:
                 min_length_m=args.min_length_m,
                 tolerance_m=args.tolerance_m,
                 progress=progress,
+                should_cancel=getattr(args, "should_cancel", None),
             )
             tracks = res.tracks
             _log(args, f"{res.frames} frames in {res.seconds:.1f} s "
@@ -257,6 +259,9 @@ def run(args: argparse.Namespace) -> int:
     except (TrackFileError, VideoError) as e:
         return _bad(str(e))
     except AnalysisCancelled:
+        if getattr(args, "should_cancel", lambda: False)():  # Ctrl-C
+            print("vantage paths: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
         return _bad(f"{args.input}: cancelled")
     except cv2.error as e:
         return _bad(f"{args.input}: (file): OpenCV failed: {str(e).strip().splitlines()[-1]}")
