@@ -65,6 +65,14 @@ def test_merge_spread_sets_which_repeats_merge(tmp_path, capsys) -> None:
         (["garbage.avi", "--calibration", "cal.json"], "garbage.avi"),
         (["clip.avi", "--calibration", "mirror.json"], "mirror.json: homography"),
         (["clip.avi", "--chessboard", "7x7", "--square-m", "0.3"], "cols"),
+        # OpenCV opens a still image as a one-frame video: it is refused for what it is.
+        (
+            ["still.png", "--calibration", "cal.json"],
+            "still.png: (file): is a PNG image, not a video",
+        ),
+        (["still.jpg", "--calibration", "cal.json"], "is a JPEG image, not a video"),
+        # A text file is not a video that lacks a calibration.
+        (["notes.txt"], "notes.txt: (file): cannot be opened as a video"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(tmp_path, monkeypatch, capsys, args, needle) -> None:
@@ -75,16 +83,22 @@ def test_bad_input_exits_2_with_one_line(tmp_path, monkeypatch, capsys, args, ne
         wr.write(f)
     wr.release()
     (tmp_path / "garbage.avi").write_bytes(b"\x00garbage" * 50)
+    frame = next(iter(v.frames()))
+    cv2.imwrite("still.png", frame)
+    cv2.imwrite("still.jpg", frame)
+    (tmp_path / "notes.txt").write_text("not a video\n")
     H = v.camera.homography
     doc = {"format": "vantage-calibration", "version": 1, "homography": H.tolist()}
     (tmp_path / "cal.json").write_text(json.dumps(doc))
     doc["homography"] = (np.array([[0, 1, 0], [1, 0, 0], [0, 0, 1.0]]) @ H).tolist()
     (tmp_path / "mirror.json").write_text(json.dumps(doc))
     rc = main(["paths", *args, "-q"])
-    err = capsys.readouterr().err.strip()
+    captured = capsys.readouterr()
+    err = captured.err.strip()
     assert rc == 2
     assert "\n" not in err and "Traceback" not in err
     assert needle in err, err
+    assert captured.out == ""  # no paths document for a refused input
 
 
 def test_video_with_chessboard_calibration(tmp_path, capsys) -> None:

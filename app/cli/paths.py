@@ -205,12 +205,14 @@ def run(args: argparse.Namespace) -> int:
             if args.fps:
                 source["fps"] = args.fps
         else:
+            # The file is looked at first: a text or an image is not a video lacking a
+            # calibration (`paths README.md` said "--calibration: required").
+            w, h, _, n = probe_video(args.input)
             if not args.calibration and not args.chessboard:
                 return _bad(
                     f"{args.input}: --calibration: required for a video "
                     "(or --chessboard, or --format for a trajectory file)"
                 )
-            w, h, _, n = probe_video(args.input)
             cal = _video_calibration(args)
             _log(args, f"{args.input}: {w}x{h}, {n} frames; calibration {cal.method}")
             step = max(1, n // 20) if n else 100

@@ -114,11 +114,39 @@ def check_video_size(
     return size
 
 
+# A still image's first bytes: OpenCV opens one as a video of one frame (its image-sequence
+# reader), and `paths` then reported "0 frames, 0 walks" and wrote an empty file.
+STILL_IMAGE_MAGIC = (
+    (b"\x89PNG\r\n\x1a\n", "a PNG image"),
+    (b"\xff\xd8\xff", "a JPEG image"),
+    (b"GIF87a", "a GIF image"),
+    (b"GIF89a", "a GIF image"),
+    (b"BM", "a BMP image"),
+    (b"II*\x00", "a TIFF image"),
+    (b"MM\x00*", "a TIFF image"),
+)
+
+
+def _still_image_kind(name: str) -> str | None:
+    with open(name, "rb") as f:
+        head = f.read(16)
+    if head[:4] == b"RIFF" and head[8:12] == b"WEBP":
+        return "a WebP image"
+    return next((kind for magic, kind in STILL_IMAGE_MAGIC if head.startswith(magic)), None)
+
+
 def probe_video(path: str | os.PathLike[str]) -> tuple[int, int, float, int]:
     """(width, height, fps, frame count) of a video, or `VideoError` if OpenCV cannot decode it."""
     name = os.fspath(path)
     if not Path(name).is_file():
         raise VideoError("no such file", file=name, field="(file)")
+    still = _still_image_kind(name)
+    if still is not None:
+        raise VideoError(
+            f"is {still}, not a video: give a video file (mp4, avi, mov, ...)",
+            file=name,
+            field="(file)",
+        )
     cap = cv2.VideoCapture(name)
     try:
         if not cap.isOpened():
