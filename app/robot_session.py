@@ -61,6 +61,11 @@ from vantage.core.robot import (
     token_from_env,
 )
 
+# Said in the panel when a host is refused: the panel's own field, not the CLI's flag.
+ALLOW_HOST_PANEL = (
+    'add {host} to "Allowed hosts" in this panel, or list it in the scene\'s robot.allowed_hosts'
+)
+
 log = logging.getLogger(__name__)
 
 DEFAULT_ENDPOINT = "sim://"
@@ -379,7 +384,7 @@ class RobotSession:
         extra = tuple(h.strip().strip("[]").lower() for h in allowed_hosts if h.strip())
         hosts = tuple(dict.fromkeys((*settings.allowed_hosts, *extra)))
         try:
-            parsed = parse_endpoint(endpoint, hosts)
+            parsed = parse_endpoint(endpoint, hosts, how_to_allow=ALLOW_HOST_PANEL)
         except EndpointError as exc:
             raise RobotRequestError(str(exc)) from None
         team = tuple(c.pose for c in placements.cameras)

@@ -172,6 +172,9 @@ def test_hosts_other_than_loopback_need_allowing(state) -> None:
         assert not made, "nothing may be made for a host that is not allowed"
         assert session.view().refused is not None
         assert session.view().refused_line().startswith("Not sent: host '10.1.2.3'")
+        # The panel's own way to allow it, not the command line's flag.
+        assert 'add 10.1.2.3 to "Allowed hosts" in this panel' in session.view().refused_line()
+        assert "--allow-host" not in session.view().refused_line()
         # Listed by the user (the panel's field): allowed, and passed on to the client.
         session.send("ws://10.1.2.3:9090", "cam1", allowed_hosts=[" 10.1.2.3 "])
         assert made == [("ws://10.1.2.3:9090", ("10.1.2.3",))]

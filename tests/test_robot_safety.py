@@ -20,6 +20,7 @@ from vantage.core.robot import (
     parse_endpoint,
     token_from_env,
 )
+from vantage.core.robot.safety import ALLOW_HOST_CLI
 
 
 @pytest.mark.parametrize(
@@ -44,8 +45,11 @@ def test_loopback_endpoints_parse_with_their_options() -> None:
 
 
 def test_other_hosts_need_to_be_allowed() -> None:
-    with pytest.raises(EndpointError, match="--allow-host 192.168.1.20"):
+    with pytest.raises(EndpointError, match="ClientOptions.allowed_hosts") as info:
         parse_endpoint("ws://192.168.1.20:9090")
+    assert "--allow-host" not in str(info.value)  # the library is not the CLI
+    with pytest.raises(EndpointError, match="pass --allow-host 192.168.1.20, or list it"):
+        parse_endpoint("ws://192.168.1.20:9090", how_to_allow=ALLOW_HOST_CLI)
     assert parse_endpoint("ws://192.168.1.20:9090", ["192.168.1.20"]).host == "192.168.1.20"
     assert parse_endpoint("wss://Robot.Local", ["robot.local"]).host == "robot.local"
 

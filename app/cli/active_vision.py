@@ -76,11 +76,14 @@ def run(args: argparse.Namespace) -> int:
         connect,
         parse_endpoint,
     )
+    from vantage.core.robot.safety import (
+        ALLOW_HOST_CLI,
+    )
 
     check_output(args.output)
     url = args.endpoint
     try:
-        endpoint = parse_endpoint(url, args.allow_host)
+        endpoint = parse_endpoint(url, args.allow_host, how_to_allow=ALLOW_HOST_CLI)
     except EndpointError as exc:
         log(f"vantage active-vision: error: --endpoint: {exc}")
         return EXIT_BAD_INPUT

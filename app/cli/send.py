@@ -119,6 +119,9 @@ def run(args: argparse.Namespace) -> int:
         check_goal_in_scene,
         connect,
         parse_endpoint,
+    )
+    from vantage.core.robot.safety import (
+        ALLOW_HOST_CLI,
         token_from_env,
     )
 
@@ -128,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
     settings = robot_settings(scene, file=args.scene) if scene is not None else None
     allowed = tuple(args.allow_host) + (settings.allowed_hosts if settings else ())
     try:
-        endpoint = parse_endpoint(args.endpoint, allowed)
+        endpoint = parse_endpoint(args.endpoint, allowed, how_to_allow=ALLOW_HOST_CLI)
     except EndpointError as exc:
         log(f"vantage send: error: --endpoint: {exc}")
         return EXIT_BAD_INPUT

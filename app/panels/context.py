@@ -14,7 +14,7 @@ import logging
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol, overload
+from typing import Literal, Protocol, overload
 
 import viser
 
@@ -125,7 +125,7 @@ def notify(
     closed (something to read and act on); else gone after `seconds`."""
     if client is None:
         return
-    color = "red" if error else "yellow" if warning else None
+    color: Literal["red", "yellow"] | None = "red" if error else "yellow" if warning else None
     keep = error or warning
     client.add_notification(title, body, auto_close_seconds=None if keep else seconds, color=color)
 

@@ -117,7 +117,15 @@ def is_loopback(host: str) -> bool:
         return False
 
 
-def parse_endpoint(url: str, allowed_hosts: Iterable[str] = ()) -> Endpoint:
+# How to allow another host, said when one is refused; `{host}` is filled in. The app says its
+# own ("Allowed hosts" in the Robot panel), the library its own (the client's options).
+ALLOW_HOST_CLI = "pass --allow-host {host}, or list it in the scene's robot.allowed_hosts"
+ALLOW_HOST_LIBRARY = "list it in ClientOptions.allowed_hosts or the scene's robot.allowed_hosts"
+
+
+def parse_endpoint(
+    url: str, allowed_hosts: Iterable[str] = (), *, how_to_allow: str = ALLOW_HOST_LIBRARY
+) -> Endpoint:
     """Parse and check an endpoint URL (scheme known, host allowed).
 
     Raises:
@@ -150,8 +158,7 @@ def parse_endpoint(url: str, allowed_hosts: Iterable[str] = ()) -> Endpoint:
     if not is_loopback(host) and host not in allowed:
         raise EndpointError(
             f"host {host!r} is not allowed: Vantage drives robots on this machine only unless "
-            f"told otherwise (pass --allow-host {host}, or list it in the scene's "
-            "robot.allowed_hosts)"
+            f"told otherwise ({how_to_allow.format(host=host)})"
         )
     path = parts.path or ("/" if scheme in ("ws", "wss") else "")
     return Endpoint(text, scheme, host, port, path, query)
