@@ -123,6 +123,7 @@ class Outcome:
     kind: Literal["done", "cancelled", "failed"]
     message: str
     walks: int = 0
+    warning: bool = False  # done, but something to check (walks off the floor): kept on screen
 
 
 @dataclass(frozen=True)
@@ -646,6 +647,7 @@ class VideoSession:
             "done",
             f"{origin}: {len(walks)} walks from {len(tracks)} tracks added to the design.{note}",
             walks=len(walks),
+            warning=bool(outside),
         )
 
     def _changed(self) -> None:

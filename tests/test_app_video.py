@@ -328,9 +328,11 @@ def test_imported_walks_off_the_floor_are_named_in_the_outcome() -> None:
         outcome = session.import_tracks("obsmat.txt", text, "eth")
         assert outcome.kind == "done" and outcome.walks == 2
         assert "1 walk(s) of 2 fall outside the floor" in outcome.message
+        assert outcome.warning  # the panel keeps it on screen until closed
         # On the floor only: no warning.
         on = "\n".join("  ".join(f"{v:.7e}" for v in r) for r in rows[:12]).encode()
-        assert "outside" not in session.import_tracks("on.txt", on, "eth").message
+        clean = session.import_tracks("on.txt", on, "eth")
+        assert "outside" not in clean.message and not clean.warning
     finally:
         session.close()
         s.close()

@@ -60,10 +60,17 @@ def build_video_panel(ctx: AppContext, *, max_bytes: int | None = None) -> Video
     return session
 
 
-def tell(client: viser.ClientHandle | None, title: str, body: str, *, error: bool = False) -> None:
+def tell(
+    client: viser.ClientHandle | None,
+    title: str,
+    body: str,
+    *,
+    error: bool = False,
+    warning: bool = False,
+) -> None:
     """`notify`, except that a browser gone meanwhile (a long analysis) is no error."""
     try:
-        notify(client, title, body, error=error, seconds=NOTIFICATION_SECONDS)
+        notify(client, title, body, error=error, warning=warning, seconds=NOTIFICATION_SECONDS)
     except Exception:  # the browser may have gone away meanwhile
         log.debug("notification to a closed client dropped", exc_info=True)
 
@@ -152,7 +159,12 @@ class VideoPanel:
                 client, trajectory.upload, "Tracks not imported", str(e), error=True
             )
             return
-        self._ctx.upload_outcome(client, trajectory.upload, "Tracks imported", outcome.message)
+        # Walks off the floor (tracks in another frame than the plan's) stay on screen until
+        # closed: a 6 s toast went by unread while the optimizer moved every camera outside.
+        title = "Tracks imported: check the walks" if outcome.warning else "Tracks imported"
+        self._ctx.upload_outcome(
+            client, trajectory.upload, title, outcome.message, warning=outcome.warning
+        )
 
     # --- calibration -----------------------------------------------------------------------------
 
@@ -352,7 +364,9 @@ class VideoPanel:
 def report_outcome(client: viser.ClientHandle, outcome: Outcome) -> None:
     """Tell the browser that started an analysis how it ended (on the analysis thread)."""
     title = OUTCOME_TITLES.get(outcome.kind, "Video analysis failed")
-    tell(client, title, outcome.message, error=outcome.kind == "failed")
+    if outcome.warning:
+        title += ": check the walks"
+    tell(client, title, outcome.message, error=outcome.kind == "failed", warning=outcome.warning)
 
 
 def points_markdown(points: Sequence[Correspondence]) -> str:
