@@ -111,6 +111,26 @@ def test_fields_given_and_not_read_are_warned_and_the_run_goes_on(tmp_path, caps
     assert "sensor." not in capsys.readouterr().err  # the clean scene says nothing
 
 
+def test_placements_of_another_scene_or_off_the_floor_are_warned(tmp_path, capsys):
+    scene = write(tmp_path / "scene.json", SCENE)  # "CLI test", floor 12 x 10 m
+    doc = copy.deepcopy(PLACEMENTS)
+    doc["scene"] = "Station concourse (demo)"
+    doc["cameras"].append({"id": "far", "position": [500.0, 5.0, 3.0], "yaw_deg": 0.0})
+    placements = write(tmp_path / "p.json", doc)
+    assert main(["evaluate", scene, placements, "-o", str(tmp_path / "out.json")]) == 0
+    err = capsys.readouterr().err
+    assert (
+        f"warning: {placements}: scene: these placements were made for 'Station concourse "
+        "(demo)', the scene given is 'CLI test'"
+    ) in err
+    assert f"warning: {placements}: camera(s) outside the scene's floor: far (" in err
+    # The same placements made for this scene, cameras on the floor (c1 at y = 8 of 10): quiet.
+    doc["scene"] = "CLI test"
+    doc["cameras"].pop()
+    assert main(["evaluate", scene, write(tmp_path / "ok.json", doc)]) == 0
+    assert "warning" not in capsys.readouterr().err
+
+
 def test_optimize_options_cameras_and_sum(tmp_path, capsys):
     scene = write(tmp_path / "scene.json", SCENE)
     assert main(["optimize", scene, "--cameras", "2", "--objective", "sum"]) == 0

@@ -152,7 +152,19 @@ def test_export_formats(tmp_path, capsys, fmt):
     assert main([*args, "--no-heatmap"] if fmt != "dxf" else args) == 0
     magic = {"dxf": b"  0\nSECTION", "pdf": b"%PDF", "png": b"\x89PNG", "svg": b"<?xml"}[fmt]
     assert out.read_bytes().startswith(magic)
-    assert f"wrote {out} ({fmt}, 2 camera(s), 60 walk(s)" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert f"wrote {out} ({fmt}, 2 camera(s), 60 walk(s)" in err
+    assert "warning" not in err  # placements of this scene, on its floor
+
+
+def test_export_warns_about_placements_of_another_scene(tmp_path, capsys):
+    placements = tmp_path / "p.json"
+    placements.write_text(json.dumps({**PLACEMENTS, "scene": "Lobby"}))
+    out = tmp_path / "plan.dxf"
+    assert main(["export", str(placements), "--scene", str(OFFICE_SCENE), "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "scene: these placements were made for 'Lobby', the scene given is" in err
+    assert out.exists()  # said, not refused: a what-if drawing is legitimate
 
 
 def test_export_refuses_an_unknown_suffix_and_a_bad_scene(tmp_path, capsys):

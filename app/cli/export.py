@@ -13,6 +13,7 @@ from typing import Any
 
 from vantage.app.cli.args import EXIT_OK
 from vantage.app.cli.output import check_output, log, unknown_fields_warned
+from vantage.app.cli.placement_checks import placement_warnings
 
 FORMATS = ("dxf", "pdf", "png", "svg")
 
@@ -63,7 +64,11 @@ def run(args: argparse.Namespace) -> int:
     check_output(args.output)
     with unknown_fields_warned():
         scene = load_scene(args.scene)
-        poses, kind, tolerance = load_placements_input(args.placements, default_sensor=scene.sensor)
+        poses, kind, tolerance, made_for = load_placements_input(
+            args.placements, default_sensor=scene.sensor
+        )
+    for warning in placement_warnings(scene, poses, made_for, placements_file=args.placements):
+        log(f"warning: {warning}")
     if tolerance is not None:
         scene = with_tolerance(scene, tolerance)
     placements = evaluate(scene, poses, objective=kind)

@@ -15,6 +15,7 @@ from vantage.core.io._checks import (
     as_choice,
     as_list,
     as_object,
+    as_string,
     check_header,
     optional,
     reject_non_finite,
@@ -82,10 +83,11 @@ def load_camera_poses(
 
 def load_placements_input(
     path: str | os.PathLike[str], *, default_sensor: Sensor | None = None
-) -> tuple[tuple[CameraPose, ...], str | None, InstallTolerance | None]:
-    """What `evaluate` takes from a placements file, read once: the camera poses, and the
+) -> tuple[tuple[CameraPose, ...], str | None, InstallTolerance | None, str | None]:
+    """What `evaluate` takes from a placements file, read once: the camera poses, the
     objective kind and installation tolerance it was scored with (None when it does not say),
-    so that evaluating it reproduces it."""
+    so that evaluating it reproduces it, and the name of the scene it was made for (None when
+    it does not say), so that a file made for another design can be pointed out."""
     file = os.fspath(path)
     data = read_json_file(file)
     poses = camera_poses_from_dict(data, file=file, default_sensor=default_sensor)
@@ -99,7 +101,9 @@ def load_placements_input(
         kind_node = optional(objective, "kind")
         if kind_node is not None:
             kind = as_choice(kind_node, ("best", "sum"))
-    return poses, kind, tolerance
+    name_node = optional(doc, "scene")
+    scene_name = None if name_node is None else as_string(name_node)
+    return poses, kind, tolerance, scene_name
 
 
 def camera_poses_from_dict(

@@ -1,0 +1,40 @@
+"""Warnings for placements read against a scene: made for another design, or off its floor.
+
+`evaluate` and `export` score or draw whatever poses they are given, which is right for a
+what-if; but a placements file of one design given with another scene gave a figure near zero
+(or a drawing) without a word, and a camera 500 m away from the floor scored 0 silently (found
+by a review, 2026-12-25). Said, not refused: both can be what the user means.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from vantage.core.model.scene import CameraPose, Scene
+
+FLOOR_SLACK_M = 0.05  # a camera on the outline (the walls-mount rule) is on the floor
+
+
+def placement_warnings(
+    scene: Scene, poses: Sequence[CameraPose], made_for: str | None, *, placements_file: str
+) -> list[str]:
+    """What a user should check before trusting the figures: one line each."""
+    warnings = []
+    if made_for is not None and made_for != scene.name:
+        warnings.append(
+            f"{placements_file}: scene: these placements were made for {made_for!r}, the scene "
+            f"given is {scene.name!r} (check the two files belong together)"
+        )
+    if scene.floor.outline is not None:
+        import shapely
+        from shapely.geometry import Polygon
+
+        region = Polygon(scene.floor.outline).buffer(FLOOR_SLACK_M)
+        off = [p.id for p in poses if not shapely.contains_xy(region, *p.position[:2])]
+        if off:
+            shown = ", ".join(off[:12]) + (f" and {len(off) - 12} more" if len(off) > 12 else "")
+            warnings.append(
+                f"{placements_file}: camera(s) outside the scene's floor: {shown} (they see "
+                "the walks from outside the building, if at all)"
+            )
+    return warnings
