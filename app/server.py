@@ -17,6 +17,7 @@ import numpy as np
 import viser
 
 from vantage.app.panels import PANELS, AppContext
+from vantage.app.panels.context import clear_problem_notes
 from vantage.app.render import SceneView
 from vantage.app.state import DesignState, Engine, Snapshot
 from vantage.app.viser_workarounds import UploadToasts
@@ -107,6 +108,7 @@ class VantageApp:
         )
         for build in PANELS:
             build(self.ctx)
+        self._generation_seen = -1  # the newest design generation drawn (`_on_snapshot`)
         self.state.add_listener(self._on_snapshot)
         self.state.add_busy_listener(self._on_busy)
         self._framed: set[int] = set()  # clients whose view was framed to their page's size
@@ -131,6 +133,9 @@ class VantageApp:
         self.server.stop()
 
     def _on_snapshot(self, snap: Snapshot) -> None:
+        if snap.generation > self._generation_seen:  # a new edit taken: old refusals are stale
+            self._generation_seen = snap.generation
+            clear_problem_notes(self.server.gui)
         self.view.draw(snap)
         for hook in self.ctx.snapshot_hooks:
             try:

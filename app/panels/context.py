@@ -12,6 +12,7 @@ from __future__ import annotations
 import html
 import logging
 import threading
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal, Protocol, overload
@@ -135,12 +136,15 @@ class ProblemNote:
 
     Created right after its control, so that viser draws it beneath that control; hidden while
     there is nothing to say. The control itself shows the design's value again (the caller
-    reverts it), so the page never displays a number the design does not hold.
+    reverts it), so the page never displays a number the design does not hold. Every note of a
+    page is cleared by the next edit the design takes, from any control (`clear_problem_notes`):
+    a refusal stood under Mount height for minutes of other edits, also on pages opened later.
     """
 
     def __init__(self, gui: viser.GuiApi) -> None:
         self._html = gui.add_html("", visible=False)
         self.text = ""
+        _NOTES.setdefault(gui, []).append(self)
 
     def show(self, text: str) -> None:
         self.text = text
@@ -154,6 +158,15 @@ class ProblemNote:
         if self.text:
             self.text = ""
             self._html.visible = False
+
+
+_NOTES: weakref.WeakKeyDictionary[viser.GuiApi, list[ProblemNote]] = weakref.WeakKeyDictionary()
+
+
+def clear_problem_notes(gui: viser.GuiApi) -> None:
+    """Hide every problem note of `gui`: the design has taken an edit since they were said."""
+    for note in _NOTES.get(gui, ()):
+        note.clear()
 
 
 def refusal(exc: VantageInputError, kept: str) -> str:

@@ -55,6 +55,14 @@ def test_a_refused_sensor_diagonal_does_not_stay_in_the_box(open_page, design):
     wait_for(lambda: _note(page, "got 0.5").count() > 0)
     wait_for(lambda: float(control_input(page, "Sensor diagonal (mm)").input_value()) == before)
     assert design.state.scene.sensor.sensor_diagonal_mm == before
+    # The result of the design as it was does not clear it (the refusal is still news) ...
+    assert design.state.wait_idle(120)
+    assert _note(page, "got 0.5").count() > 0
+    # ... the next edit the design takes, from any control, does.
+    focal = design.state.scene.sensor.focal_length_mm
+    set_control(page, "Focal length (mm)", focal + 1)
+    wait_for(lambda: design.state.scene.sensor.focal_length_mm == focal + 1)
+    wait_for(lambda: _note(page, "got 0.5").count() == 0)
 
 
 def test_the_controls_take_the_file_readers_ranges(open_page, design):
