@@ -56,6 +56,7 @@ from vantage.core.robot import (
     RobotClient,
     RobotFrames,
     check_goal_in_scene,
+    clearance_warning,
     connect,
     parse_endpoint,
     token_from_env,
@@ -135,6 +136,7 @@ class RobotView:
     note: str = ""
     localized: bool = False
     settled: bool = False
+    caution: str | None = None  # sent, but the goal is closer to a wall than the robot's radius
 
     @property
     def running(self) -> bool:
@@ -185,6 +187,8 @@ class RobotView:
         """What the panel shows: the refusal if any, the goal's status, the observability, where
         the goal went, the client's last note."""
         lines = [self.refused_line(), self.status_line(), self.observability_line()]
+        if self.caution:
+            lines.append(f"caution: {self.caution}")
         if self.goal_id is not None:
             lines.append(f"Sent to {self.endpoint} (goal {self.goal_id[:8]})")
         if self.note:
@@ -213,6 +217,7 @@ class _Plan:
     observability: float
     frames: RobotFrames
     endpoint: str
+    caution: str | None = None  # `clearance_warning` for the goal
 
     @property
     def camera(self) -> CameraPose:
@@ -411,6 +416,7 @@ class RobotSession:
             observability=report.observability,
             frames=frames,
             endpoint=parsed.display,
+            caution=clearance_warning(scene, frames.base_in_scene(goal), settings.radius_m),
         )
         return plan, goal, hosts
 
@@ -588,6 +594,7 @@ class RobotSession:
             note=note,
             localized=localized and base is not None,
             settled=settled,
+            caution=plan.caution,
         )
 
     def _observability(

@@ -78,10 +78,33 @@ def session(state) -> Iterator[RobotSession]:
     s.close()
 
 
+def test_a_goal_on_the_wall_is_sent_with_a_caution_in_the_panel() -> None:
+    on_wall = CameraPose("cam1", (3.0, 0.05, 2.7), 90.0, -12.0)  # 5 cm from the floor's edge
+
+    def optimize(scene: Scene, **_: object) -> Placements:
+        return evaluate(scene, [on_wall])
+
+    state = DesignState(_scene(), engine=Engine(optimize=optimize, evaluate=evaluate, surface=None))
+    state.recompute()
+    assert state.wait_idle(60)
+    session = RobotSession(state, options=OPTIONS)
+    try:
+        first = session.send(FAST, "cam1")
+        assert first.caution is not None and "0.05 m from a wall or the floor's edge" in (
+            first.caution
+        )
+        assert any(line.startswith("caution: the robot base's goal") for line in first.lines())
+        assert session.wait(30).caution == first.caution  # kept while the goal is shown
+    finally:
+        session.close()
+        state.close()
+
+
 def test_sim_goal_succeeds_with_live_views_and_a_localised_end(session) -> None:
     views: list[RobotView] = []
     session.on_change(views.append)
     first = session.send(FAST, "cam1")
+    assert first.caution is None  # 2 m from the nearest edge
     # send must not wait on the robot: the drive takes a while even at 50x, so a send that
     # waited would return it settled.
     assert first.status in (GoalStatus.PENDING, GoalStatus.ACTIVE, GoalStatus.ACCEPTED)

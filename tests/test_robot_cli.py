@@ -68,6 +68,27 @@ def test_send_drives_the_camera_to_its_planned_pose(files, capsys) -> None:
     final = result["final"]["camera_in_scene"]
     assert abs(final["x"] - 1.5) < 0.03 and abs(final["y"] - 1.0) < 0.03  # believed pose
     assert "succeeded" in err and "base goal" in err
+    assert "warning" not in err  # its base stands 0.78 m from the nearest edge
+
+
+def test_a_goal_closer_to_the_wall_than_the_robot_is_wide_is_warned_and_sent(
+    tmp_path: Path, capsys
+) -> None:
+    # Facing +y, 0.25 m ahead of its base: the base's goal is 0.10 m from the floor's edge.
+    near = {"id": "c4", "position": [2.0, 0.35, 1.0], "yaw_deg": 90.0}
+    placements = write(tmp_path / "p.json", {**PLACEMENTS, "cameras": [near]})
+    scene = write(tmp_path / "scene.json", SCENE)
+    code = main(["send", placements, "--scene", scene, "--endpoint", FAST])
+    out, err = capsys.readouterr()
+    assert code == 0 and json.loads(out)["status"] == "succeeded"
+    assert (
+        "warning: camera c4: the robot base's goal (2.00, 0.10) is 0.10 m from a wall or the "
+        "floor's edge, closer than the robot's radius 0.20 m (robot.radius_m)"
+    ) in err
+    small = {**SCENE, "robot": {**SCENE["robot"], "radius_m": 0.05}}
+    assert main(["send", placements, "--scene", write(tmp_path / "s2.json", small),
+                 "--endpoint", FAST]) == 0  # fmt: skip
+    assert "warning" not in capsys.readouterr().err  # a 5 cm robot fits there
 
 
 def test_send_with_frames_on_the_command_line(tmp_path: Path, capsys) -> None:

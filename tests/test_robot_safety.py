@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import math
 import pickle
+from dataclasses import replace
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from vantage.core.model.scene import CameraRules, Floor, Obstacle, Scene, Sensor, Walk
+from vantage.core.model.scene import CameraRules, Floor, Obstacle, Scene, Sensor, Walk, Wall
 from vantage.core.robot import (
     TOKEN_ENV,
     ClientOptions,
@@ -20,7 +24,7 @@ from vantage.core.robot import (
     parse_endpoint,
     token_from_env,
 )
-from vantage.core.robot.safety import ALLOW_HOST_CLI
+from vantage.core.robot.safety import ALLOW_HOST_CLI, base_clearance_m, clearance_warning
 
 
 @pytest.mark.parametrize(
@@ -134,3 +138,28 @@ def test_goals_on_the_open_floor_pass() -> None:
 def test_goals_off_the_floor_or_in_obstacles_fail(base: Pose2D, camera: Pose2D, what: str) -> None:
     with pytest.raises(GoalOutsideFloor, match=what):
         check_goal_in_scene(SCENE, base, camera)
+
+
+def test_the_clearance_is_the_distance_to_the_nearest_wall_obstacle_or_edge() -> None:
+    assert base_clearance_m(SCENE, Pose2D(3.0, 6.0)) == pytest.approx(1.0)  # the obstacle's side
+    assert base_clearance_m(SCENE, Pose2D(0.05, 2.0)) == pytest.approx(0.05)  # the outline
+    walled = SCENE.with_changes(floor=replace(SCENE.floor, walls=(Wall((2.0, 0.0), (2.0, 3.0)),)))
+    assert base_clearance_m(walled, Pose2D(2.3, 1.0)) == pytest.approx(0.3)
+    assert base_clearance_m(Scene(sensor=Sensor(), walks=()), Pose2D(0.0, 0.0)) == math.inf
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(0.0, 10.0), st.floats(0.0, 8.0))
+def test_on_an_empty_room_the_clearance_is_the_distance_to_the_nearest_side(x, y) -> None:
+    room = Scene(sensor=Sensor(), walks=(), floor=Floor(outline=SCENE.floor.outline))
+    assert base_clearance_m(room, Pose2D(x, y)) == pytest.approx(min(x, y, 10 - x, 8 - y), abs=1e-9)
+
+
+def test_a_goal_closer_to_a_wall_than_the_robot_is_wide_is_warned() -> None:
+    on_wall = clearance_warning(SCENE, Pose2D(0.0, 2.0), 0.2)
+    assert on_wall is not None
+    assert "is 0.00 m from a wall or the floor's edge, closer than the robot's radius 0.20 m" in (
+        on_wall
+    )
+    assert clearance_warning(SCENE, Pose2D(3.0, 6.0), 0.2) is None
+    assert clearance_warning(SCENE, Pose2D(0.15, 2.0), 0.1) is None  # a smaller robot fits

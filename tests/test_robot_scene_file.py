@@ -42,6 +42,13 @@ def test_robot_object_is_read_and_normalised() -> None:
     )
 
 
+def test_the_robot_radius_is_read_and_defaults_to_a_small_base() -> None:
+    assert RobotSettings().radius_m == 0.2
+    doc = {**SCENE, "robot": {**SCENE["robot"], "radius_m": 0.35}}
+    assert robot_settings(scene_from_dict(doc)).radius_m == 0.35
+    validate_against_schema(doc, "vantage-scene")
+
+
 def test_no_robot_object_means_identity_and_loopback_only() -> None:
     doc = {k: v for k, v in SCENE.items() if k != "robot"}
     assert robot_settings(scene_from_dict(doc)) == RobotSettings()
@@ -77,6 +84,9 @@ def test_schema_accepts_the_robot_object_and_rejects_a_short_transform() -> None
         ({"allowed_hosts": ["ws://robot.local"]}, "robot.allowed_hosts[0]", "not a host name"),
         ({"allowed_hosts": ["a b"]}, "robot.allowed_hosts[0]", "not a host name"),
         ({"allowed_hosts": [""]}, "robot.allowed_hosts[0]", "must not be empty"),
+        ({"radius_m": -0.1}, "robot.radius_m", "footprint radius"),
+        ({"radius_m": 6}, "robot.radius_m", "larger than 5 m"),
+        ({"radius_m": "0.3"}, "robot.radius_m", "expected a number"),
     ],
 )
 def test_bad_robot_objects_name_file_and_field(tmp_path: Path, robot, field, problem) -> None:

@@ -109,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
     import math
 
     from vantage.core.io import VantageInputError, load_camera_poses, load_scene, robot_settings
+    from vantage.core.io.robot_settings import RobotSettings
     from vantage.core.robot import (
         ClientOptions,
         EndpointError,
@@ -117,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
         Pose2D,
         RobotFrames,
         check_goal_in_scene,
+        clearance_warning,
         connect,
         parse_endpoint,
     )
@@ -154,6 +156,10 @@ def run(args: argparse.Namespace) -> int:
             raise VantageInputError(
                 args.placements, where, str(exc), f"check the pose against {args.scene}"
             ) from None
+        radius = settings.radius_m if settings is not None else RobotSettings().radius_m
+        caution = clearance_warning(scene, frames.base_in_scene(goal), radius)
+        if caution is not None:
+            log(f"warning: camera {camera.id}: {caution}")
     if abs(camera.pitch_deg) > 1e-9:
         log(f"note: camera {camera.id}: pitch {camera.pitch_deg:g} deg is the robot's own "
             "(only position and yaw are sent)")  # fmt: skip

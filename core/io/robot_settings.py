@@ -38,6 +38,7 @@ __all__ = ["MAX_CAMERA_OFFSET_M", "RobotSettings", "check_robot_node", "robot_se
 
 MAX_CAMERA_OFFSET_M = 10.0  # a camera farther than this from the base's origin is a typo
 MAX_ALLOWED_HOSTS = 64
+MAX_ROBOT_RADIUS_M = 5.0
 _HOST_NAME = re.compile(r"^[A-Za-z0-9](?:[A-Za-z0-9._-]{0,251}[A-Za-z0-9])?$")
 _HOST_IPV6 = re.compile(r"^\[?[0-9A-Fa-f:.]+(?:%[A-Za-z0-9._-]+)?\]?$")
 
@@ -49,6 +50,9 @@ class RobotSettings:
     map_from_scene: tuple[float, float, float] = (0.0, 0.0, 0.0)  # x, y (m), yaw (deg)
     camera_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # forward, left (m), yaw (deg)
     allowed_hosts: tuple[str, ...] = ()
+    # The base's footprint radius: a goal closer than this to a wall or the floor's edge cannot
+    # be reached (said, not refused). 0.2 m: a small indoor base (TurtleBot 3 Waffle ~0.17 m).
+    radius_m: float = 0.2
 
 
 def _triple(node: Node, names: str, limit_m: float | None) -> tuple[float, float, float]:
@@ -86,6 +90,15 @@ def check_robot_node(node: Node) -> RobotSettings:
     map_node = optional(node, "map_from_scene")
     offset_node = optional(node, "camera_offset")
     hosts_node = optional(node, "allowed_hosts")
+    radius_node = optional(node, "radius_m")
+    radius = defaults.radius_m
+    if radius_node is not None:
+        radius = as_number(radius_node, minimum=0.0, hint="the base's footprint radius in metres")
+        if radius > MAX_ROBOT_RADIUS_M:
+            raise radius_node.error(
+                f"{radius:g} m is larger than {MAX_ROBOT_RADIUS_M:g} m",
+                "give the base's footprint radius in metres",
+            )
     hosts: tuple[str, ...] = ()
     if hosts_node is not None:
         if len(as_list(hosts_node)) > MAX_ALLOWED_HOSTS:
@@ -99,6 +112,7 @@ def check_robot_node(node: Node) -> RobotSettings:
         if offset_node is None
         else _triple(offset_node, "[forward, left, yaw_deg]", MAX_CAMERA_OFFSET_M),
         allowed_hosts=hosts,
+        radius_m=radius,
     )
 
 

@@ -213,6 +213,36 @@ def _robot_floor(scene: Scene) -> Scene:
     return dataclasses.replace(scene, cameras=cameras)
 
 
+def base_clearance_m(scene: Scene, base: Pose2D) -> float:
+    """How far the robot base's goal is from the nearest wall, obstacle or floor edge (m);
+    infinite on a floor without any."""
+    import shapely
+    from shapely.geometry import LineString, Point, Polygon
+
+    floor = scene.floor
+    edges = [Polygon(floor.outline).exterior] if floor.outline is not None else []
+    edges += [Polygon(o.polygon).exterior for o in floor.obstacles]
+    edges += [LineString([w.a, w.b]) for w in floor.walls]
+    if not edges:
+        return math.inf
+    return float(shapely.distance(Point(base.x, base.y), shapely.union_all(edges)))
+
+
+def clearance_warning(scene: Scene, base: Pose2D, radius_m: float) -> str | None:
+    """A warning when the base's goal is closer to a wall or the floor's edge than the robot's
+    radius: the optimizer puts cameras on walls (where a mounted camera belongs), but a robot
+    carrying one stops short of it, or its planner refuses the goal. None when it fits."""
+    clearance = base_clearance_m(scene, base)
+    if clearance >= radius_m:
+        return None
+    return (
+        f"the robot base's goal ({base.x:.2f}, {base.y:.2f}) is {clearance:.2f} m from a wall "
+        f"or the floor's edge, closer than the robot's radius {radius_m:.2f} m "
+        "(robot.radius_m): the robot cannot get all the way there, so the camera will end "
+        "short of the plan, or the robot's planner will refuse the goal"
+    )
+
+
 def check_goal_in_scene(scene: Scene, base: Pose2D, camera: Pose2D) -> None:
     """Raise `GoalOutsideFloor` unless the base and the camera (both in the scene frame) are
     inside the floor outline and out of every obstacle."""
