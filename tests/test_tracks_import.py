@@ -73,8 +73,10 @@ def test_bad_track_files_name_file_and_field(tmp_path, text: str, fmt: str, fiel
 
 
 def test_missing_file_and_unknown_format(tmp_path) -> None:
-    with pytest.raises(TrackFileError, match="cannot read"):
-        load_tracks(tmp_path / "nope.txt", "ucy")
+    with pytest.raises(TrackFileError, match=r"nope\.txt: \(file\): file not found$"):
+        load_tracks(tmp_path / "nope.txt", "ucy")  # in the words of the other readers
+    with pytest.raises(TrackFileError, match=r"cannot read \("):
+        load_tracks(tmp_path, "ucy")  # a folder: read, but not readable
     with pytest.raises(TrackFileError, match="format"):
         load_tracks(tmp_path / "nope.txt", "csv")  # type: ignore[arg-type]
 

@@ -161,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
         if caution is not None:
             log(f"warning: camera {camera.id}: {caution}")
     if abs(camera.pitch_deg) > 1e-9:
-        log(f"note: camera {camera.id}: pitch {camera.pitch_deg:g} deg is the robot's own "
+        log(f"note: camera {camera.id}: pitch {camera.pitch_deg:.1f} deg is the robot's own "
             "(only position and yaw are sent)")  # fmt: skip
     token = token_from_env(args.token_env)
     options = ClientOptions(

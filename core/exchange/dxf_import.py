@@ -549,7 +549,7 @@ def read_dxf(
         role, _ = role_of(curve.layer)
         if role in ("ignored", "unknown"):
             entry = report.layer(curve.layer)
-            entry.skip(f"{curve.kind}: layer is {entry.reason}")
+            entry.skip(f"{curve.kind}: {role} layer ({entry.reason})")
             continue
         pts = curve.points[:, :2]
         if len(pts) < 2:

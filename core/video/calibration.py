@@ -34,7 +34,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from .errors import CalibrationError
+from .errors import CalibrationError, unreadable
 from .lens_distortion import LensDistortion, distortion_from_dict
 
 __all__ = [
@@ -401,7 +401,7 @@ def load_calibration(path: str | Path, *, image_size: tuple[int, int] | None = N
         with open(path, "rb") as f:
             content = f.read(MAX_CALIBRATION_BYTES + 1)
     except OSError as e:
-        raise CalibrationError(f"cannot read ({e.strerror})", file=name, field="(file)") from None
+        raise CalibrationError(unreadable(e), file=name, field="(file)") from None
     return calibration_from_bytes(content, file=name, image_size=image_size)
 
 

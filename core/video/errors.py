@@ -52,6 +52,13 @@ class VideoTooLargeError(VideoError):
     """The video is over the upload size limit."""
 
 
+def unreadable(exc: OSError) -> str:
+    """The problem with a file that could not be read, in the words the other readers use."""
+    return (
+        "file not found" if isinstance(exc, FileNotFoundError) else f"cannot read ({exc.strerror})"
+    )
+
+
 class AnalysisCancelled(Exception):  # noqa: N818 - a signal, not an error
     """`should_cancel()` returned True; raised so that no half result is mistaken for a full one."""
 

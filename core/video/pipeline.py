@@ -29,6 +29,7 @@ from .errors import (
     CalibrationError,
     VideoError,
     VideoTooLargeError,
+    unreadable,
 )
 from .tracking import FloorTracker, TrackerSettings
 from .tracks import Track
@@ -104,7 +105,7 @@ def check_video_size(
         try:
             size = Path(source).stat().st_size
         except OSError as e:
-            raise VideoError(f"cannot read ({e.strerror})", file=name, field="(file)") from None
+            raise VideoError(unreadable(e), file=name, field="(file)") from None
     if size > limit:
         raise VideoTooLargeError(
             f"{size / 1e6:.0f} MB is over the {limit / 1e6:.0f} MB limit",
@@ -139,7 +140,7 @@ def probe_video(path: str | os.PathLike[str]) -> tuple[int, int, float, int]:
     """(width, height, fps, frame count) of a video, or `VideoError` if OpenCV cannot decode it."""
     name = os.fspath(path)
     if not Path(name).is_file():
-        raise VideoError("no such file", file=name, field="(file)")
+        raise VideoError("file not found", file=name, field="(file)")
     still = _still_image_kind(name)
     if still is not None:
         raise VideoError(

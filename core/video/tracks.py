@@ -20,7 +20,7 @@ from typing import Literal
 
 import numpy as np
 
-from .errors import TrackFileError
+from .errors import TrackFileError, unreadable
 
 __all__ = [
     "TRACK_FORMATS",
@@ -136,7 +136,7 @@ def _read_table(path: Path, name: str, min_cols: int) -> np.ndarray:
         with open(path, "rb") as handle:
             raw = handle.read(MAX_TRACK_FILE_BYTES + 1)  # /dev/zero or a pipe: never unbounded
     except OSError as e:
-        raise TrackFileError(f"cannot read ({e.strerror})", file=name, field="(file)") from None
+        raise TrackFileError(unreadable(e), file=name, field="(file)") from None
     if len(raw) > MAX_TRACK_FILE_BYTES:
         raise TrackFileError(
             f"is larger than {MAX_TRACK_FILE_BYTES // (1024 * 1024)} MB", file=name, field="(file)"
