@@ -13,6 +13,7 @@ from vantage.app.panels.results import (
     WALK_COLUMNS,
     camera_table,
     summary_markdown,
+    walk_chart_html,
     walk_table,
 )
 from vantage.app.state import Snapshot
@@ -66,6 +67,33 @@ def test_walk_names_are_whole_and_escaped():
     assert "<b>" not in table
     assert "overflow-wrap:anywhere" in table  # a long name wraps instead of overflowing
     assert "75 %" in table and "–" in table  # the seen share; nothing to say for an unseen walk
+
+
+def test_a_walk_no_camera_sees_shows_no_camera_figures():
+    # A review saw an unseen walk with a distance, angles, px/m and "Seen 100 %": whose?
+    snap = _snapshot()
+    unseen = replace(snap.placements.walks[1], distance_m=7.5, theta_deg=20.0, phi_deg=10.0,
+                     pixels_per_m=40.0, visible_share=1.0)  # fmt: skip
+    snap = replace(snap, placements=replace(snap.placements,
+                                            walks=(snap.placements.walks[0], unseen)))  # fmt: skip
+    rows = re.findall(r"<tr>(.*?)</tr>", walk_table(snap).split("<tbody>")[1])
+    cells = re.findall(r"<td>([^<]*)</td>", rows[1])
+    assert cells == ["w2", "–", "0.000", "–", "–", "–", "–", "–", "–"]
+    seen = re.findall(r"<td>([^<]*)</td>", rows[0])
+    assert seen[1:5] == ["cam1", "0.400", "75 %", "4.2"]
+
+
+def test_headers_and_numbers_do_not_break_inside_a_word():
+    table = walk_table(_snapshot())
+    css = table.split("<style>", 1)[1].split("</style>", 1)[0]
+    # Every cell keeps its text on one line, except the name column, which wraps anywhere.
+    assert ".vantage-table th,.vantage-table td{" in css and "white-space:nowrap" in css
+    assert "td:first-child{text-align:left;white-space:normal;overflow-wrap:anywhere}" in css
+
+
+def test_the_chart_shows_whole_names_on_hover_and_ends_long_ones_with_an_ellipsis():
+    chart = walk_chart_html(_snapshot())
+    assert f'title="{html.escape(LONG)}"' in chart and "text-overflow:ellipsis" in chart
 
 
 def test_locked_and_idle_cameras_are_marked():

@@ -97,9 +97,12 @@ TABLE_CSS = (
     ".vantage-table{width:100%;table-layout:fixed;border-collapse:collapse;font-size:0.75em;"
     "font-variant-numeric:tabular-nums}"
     ".vantage-table th,.vantage-table td{padding:1px 3px;border-bottom:1px solid #e4e4e4;"
-    "vertical-align:top;text-align:right;overflow-wrap:anywhere}"
+    "vertical-align:top;text-align:right;white-space:nowrap}"
     ".vantage-table th{font-weight:600}"
-    ".vantage-table th:first-child,.vantage-table td:first-child{text-align:left}"
+    # Names wrap anywhere (a walk id has no spaces); headers and numbers never break inside a
+    # word or a number (a review saw "Camer|a" and "13 / 0" at 1400 px).
+    ".vantage-table th:first-child,.vantage-table td:first-child{text-align:left;"
+    "white-space:normal;overflow-wrap:anywhere}"
 )
 
 
@@ -182,6 +185,9 @@ def walk_table(snap: Snapshot) -> str:
             _number(w.pixels_per_m, 0),
             w.dori,
         ]
+        if w.camera_id is not None
+        # No camera sees it: no camera's distance, angles or pixels to show.
+        else [w.walk_id, "–", f"{w.observability:.3f}", "–", "–", "–", "–", "–", "–"]
         for w in snap.placements.walks
     ]
     return _table("Walks", WALK_COLUMNS, rows)
@@ -196,7 +202,9 @@ def walk_chart_html(snap: Snapshot) -> str:
         pct = max(0.0, min(1.0, w.observability)) * 100.0
         bars.append(
             '<div style="display:flex;align-items:center;gap:4px;margin:1px 0">'
-            f'<span style="width:3.5em;overflow:hidden">{html.escape(w.walk_id)}</span>'
+            # The whole name on hover; a long one ends in "..." instead of being cut mid-word.
+            f'<span title="{html.escape(w.walk_id)}" style="width:8em;overflow:hidden;'
+            f'white-space:nowrap;text-overflow:ellipsis">{html.escape(w.walk_id)}</span>'
             '<span style="flex:1;background:#eee;height:10px;border-radius:2px">'
             f'<span style="display:block;width:{pct:.1f}%;height:10px;background:#2c7fb8;'
             'border-radius:2px"></span></span>'
