@@ -10,6 +10,7 @@ from dataclasses import replace
 
 from vantage.app.panels.results import (
     CAMERA_COLUMNS,
+    MAX_WALK_ROWS,
     WALK_COLUMNS,
     camera_table,
     summary_markdown,
@@ -104,3 +105,17 @@ def test_locked_and_idle_cameras_are_marked():
     assert "adds nothing" not in summary_markdown(
         replace(snap, placements=replace(snap.placements, cameras=snap.placements.cameras[:1]))
     )
+
+
+def test_hundreds_of_walks_show_the_first_rows_and_say_how_many_more():
+    snap = _snapshot()
+    one = snap.placements.walks[0]
+    many = tuple(replace(one, walk_id=f"v{k}") for k in range(MAX_WALK_ROWS + 25))
+    snap = replace(snap, placements=replace(snap.placements, walks=many))
+    table, chart = walk_table(snap), walk_chart_html(snap)
+    assert len(re.findall(r"<tr>", table.split("<tbody>")[1])) == MAX_WALK_ROWS
+    assert chart.count('title="v') == MAX_WALK_ROWS
+    for html_text in (table, chart):
+        assert "and 25 more walks (Download placements has them all)" in html_text
+    few = replace(snap, placements=replace(snap.placements, walks=many[:MAX_WALK_ROWS]))
+    assert "more walks" not in walk_table(few) + walk_chart_html(few)

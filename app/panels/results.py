@@ -170,9 +170,25 @@ WALK_COLUMNS = [
 ]
 
 
+# Rows of the per-walk chart and table: a video gives hundreds of walks, and 660 rows pushed
+# the Video, Floor plan and Robot panels thousands of pixels down (a review, 2026-12-25). The
+# placements download has every walk.
+MAX_WALK_ROWS = 60
+
+
+def _more_walks(snap: Snapshot) -> str:
+    extra = len(snap.placements.walks) - MAX_WALK_ROWS
+    if extra <= 0:
+        return ""
+    return (
+        '<div style="font-size:0.75em;padding:0 0.5em 0.4em;color:#666">'
+        f"... and {extra} more walks (Download placements has them all)</div>"
+    )
+
+
 def walk_table(snap: Snapshot) -> str:
     """One row per walk: its camera, observability, the share of it seen past walls, distance,
-    angles, px/m, EN 62676-4 class."""
+    angles, px/m, EN 62676-4 class (the first `MAX_WALK_ROWS`)."""
     rows = [
         [
             w.walk_id,
@@ -188,9 +204,9 @@ def walk_table(snap: Snapshot) -> str:
         if w.camera_id is not None
         # No camera sees it: no camera's distance, angles or pixels to show.
         else [w.walk_id, "–", f"{w.observability:.3f}", "–", "–", "–", "–", "–", "–"]
-        for w in snap.placements.walks
+        for w in snap.placements.walks[:MAX_WALK_ROWS]
     ]
-    return _table("Walks", WALK_COLUMNS, rows)
+    return _table("Walks", WALK_COLUMNS, rows) + _more_walks(snap)
 
 
 def walk_chart_html(snap: Snapshot) -> str:
@@ -198,7 +214,7 @@ def walk_chart_html(snap: Snapshot) -> str:
     if not snap.placements.walks:
         return '<div style="font-size:0.8em;padding:0 0.5em">No walks yet: use "Add walk".</div>'
     bars = []
-    for w in snap.placements.walks:
+    for w in snap.placements.walks[:MAX_WALK_ROWS]:
         pct = max(0.0, min(1.0, w.observability)) * 100.0
         bars.append(
             '<div style="display:flex;align-items:center;gap:4px;margin:1px 0">'
@@ -214,6 +230,7 @@ def walk_chart_html(snap: Snapshot) -> str:
         '<div style="font-size:0.8em;padding:0 0.5em"><div>Observability per walk</div>'
         + "".join(bars)
         + "</div>"
+        + _more_walks(snap)
     )
 
 
