@@ -8,6 +8,8 @@ whose one-line text the page shows.
 from __future__ import annotations
 
 import json
+import re
+import unicodedata
 
 from vantage.core.io import (
     MAX_FILE_BYTES,
@@ -20,6 +22,14 @@ from vantage.core.model.placements import Placements
 from vantage.core.model.scene import Scene
 
 UPLOAD_LIMIT_BYTES = min(MAX_FILE_BYTES, 10 * 1024 * 1024)  # a scene is kilobytes
+
+
+def download_name(scene_name: str, kind: str, suffix: str) -> str:
+    """`<scene>-<kind>.<suffix>` as a safe file name (letters, digits, '-', '_', '.'), so that
+    the downloads of two designs do not all land as `placements.json` (a review, 2026-12-25)."""
+    ascii_name = unicodedata.normalize("NFKD", scene_name).encode("ascii", "ignore").decode()
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "-", ascii_name).strip("-._").lower()[:48].rstrip("-._")
+    return f"{stem or 'vantage'}-{kind}.{suffix}"
 
 
 def placements_bytes(placements: Placements) -> bytes:

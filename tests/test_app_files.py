@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
-from vantage.app.files import placements_bytes, scene_bytes, scene_from_upload
+from vantage.app.files import download_name, placements_bytes, scene_bytes, scene_from_upload
 from vantage.core.io import VantageInputError, validate_against_schema
 from vantage.core.io.demo import demo_scene
 from vantage.core.model.scene import CameraPose
@@ -38,3 +41,24 @@ def test_bad_uploads_raise_the_users_message(content, expected):
         scene_from_upload("up.json", content, limit=1000)
     assert str(info.value).startswith(expected)
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("scene_name", "expected"),
+    [
+        ("Station concourse (demo)", "station-concourse-demo-placements.json"),
+        ("Büro 3. OG / Nord", "buro-3.-og-nord-placements.json"),
+        ("../../etc/passwd", "etc-passwd-placements.json"),
+        ("", "vantage-placements.json"),
+        ("***", "vantage-placements.json"),
+    ],
+)
+def test_downloads_are_named_after_the_design(scene_name, expected):
+    assert download_name(scene_name, "placements", "json") == expected
+
+
+@given(st.text(max_size=200))
+def test_a_download_name_is_always_a_plain_file_name(scene_name):
+    name = download_name(scene_name, "plan", "pdf")
+    assert re.fullmatch(r"[a-z0-9][a-z0-9._-]{0,47}-plan\.pdf|vantage-plan\.pdf", name), name
+    assert "/" not in name and "\\" not in name and not name.startswith(".")

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import viser
 
-from vantage.app.files import placements_bytes, scene_bytes, scene_from_upload
+from vantage.app.files import download_name, placements_bytes, scene_bytes, scene_from_upload
 from vantage.app.panels.context import AppContext, user_event
 from vantage.core.io import VantageInputError, unknown_field_notes
 
@@ -38,11 +38,13 @@ class FilePanel:
 
     def on_download_placements(self, client: viser.ClientHandle) -> None:
         data = placements_bytes(self._state.placements)
-        client.send_file_download("placements.json", data, save_immediately=True)
+        name = download_name(self._state.scene.name, "placements", "json")
+        client.send_file_download(name, data, save_immediately=True)
 
     def on_download_scene(self, client: viser.ClientHandle) -> None:
         data = scene_bytes(self._state.scene)
-        client.send_file_download("scene.json", data, save_immediately=True)
+        name = download_name(self._state.scene.name, "scene", "json")
+        client.send_file_download(name, data, save_immediately=True)
 
     def on_scene_upload(self, client: viser.ClientHandle) -> None:
         uploaded = self.upload.value

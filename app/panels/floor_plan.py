@@ -24,6 +24,7 @@ import threading
 
 import viser
 
+from vantage.app.files import download_name
 from vantage.app.floor_plan_session import (
     DRAWING_UNITS,
     FloorPlanSession,
@@ -209,7 +210,8 @@ class FloorPlanPanel:
         except VantageInputError as exc:
             tell(client, "No drawing", str(exc), error=True)
             return
-        client.send_file_download("vantage-plan.dxf", data, save_immediately=True)
+        name = download_name(self._state.scene.name, "plan", "dxf")
+        client.send_file_download(name, data, save_immediately=True)
 
     def on_download_pdf_click(self, client: viser.ClientHandle) -> None:
         tell(client, "Drawing the plan", "The PDF follows in a few seconds.")
@@ -218,7 +220,8 @@ class FloorPlanPanel:
         except VantageInputError as exc:
             tell(client, "No drawing", str(exc), error=True)
             return
-        client.send_file_download("vantage-plan.pdf", data, save_immediately=True)
+        name = download_name(self._state.scene.name, "plan", "pdf")
+        client.send_file_download(name, data, save_immediately=True)
 
     # --- following the session and the design ----------------------------------------------------
 

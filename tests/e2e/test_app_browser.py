@@ -20,6 +20,7 @@ from e2e.helpers import (
     summary,
     wait_for,
 )
+from vantage.app.files import download_name
 from vantage.core.io import scene_to_dict, validate_against_schema
 
 pytestmark = pytest.mark.browser
@@ -104,6 +105,9 @@ def test_download_placements_validates(open_page, design, tmp_path):
         click_button(page, "Download placements")
     target = tmp_path / "placements.json"
     info.value.save_as(target)
+    assert info.value.suggested_filename == download_name(
+        design.state.scene.name, "placements", "json"
+    )
     data = json.loads(target.read_text())
     validate_against_schema(data, "vantage-placements")
     assert len(data["cameras"]) == len(design.state.placements.cameras)

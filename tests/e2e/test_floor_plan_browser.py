@@ -162,7 +162,7 @@ def test_download_dxf_and_pdf(open_page, design, tmp_path):
         click_button(page, "Download DXF")
     target = tmp_path / "plan.dxf"
     info.value.save_as(target)
-    assert info.value.suggested_filename == "vantage-plan.dxf"
+    assert info.value.suggested_filename == "station-concourse-demo-plan.dxf"  # the design's name
     doc = ezdxf.readfile(target)
     inserts = [e for e in doc.modelspace().query("INSERT") if e.has_attrib("ID")]
     assert sorted(e.get_attrib_text("ID") for e in inserts) == sorted(c.id for c in cameras)
@@ -180,6 +180,7 @@ def test_download_dxf_and_pdf(open_page, design, tmp_path):
         click_button(page, "Download plan (PDF)")
     target = tmp_path / "plan.pdf"
     info.value.save_as(target)
+    assert info.value.suggested_filename == "station-concourse-demo-plan.pdf"
     data = target.read_bytes()
     assert data.startswith(b"%PDF") and data.rstrip().endswith(b"%%EOF")
     assert len(data) > 10_000
