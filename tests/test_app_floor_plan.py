@@ -6,8 +6,10 @@ from __future__ import annotations
 
 import base64
 import io
+import math
 from collections.abc import Iterator
 from dataclasses import replace
+from pathlib import Path
 
 import cv2
 import ezdxf
@@ -26,7 +28,7 @@ from vantage.app.floor_plan_session import (
 )
 from vantage.app.panels.floor_plan import report_markdown
 from vantage.app.state import DesignState, Engine
-from vantage.core.io import VantageInputError
+from vantage.core.io import VantageInputError, load_scene
 from vantage.core.model.placements import Placements
 from vantage.core.model.scene import CameraPose, CameraRules, Scene, Sensor, Walk
 from vantage.core.objective import evaluate
@@ -286,3 +288,24 @@ def test_image_plane_keeps_rotation() -> None:
     back = ImagePlane.of_underlay(plane.as_underlay())
     assert back == plane
     assert replace(plane, rotation_deg=0.0).point(10, 0) == pytest.approx((1.0, 0.0))
+
+
+def test_an_opened_floor_is_framed_as_a_page_is_on_opening() -> None:
+    """The view after "Open floor plan" (and "Open scene") is the page's opening framing for
+    the new floor: the whole plan left of the control panel, for that page's size."""
+    from types import SimpleNamespace
+
+    from vantage.app.panels.floor_plan import frame_floor
+    from vantage.app.server import VantageApp
+
+    office = load_scene(Path(__file__).resolve().parents[1] / "assets" / "office_scene.json")
+    camera = SimpleNamespace(image_width=1400, image_height=900, fov=math.radians(75.0),
+                             position=(0.0, 0.0, 1.0), look_at=(0.0, 0.0, 0.0))  # fmt: skip
+    frame_floor(SimpleNamespace(camera=camera), office)
+    position, look_at = VantageApp.framed_view(office, math.radians(75.0), 1400, 900)
+    assert camera.position == position and camera.look_at == look_at
+    # A page without a size yet is framed for the usual one, never left unframed.
+    unsized = SimpleNamespace(image_width=0, image_height=0, fov=math.radians(75.0),
+                              position=(0.0, 0.0, 1.0), look_at=(0.0, 0.0, 0.0))  # fmt: skip
+    frame_floor(SimpleNamespace(camera=unsized), office)
+    assert unsized.look_at == VantageApp.framed_view(office, math.radians(75.0), 1400, 900)[1]

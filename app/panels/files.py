@@ -14,6 +14,7 @@ import viser
 
 from vantage.app.files import download_name, placements_bytes, scene_bytes, scene_from_upload
 from vantage.app.panels.context import AppContext, user_event
+from vantage.app.panels.floor_plan import frame_floor
 from vantage.core.io import VantageInputError, unknown_field_notes
 
 MAX_NOTES_SHOWN = 5  # of the unknown-field notes, in the notification
@@ -55,6 +56,7 @@ class FilePanel:
             self._ctx.upload_outcome(client, self.upload, "Scene not opened", str(exc), error=True)
             return
         self._state.replace_scene(scene)
+        frame_floor(client, scene)  # another design may stand elsewhere, or be larger
         opened = (
             f"{scene.name}: {len(scene.walks)} walks. Undo (Ctrl+Z) goes back to the design "
             "it replaced."

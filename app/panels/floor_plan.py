@@ -293,18 +293,23 @@ def report_markdown(outcome: ImportOutcome) -> str:
 
 
 def frame_floor(client: viser.ClientHandle, scene: Scene) -> None:
-    """Point one browser's view at a floor it has just opened (it may lie far from the last)."""
+    """Point one browser's view at a floor it has just opened (it may lie far from the last),
+    framed as a page is on opening: the whole plan in the canvas left of the control panel, for
+    this page's size. (A rougher framing left the right of the office plan under the panel.)"""
+    # Imported here: the server module imports the panels.
+    from vantage.app.server import DEFAULT_VIEWPORT, VantageApp
+
     try:
-        outline = scene.outline()
-        xs = [p[0] for p in outline]
-        ys = [p[1] for p in outline]
-        cx, cy = (min(xs) + max(xs)) / 2.0, (min(ys) + max(ys)) / 2.0
-        span = max(max(xs) - min(xs), max(ys) - min(ys), 5.0)
-        if not all(math.isfinite(v) for v in (cx, cy, span)):
-            return
         camera = client.camera
-        camera.position = (cx + 0.12 * span, cy - 0.6 * span, 0.55 * span)
-        camera.look_at = (cx + 0.12 * span, cy, 0.0)
+        width, height = int(camera.image_width), int(camera.image_height)
+        if width <= 0 or height <= 0:
+            width, height = DEFAULT_VIEWPORT
+        position, look_at = VantageApp.framed_view(scene, float(camera.fov), width, height)
+        if not all(math.isfinite(v) for v in (*position, *look_at)):
+            return
+        # Position first: viser moves look_at along with it (keeping the direction).
+        camera.position = position
+        camera.look_at = look_at
     except Exception:  # the browser may have gone meanwhile
         log.debug("could not frame the new floor", exc_info=True)
 
