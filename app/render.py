@@ -16,6 +16,7 @@ A camera keeps its colour as long as it keeps its name (`keep_camera_ids` keeps 
 
 from __future__ import annotations
 
+import html
 import math
 import threading
 from collections.abc import Awaitable, Callable
@@ -86,12 +87,25 @@ def surface_peak(surface: object | None) -> float:
     return peak if peak > 1e-9 else 1.0
 
 
-def legend_html(peak: float = 1.0) -> str:
+def legend_title(locked: int) -> str:
+    """What the heatmap shows, in words: the map holds only the locked cameras fixed (the
+    optimizer's others move with every edit), which the old "one more camera" did not say (a
+    review saw its peak stay 0.16 with 3 cameras and with 6)."""
+    if locked <= 0:
+        return "Objective surface: the normalized observability of one camera placed there alone"
+    cameras = "camera" if locked == 1 else "cameras"
+    return (
+        f"Objective surface: the normalized observability a camera placed there adds to the "
+        f"{locked} locked {cameras} (the optimised ones not counted)"
+    )
+
+
+def legend_html(peak: float = 1.0, locked: int = 0) -> str:
     """The heatmap's colour bar, as a CSS gradient over the same stops, scaled 0..peak."""
     stops = ", ".join(f"rgb({r:.0f},{g:.0f},{b:.0f})" for r, g, b in _VIRIDIS)
     return (
         '<div style="font-size:0.8em;padding:0 0.5em">'
-        "Objective surface: normalized observability one more camera there would add"
+        f"{html.escape(legend_title(locked))}"
         f'<div style="height:10px;border-radius:3px;background:linear-gradient(to right, {stops})">'
         "</div>"
         '<div style="display:flex;justify-content:space-between"><span>0</span>'

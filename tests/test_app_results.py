@@ -119,3 +119,13 @@ def test_hundreds_of_walks_show_the_first_rows_and_say_how_many_more():
         assert "and 25 more walks (Download placements has them all)" in html_text
     few = replace(snap, placements=replace(snap.placements, walks=many[:MAX_WALK_ROWS]))
     assert "more walks" not in walk_table(few) + walk_chart_html(few)
+
+
+def test_the_heatmap_legend_says_which_cameras_it_holds_fixed():
+    from vantage.app.render import legend_html
+
+    assert "one camera placed there alone" in legend_html(0.5, locked=0)
+    one = legend_html(0.5, locked=1)
+    assert "adds to the 1 locked camera (the optimised ones not counted)" in one
+    assert "2 locked cameras" in legend_html(0.5, locked=2)
+    assert "<span>0.50</span>" in one  # scaled to the map's peak

@@ -344,7 +344,9 @@ class SurfaceControls:
         self.show_surface.on_update(self.on_show_surface_change)
 
     def follow(self, snap: Snapshot) -> None:
-        self.legend.content = legend_html(surface_peak(snap.surface))
+        self.legend.content = legend_html(
+            surface_peak(snap.surface), locked=len(snap.scene.cameras.fixed)
+        )
 
     def on_show_surface_change(self, _event: object) -> None:
         # Not a `user_event`: the view follows the checkbox, whoever sets it.

@@ -154,7 +154,7 @@ def _draw_plan(
             Patch(
                 facecolor="#6a51a3",
                 alpha=0.6,
-                label=f"one more camera would add (peak {peak:.2f})",
+                label=f"what one more camera there adds to these (peak {peak:.2f})",
             )
         )
     ax.add_patch(PathPatch(outline_path, facecolor="none", edgecolor="black", lw=1.4, zorder=5))
