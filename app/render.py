@@ -34,7 +34,9 @@ from vantage.core.model import (
 )
 from vantage.core.model.scene import CameraPose, Scene, drawn_height
 
-# Distinct, colour-blind-friendly camera colours (Okabe-Ito), cycled past eight cameras.
+# Distinct camera colours: Okabe-Ito's colour-blind-friendly eight, then Paul Tol's "muted" set (its
+# cyan and rose, too near Okabe-Ito's sky blue and pink, swapped for a brown and a sand), one
+# per camera up to the 16 a design may hold (eight were cycled: cam2 and cam10 were both orange).
 CAMERA_COLORS: tuple[tuple[int, int, int], ...] = (
     (0, 114, 178),
     (213, 94, 0),
@@ -44,6 +46,14 @@ CAMERA_COLORS: tuple[tuple[int, int, int], ...] = (
     (86, 180, 233),
     (120, 94, 240),
     (90, 90, 90),
+    (51, 34, 136),
+    (68, 170, 153),
+    (136, 34, 85),
+    (17, 119, 51),
+    (153, 153, 51),
+    (102, 51, 0),
+    (221, 204, 119),
+    (170, 68, 153),
 )
 USER_WALK_LOW, USER_WALK_HIGH = np.array([253, 190, 60]), np.array([200, 20, 30])  # weight 0 -> max
 VIDEO_WALK_LOW, VIDEO_WALK_HIGH = np.array([150, 210, 250]), np.array([20, 60, 170])

@@ -129,3 +129,19 @@ def test_the_heatmap_legend_says_which_cameras_it_holds_fixed():
     assert "adds to the 1 locked camera (the optimised ones not counted)" in one
     assert "2 locked cameras" in legend_html(0.5, locked=2)
     assert "<span>0.50</span>" in one  # scaled to the map's peak
+
+
+def test_every_camera_a_design_may_hold_has_its_own_colour():
+    from vantage.app.render import CAMERA_COLORS, camera_color
+    from vantage.core.model import limits
+
+    count = int(limits.CAMERA_COUNT.high)
+    colours = [camera_color(i) for i in range(count)]
+    assert len(set(colours)) == count == len(CAMERA_COLORS)
+    # Apart from each other: no two closer than 60 in RGB (a pale and a dark blue are apart).
+    worst = min(
+        sum((a - b) ** 2 for a, b in zip(p, q, strict=True)) ** 0.5
+        for i, p in enumerate(colours)
+        for q in colours[i + 1 :]
+    )
+    assert worst >= 60.0, worst
