@@ -17,7 +17,7 @@ import numpy as np
 import viser
 
 from vantage.app.panels import PANELS, AppContext
-from vantage.app.panels.context import clear_problem_notes
+from vantage.app.panels.context import clear_problem_notes, track_problem_notes
 from vantage.app.render import SceneView
 from vantage.app.state import DesignState, Engine, Snapshot
 from vantage.app.viser_workarounds import UploadToasts
@@ -109,6 +109,7 @@ class VantageApp:
         for build in PANELS:
             build(self.ctx)
         self._generation_seen = -1  # the newest design generation drawn (`_on_snapshot`)
+        track_problem_notes(self.server.gui, lambda: self.state.generation)
         self.state.add_listener(self._on_snapshot)
         self.state.add_busy_listener(self._on_busy)
         self._framed: set[int] = set()  # clients whose view was framed to their page's size
@@ -135,7 +136,7 @@ class VantageApp:
     def _on_snapshot(self, snap: Snapshot) -> None:
         if snap.generation > self._generation_seen:  # a new edit taken: old refusals are stale
             self._generation_seen = snap.generation
-            clear_problem_notes(self.server.gui)
+            clear_problem_notes(self.server.gui, snap.generation)
         self.view.draw(snap)
         for hook in self.ctx.snapshot_hooks:
             try:

@@ -163,6 +163,11 @@ class DesignState:
             return self._selected_walk
 
     @property
+    def generation(self) -> int:
+        """The newest edit's job number: the snapshots that answer it carry it."""
+        return self._worker.generation
+
+    @property
     def loaded_revision(self) -> int:
         """Changes when a whole new scene is loaded: controls must then follow the file."""
         with self._lock:

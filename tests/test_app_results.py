@@ -145,3 +145,25 @@ def test_every_camera_a_design_may_hold_has_its_own_colour():
         for q in colours[i + 1 :]
     )
     assert worst >= 60.0, worst
+
+
+def test_a_refusal_is_cleared_by_the_next_edit_not_by_the_answer_to_the_one_before():
+    """Under load the 15 m edit's first snapshot came after the 25 m refusal that followed it,
+    and cleared it (a CI run, 2026-12-25): notes are stamped with the design's generation."""
+    from types import SimpleNamespace
+
+    from vantage.app.panels.context import ProblemNote, clear_problem_notes, track_problem_notes
+
+    class Gui:  # what ProblemNote uses of viser's GUI
+        def add_html(self, content, visible):
+            return SimpleNamespace(content=content, visible=visible)
+
+    gui, generation = Gui(), [7]
+    track_problem_notes(gui, lambda: generation[0])  # type: ignore[arg-type]
+    note = ProblemNote(gui)  # type: ignore[arg-type]
+    generation[0] = 8  # the 15 m edit is taken: generation 8, its snapshots still to come
+    note.show("Not applied: must be a number from 0.1 to 20 m, got 25.0. Kept 15 m.")
+    clear_problem_notes(gui, 8)  # ... the 15 m answer arrives after the refusal
+    assert note.text and note._html.visible
+    clear_problem_notes(gui, 9)  # the next edit
+    assert not note.text and not note._html.visible

@@ -144,9 +144,13 @@ class ProblemNote:
     def __init__(self, gui: viser.GuiApi) -> None:
         self._html = gui.add_html("", visible=False)
         self.text = ""
+        self._gui = gui
+        self.shown_at = -1  # the design's generation when it was said
         _NOTES.setdefault(gui, []).append(self)
 
     def show(self, text: str) -> None:
+        generation = _GENERATION.get(self._gui)
+        self.shown_at = generation() if generation is not None else -1
         self.text = text
         self._html.content = (
             '<div role="alert" style="color:#c92a2a;font-size:0.8em;padding:0 0.75em 0.4em">'
@@ -161,12 +165,23 @@ class ProblemNote:
 
 
 _NOTES: weakref.WeakKeyDictionary[viser.GuiApi, list[ProblemNote]] = weakref.WeakKeyDictionary()
+_GENERATION: weakref.WeakKeyDictionary[viser.GuiApi, Callable[[], int]] = (
+    weakref.WeakKeyDictionary()
+)
 
 
-def clear_problem_notes(gui: viser.GuiApi) -> None:
-    """Hide every problem note of `gui`: the design has taken an edit since they were said."""
+def track_problem_notes(gui: viser.GuiApi, generation: Callable[[], int]) -> None:
+    """Stamp `gui`'s notes with the design's generation when said (`DesignState.generation`)."""
+    _GENERATION[gui] = generation
+
+
+def clear_problem_notes(gui: viser.GuiApi, generation: int) -> None:
+    """Hide the notes of `gui` said before the edit of `generation`: the design has taken an
+    edit since. A note said after that edit stays (its snapshots may come seconds later: under
+    load the refusal of 25 m was cleared by the result of the 15 m it followed)."""
     for note in _NOTES.get(gui, ()):
-        note.clear()
+        if note.shown_at < generation:
+            note.clear()
 
 
 def refusal(exc: VantageInputError, kept: str) -> str:
