@@ -5,15 +5,9 @@ numba compiles on one core. The set-up script therefore runs two parts side by s
 own process, that reach disjoint kernels first:
 
 - `search`: the bundled demo's whole optimisation, as a user's first run does it (objective
-  surface, orientation ascent, compass search, then the team's proof), then the map and a
-  compass refinement of the same scene in the paper's planar model;
+  surface, orientation ascent, compass search, then the team's proof);
 - `proof`: the position branch and bound on the same scene (node bounds and values, the children
-  of a box) and a compass polish of its answer, then the same in the planar model.
-
-The planar model (cameras at aim height, the path check) has level kernels of its own: without
-them a user's first planar design compiled for a minute and a half after set-up had said the
-kernels were ready, and in CI both test workers compiled them at once (2026-12-25). Its map and
-its proof are split between the two parts, which keeps them about as long as each other.
+  of a box) and a compass polish of its answer.
 
 Both write to the same cache (`jit_cache`); a kernel the other process has finished is loaded,
 one it is still compiling is compiled twice, so the parts start at opposite ends. Whatever the
@@ -38,27 +32,9 @@ def _search(scene) -> None:
     from vantage.core.optimize.placement import optimize
 
     optimize(scene)
-    _planar_search(planar_model(scene))
-
-
-def _planar_search(scene) -> None:
-    """The map and a compass refinement on `scene` (the planar model: its level kernels)."""
-    from vantage.core.kernels.problem import build_problem
-    from vantage.core.objective import objective_surface
-    from vantage.core.optimize.placement import refine
-
-    problem = build_problem(scene)
-    surface = objective_surface(scene, resolution=16, problem=problem)
-    x, y = (float(v) for v in scene.outline()[0])
-    refine(scene, problem, (x + surface.cell_m, y + surface.cell_m), problem.weight, step=0.5)
 
 
 def _proof(scene) -> None:
-    _position_proof(scene)
-    _position_proof(planar_model(scene))
-
-
-def _position_proof(scene) -> None:
     from vantage.core.floorplan.mounting import mount_region
     from vantage.core.kernels.orientation import CERTIFY_TOL
     from vantage.core.kernels.problem import PITCH_LIMIT_RAD, build_problem
@@ -72,14 +48,6 @@ def _position_proof(scene) -> None:
         tol=CERTIFY_TOL, pitch_lim=PITCH_LIMIT_RAD, max_nodes=_PROOF_NODES,
     )  # fmt: skip
     refine(scene, problem, (cert.x, cert.y), problem.weight, step=0.05, region=region)
-
-
-def planar_model(scene):
-    """`scene` in the paper's planar model: level cameras at the aim height, the path check."""
-    from dataclasses import replace
-
-    height = scene.subject.aim_height_m
-    return replace(scene, view_check="path", cameras=replace(scene.cameras, mount_height_m=height))
 
 
 def run(part: str, scene_path: Path | None = None) -> None:
