@@ -6,8 +6,8 @@ import argparse
 from typing import Any
 
 from vantage.app.cli.args import EXIT_OK
-from vantage.app.cli.output import check_output, emit, log, unknown_fields_warned
-from vantage.app.cli.placement_checks import placement_warnings
+from vantage.app.cli.output import check_output, emit, log
+from vantage.app.cli.placement_checks import read_scene_and_placements
 from vantage.app.cli.tolerance_flags import (
     add_tolerance_options,
     log_tolerance,
@@ -40,17 +40,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vantage.core.io import load_placements_input, load_scene, placements_to_dict
+    from vantage.core.io import placements_to_dict
     from vantage.core.objective import evaluate, with_tolerance_report
 
     check_output(args.output)
-    with unknown_fields_warned():
-        scene = load_scene(args.scene)
-        poses, kind, scored_with, made_for = load_placements_input(
-            args.placements, default_sensor=scene.sensor
-        )
-    for warning in placement_warnings(scene, poses, made_for, placements_file=args.placements):
-        log(f"warning: {warning}")
+    scene, poses, kind, scored_with = read_scene_and_placements(args.scene, args.placements)
     where = f"{args.placements}: tolerance" if scored_with is not None else ""
     scene = scene_with_tolerance(scene, args, scored_with, where, poses)
     # The file's objective unless --objective says otherwise: evaluate reproduces the file.

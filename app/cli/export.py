@@ -12,8 +12,8 @@ import os
 from typing import Any
 
 from vantage.app.cli.args import EXIT_OK
-from vantage.app.cli.output import check_output, log, unknown_fields_warned
-from vantage.app.cli.placement_checks import placement_warnings
+from vantage.app.cli.output import check_output, log
+from vantage.app.cli.placement_checks import read_scene_and_placements
 
 FORMATS = ("dxf", "pdf", "png", "svg")
 
@@ -49,7 +49,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vantage.core.io import VantageInputError, load_placements_input, load_scene
+    from vantage.core.io import VantageInputError
     from vantage.core.model import with_tolerance
     from vantage.core.objective import evaluate
 
@@ -62,13 +62,7 @@ def run(args: argparse.Namespace) -> int:
             "give --format dxf, pdf, png or svg",
         )
     check_output(args.output)
-    with unknown_fields_warned():
-        scene = load_scene(args.scene)
-        poses, kind, tolerance, made_for = load_placements_input(
-            args.placements, default_sensor=scene.sensor
-        )
-    for warning in placement_warnings(scene, poses, made_for, placements_file=args.placements):
-        log(f"warning: {warning}")
+    scene, poses, kind, tolerance = read_scene_and_placements(args.scene, args.placements)
     if tolerance is not None:
         scene = with_tolerance(scene, tolerance)
     placements = evaluate(scene, poses, objective=kind)

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from vantage.core.model.scene import CameraPose, Scene
+from vantage.app.cli.output import log, unknown_fields_warned
+from vantage.core.model.scene import CameraPose, InstallTolerance, Scene
 
 FLOOR_SLACK_M = 0.05  # a camera on the outline (the walls-mount rule) is on the floor
 
@@ -38,3 +39,21 @@ def placement_warnings(
                 "the walks from outside the building, if at all)"
             )
     return warnings
+
+
+def read_scene_and_placements(
+    scene_file: str, placements_file: str
+) -> tuple[Scene, tuple[CameraPose, ...], str | None, InstallTolerance | None]:
+    """What `evaluate` and `export` read: the scene, the poses (lens defaulting to the scene's),
+    the objective kind and tolerance they were scored with; warns about fields not read and
+    about placements that do not belong to the scene."""
+    from vantage.core.io import load_placements_input, load_scene
+
+    with unknown_fields_warned():
+        scene = load_scene(scene_file)
+        poses, kind, tolerance, made_for = load_placements_input(
+            placements_file, default_sensor=scene.sensor
+        )
+    for warning in placement_warnings(scene, poses, made_for, placements_file=placements_file):
+        log(f"warning: {warning}")
+    return scene, poses, kind, tolerance

@@ -144,16 +144,15 @@ def _unknown_notes(seen: list[tuple[Node, str, frozenset[str] | set[str]]]) -> l
     close: dict[tuple[str | None, str], list[str]] = {}
     for node, key, known in seen:
         field = node.key_path(key)
-        pattern = re.sub(r"\[\d+\]", "[*]", field)
-        groups.setdefault((node.file, pattern), []).append(field)
-        close[(node.file, pattern)] = difflib.get_close_matches(
-            key, sorted(known), n=1, cutoff=CLOSE_MATCH
-        )
+        place = (node.file, re.sub(r"\[\d+\]", "[*]", field))
+        groups.setdefault(place, []).append(field)
+        close[place] = difflib.get_close_matches(key, sorted(known), n=1, cutoff=CLOSE_MATCH)
     notes = []
-    for (file, _), fields in groups.items():
+    for place, fields in groups.items():
+        file = place[0]
         where = f"{file}: " if file else ""
         more = f" (and {len(fields) - 1} more like it)" if len(fields) > 1 else ""
-        match = close[(file, re.sub(r"\[\d+\]", "[*]", fields[0]))]
+        match = close[place]
         if match:
             what = (
                 f"not a field Vantage reads: did you mean {match[0]!r}? Its value is kept in "
