@@ -12,16 +12,19 @@ from pathlib import Path
 import ezdxf
 import numpy as np
 import pytest
+import scenes
 import shapely
-from shapely.geometry import Polygon
+from shapely.geometry import Point, Polygon
 
-from vantage.core.exchange import clip_to_outline
+from vantage.core.exchange import clip_to_outline, seen_floor_parts
 from vantage.core.exchange.dxf_export import CAMERA_ATTRIBUTES, CAMERA_BLOCK, placements_dxf
 from vantage.core.exchange.dxf_import import read_dxf
+from vantage.core.exchange.footprints import MIN_PART_M2
 from vantage.core.exchange.plan_drawing import plan_drawing
+from vantage.core.floorplan.visible_region import visible_floor_region
 from vantage.core.io import load_scene
 from vantage.core.model import camera_footprint
-from vantage.core.model.scene import CameraPose, Floor, Scene, Sensor, Walk
+from vantage.core.model.scene import CameraPose, Floor, Obstacle, Scene, Sensor, Walk, Wall
 from vantage.core.objective import evaluate
 
 REPO = Path(__file__).resolve().parents[1]
@@ -183,3 +186,69 @@ def test_footprint_clipped_to_an_l_shaped_outline():
     assert len(cut) == 2
     assert clip_to_outline(footprint, [(50, 50), (60, 50), (60, 60)]) == []
     assert clip_to_outline(np.zeros((0, 2)), outline) == []
+
+
+def _walled_room():
+    """A camera looking along +x at a wall 4.5 m away and a low column beside its view axis."""
+    walk = Walk("w", (6.0, -1.0), (6.0, 1.0))
+    room = scenes.mounted_scene([walk], outline=scenes.box(-2, -6, 12, 6))
+    column = Obstacle(((6.0, 2.0), (6.4, 2.0), (6.4, 2.4), (6.0, 2.4)), height_m=1.2)
+    floor = replace(room.floor, walls=(Wall((4.5, -0.5), (4.5, 0.5)),), obstacles=(column,))
+    scene = replace(room, floor=floor)
+    pose = CameraPose("c", (0.0, 0.0, 2.7), 0.0, -20.0)
+    return scene, pose
+
+
+BEHIND_WALL, IN_FRONT, BESIDE, BEHIND_COLUMN = (8.0, 0.0), (4.0, 0.0), (8.0, 3.0), (6.5, 2.45)
+
+
+def test_seen_floor_leaves_out_what_walls_and_columns_hide():
+    scene, pose = _walled_room()
+    parts = seen_floor_parts(scene, pose)
+    seen = shapely.union_all(parts)
+    assert seen.equals_exact(visible_floor_region(scene, pose), 1e-9) or (
+        seen.symmetric_difference(visible_floor_region(scene, pose)).area < MIN_PART_M2
+    )
+    assert not seen.contains(Point(BEHIND_WALL)) and not seen.contains(Point(BEHIND_COLUMN))
+    assert seen.contains(Point(IN_FRONT)) and seen.contains(Point(BESIDE))
+    assert sum(len(p.interiors) for p in parts) == 1  # the column and its short shadow
+    for part in parts:
+        assert part.exterior.is_ccw and not any(hole.is_ccw for hole in part.interiors)
+
+
+def test_the_dxf_footprints_are_the_floor_each_camera_sees():
+    """Read back with ezdxf: behind a wall or a column is not drawn as covered."""
+    scene, pose = _walled_room()
+    doc = _read(placements_dxf(scene, evaluate(scene, [pose]), units="m"))
+    rings = [
+        Polygon([p[:2] for p in poly.get_points()])
+        for poly in doc.modelspace().query('LWPOLYLINE[layer=="VANTAGE-FOOTPRINT"]')
+    ]
+    assert len(rings) == 2  # the seen floor's outline and the hole round the column
+
+    def drawn_seen(point):  # inside an odd number of rings: the even-odd rule of a hatch
+        return sum(ring.contains(Point(point)) for ring in rings) % 2 == 1
+
+    assert drawn_seen(IN_FRONT) and drawn_seen(BESIDE)
+    assert not drawn_seen(BEHIND_WALL) and not drawn_seen(BEHIND_COLUMN)
+
+
+def test_the_printed_plan_shades_the_floor_each_camera_sees():
+    from matplotlib.figure import Figure
+
+    from vantage.core.exchange.plan_drawing import _draw_plan
+
+    scene, pose = _walled_room()
+    fig = Figure()
+    _draw_plan(fig, scene, evaluate(scene, [pose]), None, None)
+    shaded = [p for p in fig.axes[0].patches if (p.get_gid() or "").startswith("seen-floor-0")]
+    assert shaded
+
+    def drawn_seen(point):  # a hole is a ring of its own in the patch's path
+        rings = [Polygon(ring) for patch in shaded for ring in patch.get_path().to_polygons()]
+        return sum(ring.contains(Point(point)) for ring in rings) % 2 == 1
+
+    assert drawn_seen(IN_FRONT) and drawn_seen(BESIDE)
+    assert not drawn_seen(BEHIND_WALL) and not drawn_seen(BEHIND_COLUMN)
+    labels = [t.get_text() for t in fig.axes[1].get_legend().get_texts()]
+    assert any("mounting height" in text for text in labels)  # the camera labels are explained

@@ -10,7 +10,8 @@ a report of what it used and skipped:
 - `floor_swap.scene_with_floor`: a new scene around a floor, or a scene's floor replaced;
 - `dxf_export.placements_dxf`: the plan with cameras, footprints and walks as DXF;
 - `plan_drawing.plan_drawing`: a printable plan (PNG, PDF with schedules, SVG);
-- `footprints.clip_to_outline`: a view footprint cut to the real floor outline.
+- `footprints.clip_to_outline`: a view footprint cut to the real floor outline;
+  `footprints.seen_floor_parts`: the floor a camera sees, walls' shadows removed.
 
 Readers take a path or bytes (an upload) and return `(Floor, ImportReport)`; writers return
 bytes. Heavy libraries (ezdxf, OpenCV, trimesh, matplotlib) load when a function needs them.
@@ -19,7 +20,7 @@ bytes. Heavy libraries (ezdxf, OpenCV, trimesh, matplotlib) load when a function
 from __future__ import annotations
 
 from vantage.core.exchange.floor_swap import scene_with_floor
-from vantage.core.exchange.footprints import clip_to_outline
+from vantage.core.exchange.footprints import clip_to_outline, seen_floor_parts
 from vantage.core.exchange.plan_import import read_floor_plan
 from vantage.core.exchange.report import ImportReport, LayerReport
 
@@ -27,6 +28,7 @@ __all__ = [
     "ImportReport",
     "LayerReport",
     "clip_to_outline",
+    "seen_floor_parts",
     "read_floor_plan",
     "scene_with_floor",
 ]

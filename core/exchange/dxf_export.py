@@ -9,7 +9,9 @@ import), else metres, with $INSUNITS saying which. Layers:
 - VANTAGE-CAMERA: each camera an INSERT of the block VANTAGE_CAMERA (a circle and the view
   direction, turned by the yaw) with attributes ID, HEIGHT, YAW, PITCH, LENS, SENSOR, RESOLUTION,
   OBSERVABILITY (only ID shows; the rest are in the insert's properties).
-- VANTAGE-FOOTPRINT: each camera's view on the floor, cut to the outline.
+- VANTAGE-FOOTPRINT: the floor each camera sees: its view on the floor inside the outline, minus
+  the walls' and obstacles' shadows at the aim height (what the app draws and the score counts).
+  Each part is a closed polyline; a hole in it (the floor a column hides) is one more.
 - VANTAGE-WALK and VANTAGE-WALK-LABEL: the walks, coloured by their DORI class, labelled with
   their id, observability and class.
 """
@@ -22,8 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from vantage.core.exchange.footprints import clip_to_outline
-from vantage.core.model.footprint import camera_footprint
+from vantage.core.exchange.footprints import seen_floor_parts
 from vantage.core.model.placements import Placements
 from vantage.core.model.scene import Scene
 
@@ -134,13 +135,13 @@ def placements_dxf(scene: Scene, placements: Placements, *, units: str | None = 
             }
         )
         colour = 1 + index % 6
-        footprint = camera_footprint(pose, lens)
-        for piece in clip_to_outline(footprint, outline):
-            msp.add_lwpolyline(
-                [xy(p) for p in piece],
-                close=True,
-                dxfattribs={"layer": "VANTAGE-FOOTPRINT", "color": colour},
-            )
+        for part in seen_floor_parts(scene, pose, lens):
+            for ring in [part.exterior, *part.interiors]:
+                msp.add_lwpolyline(
+                    [xy(p) for p in ring.coords[:-1]],
+                    close=True,
+                    dxfattribs={"layer": "VANTAGE-FOOTPRINT", "color": colour},
+                )
 
     reports = {w.walk_id: w for w in placements.walks}
     text_height = 0.2 * k

@@ -1,8 +1,9 @@
 """A printable plan of a camera layout (matplotlib, no pyplot): PNG, SVG or a PDF with schedules.
 
 The sheet (A3 landscape) is a top view: the underlay if the floor has one, the heatmap, the
-outline, walls (glazing dashed), obstacles, each camera's footprint cut to the outline, the walks
-coloured by their observability, the cameras with their labels, a legend and a scale bar.
+outline, walls (glazing dashed), obstacles, the floor each camera sees (its footprint inside the
+outline, minus the walls' and obstacles' shadows, as the app draws it), the walks coloured by
+their observability, the cameras with their labels, a legend and a scale bar.
 
 The heatmap is `vantage.core.objective.objective_surface` with the placed cameras as fixed:
 what one more camera standing at each spot would add (walk weights scaled by what the placed
@@ -22,9 +23,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from vantage.core.exchange.footprints import clip_to_outline
+from vantage.core.exchange.footprints import seen_floor_parts
 from vantage.core.exchange.image_import import image_to_floor
-from vantage.core.model.footprint import camera_footprint
 from vantage.core.model.placements import Placements
 from vantage.core.model.scene import Scene
 
@@ -154,7 +154,7 @@ def _draw_plan(
             Patch(
                 facecolor="#6a51a3",
                 alpha=0.6,
-                label=f"what one more camera there adds to these (peak {peak:.2f})",
+                label=f"what one more camera there would\nadd to these (peak {peak:.2f})",
             )
         )
     ax.add_patch(PathPatch(outline_path, facecolor="none", edgecolor="black", lw=1.4, zorder=5))
@@ -199,18 +199,17 @@ def _draw_plan(
     for index, camera in enumerate(placements.cameras):
         colour = CAMERA_COLOURS[index % len(CAMERA_COLOURS)]
         pose = camera.pose
-        pieces = clip_to_outline(camera_footprint(pose, camera.sensor), outline)
-        if pieces:
-            ax.add_collection(
-                PolyCollection(
-                    pieces,
-                    facecolors=colour,
-                    edgecolors=colour,
-                    alpha=0.16,
-                    linewidths=1.0,
-                    zorder=3,
-                )
+        for part in seen_floor_parts(scene, pose, camera.sensor):
+            patch = PathPatch(
+                _polygon_path(part),
+                facecolor=colour,
+                edgecolor=colour,
+                alpha=0.16,
+                linewidth=1.0,
+                zorder=3,
             )
+            patch.set_gid(f"seen-floor-{index}")
+            ax.add_patch(patch)
         x, y = pose.position[0], pose.position[1]
         yaw = math.radians(pose.yaw_deg)
         reach = 0.035 * span
@@ -239,7 +238,20 @@ def _draw_plan(
                 facecolor=colour,
                 alpha=0.35,
                 edgecolor=colour,
-                label=f"{_plain(pose.id)}: footprint",
+                label=f"{_plain(pose.id)}: floor it sees",
+            )
+        )
+
+    if placements.cameras:  # say once what a camera's mark and label mean
+        handles.append(
+            Line2D(
+                [],
+                [],
+                marker="o",
+                ms=7,
+                color="#555555",
+                ls="none",
+                label="camera (arrow: view direction);\nlabel: id, mounting height,\nobservability",
             )
         )
 
@@ -335,7 +347,10 @@ def _scale_bar(ax: Axes, span: float) -> None:
         ax.transData,
         length,
         f"{length:g} m",
-        "lower left",
+        "lower left",  # above the plan's top left corner: inside, it covered cameras' labels
+        bbox_to_anchor=(0.0, 1.0),
+        bbox_transform=ax.transAxes,
+        borderpad=0.3,
         pad=0.6,
         sep=4,
         frameon=True,
@@ -418,6 +433,15 @@ def _walk_rows(placements: Placements) -> list[list[str]]:
             ]
         )
     return rows
+
+
+def _polygon_path(polygon: Any) -> Any:
+    """A matplotlib path of a shapely polygon with its holes (a column inside a view)."""
+    from matplotlib.path import Path
+
+    rings = [np.asarray(polygon.exterior.coords)]
+    rings += [np.asarray(hole.coords) for hole in polygon.interiors]
+    return Path.make_compound_path(*(Path(ring, closed=True) for ring in rings))
 
 
 def _plain(text: str | None) -> str:
