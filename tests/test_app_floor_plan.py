@@ -17,6 +17,8 @@ import numpy as np
 import pytest
 import trimesh
 from exchange_helpers import lines, new_drawing, room_segments
+from hypothesis import given
+from hypothesis import strategies as st
 
 from vantage.app.floor_plan_session import (
     FloorPlanSession,
@@ -309,3 +311,18 @@ def test_an_opened_floor_is_framed_as_a_page_is_on_opening() -> None:
                               position=(0.0, 0.0, 1.0), look_at=(0.0, 0.0, 0.0))  # fmt: skip
     frame_floor(SimpleNamespace(camera=unsized), office)
     assert unsized.look_at == VantageApp.framed_view(office, math.radians(75.0), 1400, 900)[1]
+
+
+@given(st.lists(st.text(alphabet="ab '-:;()", min_size=0, max_size=140), max_size=6))
+def test_the_report_lines_fit_the_panel_and_keep_every_word(lines) -> None:
+    """The panel's code box cut off long lines (a review's finding): they are wrapped, with
+    nothing lost or reordered."""
+    from vantage.app.panels.floor_plan import REPORT_COLUMNS, wrap_report_line
+
+    for line in lines:
+        wrapped = wrap_report_line(line)
+        if len(line) <= REPORT_COLUMNS:
+            assert wrapped == line
+        for part in wrapped.split("\n"):
+            assert len(part) <= REPORT_COLUMNS or len(part.split()) == 1  # one long word
+        assert wrapped.split() == line.split()

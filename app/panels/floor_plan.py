@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import logging
 import math
+import textwrap
 import threading
 
 import viser
@@ -286,10 +287,33 @@ def image_status(pending: PendingImage | None, has_image: bool) -> str:
     return "*Open a PNG or JPG plan to scale it here.*"
 
 
+REPORT_COLUMNS = 50  # what the large control panel shows of a code block's line, about
+
+
 def report_markdown(outcome: ImportOutcome) -> str:
-    """The import report as the panel shows it: a summary, then the importer's lines."""
-    body = "\n".join(outcome.lines()).replace("```", "'''")
+    """The import report as the panel shows it: a summary, then the importer's lines, wrapped
+    (the panel's code box cut longer lines off; a continuation is indented under its line)."""
+    lines = [wrap_report_line(line) for line in outcome.lines()]
+    body = "\n".join(lines).replace("```", "'''")
     return f"**{_markdown_text(outcome.summary())}**\n\n```\n{body}\n```"
+
+
+def wrap_report_line(line: str, width: int = REPORT_COLUMNS) -> str:
+    """`line` in lines of at most `width` characters (or one word each), continuations
+    indented 4 more."""
+    if len(line) <= width:
+        return line
+    indent = line[: len(line) - len(line.lstrip(" "))]
+    return "\n".join(
+        textwrap.wrap(
+            line.strip(),
+            width,
+            initial_indent=indent,
+            subsequent_indent=indent + "    ",
+            break_long_words=False,  # a file name stays whole, even if it runs over
+            break_on_hyphens=False,
+        )
+    )
 
 
 def frame_floor(client: viser.ClientHandle, scene: Scene) -> None:
