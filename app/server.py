@@ -18,10 +18,10 @@ import viser
 
 from vantage.app.panels import PANELS, AppContext
 from vantage.app.panels.context import clear_problem_notes, track_problem_notes
+from vantage.app.panels.design import kernels_note
 from vantage.app.render import SceneView
 from vantage.app.state import DesignState, Engine, Snapshot
 from vantage.app.viser_workarounds import UploadToasts
-from vantage.core import jit_cache
 from vantage.core.io import VantageInputError
 from vantage.core.model import camera_rotation, wxyz_to_rotation, yaw_pitch_from_rotation
 from vantage.core.model.scene import Scene, drawn_height
@@ -97,13 +97,15 @@ class VantageApp:
             scene_api.configure_environment_map(None)
         self.server.gui.configure_theme(control_width="large")
         self.view = SceneView(self.server, on_camera_drag=self._on_camera_drag)
+        compile_note = kernels_note if engine is None else None
         if cold_start is None:  # the real engine on an empty numba cache compiles first
-            cold_start = engine is None and not jit_cache.is_warm()
+            cold_start = compile_note is not None and bool(compile_note(scene))
         self.ctx = AppContext(
             server=self.server,
             state=self.state,
             view=self.view,
             cold_start=cold_start,
+            compile_note=compile_note,
             upload_toasts=UploadToasts(self.server),
         )
         for build in PANELS:

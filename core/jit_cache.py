@@ -30,6 +30,7 @@ import os
 import shutil
 import sys
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
 __all__ = ["configure", "is_warm", "numba_subdirectory", "source_digest"]
@@ -102,6 +103,12 @@ def cache_dir() -> Path:
     return _CACHE_DIR if _CACHE_DIR is not None else Path("")
 
 
+# Kernels only the planar model compiles (set-up warms the mounted ones): their index files say
+# that its first optimisation, and the app's first planar heatmap, have run.
+PLANAR_OPTIMIZER = ("planar.level_best_yaw",)
+PLANAR_APP = (*PLANAR_OPTIMIZER, "planar.level_surface_kernel")
+
+
 def numba_subdirectory(package_dir: Path) -> str:
     """The folder, inside the cache directory, where numba keeps the kernels of the modules in
     `package_dir`: the folder's name and a SHA-1 of its absolute path (numba's
@@ -111,8 +118,11 @@ def numba_subdirectory(package_dir: Path) -> str:
     return f"{os.path.basename(path)}_{digest}"
 
 
-def is_warm() -> bool:
-    """True once this install's kernels have been compiled into the cache at least once.
+def is_warm(kernels: Sequence[str] = ()) -> bool:
+    """True once this install's kernels have been compiled into the cache at least once, and
+    each of `kernels` ("module.function") too: e.g. `PLANAR_OPTIMIZER`, the paper's planar
+    model's level kernels, which set-up does not compile (docs/benchmarks.md "CI time": a first
+    planar design compiles them for one to two minutes).
 
     False means the next optimisation compiles them (minutes on two cores), which the app and
     the set-up script say so that a first run does not look hung. Two checkouts of the same
@@ -122,4 +132,6 @@ def is_warm() -> bool:
     optimisation without a word (2026-12-25). So the kernels package's own folder is checked.
     """
     folder = cache_dir() / numba_subdirectory(_ROOT / "kernels")
-    return folder.is_dir() and any(folder.glob("*.nbi"))
+    if not (folder.is_dir() and any(folder.glob("*.nbi"))):
+        return False
+    return all(any(folder.glob(f"{name}-*.nbi")) for name in kernels)

@@ -21,6 +21,7 @@ from vantage.core.model.scene import CameraPose, CameraRules, Scene, Sensor, Wal
 
 if TYPE_CHECKING:
     from vantage.app.server import VantageApp
+    from vantage.app.state import Snapshot
 
 
 def test_is_warm_only_once_a_kernel_is_cached(tmp_path, monkeypatch):
@@ -115,3 +116,50 @@ def test_the_design_is_drawn_before_its_first_result():
         assert app.state.wait_idle(60)
         assert app.state.shown().stage == "global"
         assert "Normalized observability: 0.000" in app.ctx.handles["summary"].content
+
+
+def test_the_page_says_a_first_planar_design_compiles(monkeypatch):
+    """Set-up warms the mounted kernels only; a design switched to the planar model compiles
+    its own when it is first optimised, and the status line says so until the result."""
+    import viser
+
+    from vantage.app.panels import design
+
+    warm: set[str] = set()  # what the fake cache holds beyond the mounted kernels
+    monkeypatch.setattr(
+        jit_cache, "is_warm", lambda kernels=(): all(name in warm for name in kernels)
+    )
+    planar = Scene(sensor=Sensor(), walks=ONE_WALK.walks, view_check="path",
+                   cameras=CameraRules(count=1, mount_height_m=1.0))  # fmt: skip
+    assert design.kernels_note(ONE_WALK) == ""
+    assert design.kernels_note(planar) == design.PLANAR_COMPILING_NOTE
+    scene = [ONE_WALK]
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        status = design.StatusLine(
+            server.gui, cold_start=False, note_for_design=lambda: design.kernels_note(scene[0])
+        )
+        status.show_busy(True)  # a mounted design: nothing to say
+        assert status.text.content == ""
+        status.show_busy(False)
+        scene[0] = planar
+        status.show_busy(True)
+        assert status.text.content == design.PLANAR_COMPILING_NOTE
+        status.show_progress("placing camera 1 of 1")  # phases do not hide it
+        assert status.text.content == design.PLANAR_COMPILING_NOTE
+        status.follow(_snapshot(planar, "quick"))
+        assert status.text.content == design.PLANAR_COMPILING_NOTE
+        warm.update(jit_cache.PLANAR_APP)
+        status.follow(_snapshot(planar, "global"))  # the optimised result: compiled
+        assert status.text.content == ""
+        status.show_busy(True)
+        assert status.text.content == ""
+    finally:
+        server.stop()
+
+
+def _snapshot(scene: Scene, stage) -> Snapshot:
+    from vantage.app.state import Snapshot
+
+    empty = Placements(scene.name, "best", 0.0, 0.0, (), ())
+    return Snapshot(scene, empty, None, stage, generation=1, selected_walk=None)

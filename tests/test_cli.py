@@ -366,3 +366,36 @@ def test_optimize_reports_its_phases_on_long_runs_only(tmp_path, capsys, monkeyp
     assert phases[-1].startswith("... checking the team against the best single camera")
     # Reporting changes nothing about the result.
     assert (tmp_path / "quiet.json").read_text() == (tmp_path / "loud.json").read_text()
+
+
+def test_optimize_says_when_it_compiles_first(tmp_path, capsys, monkeypatch):
+    """A first planar design after set-up (which warms the mounted kernels only) compiles for
+    a minute or two: the CLI says so before it goes quiet."""
+    import vantage.app.cli.optimize as cli
+
+    scene = write(tmp_path / "scene.json", SCENE)
+    monkeypatch.setattr(cli, "kernels_to_compile", lambda scene: True)
+    assert main(["optimize", scene, "--cameras", "1", "-o", str(tmp_path / "a.json")]) == 0
+    assert "compiles its kernels first" in capsys.readouterr().err
+    monkeypatch.setattr(cli, "kernels_to_compile", lambda scene: False)
+    assert main(["optimize", scene, "--cameras", "1", "-o", str(tmp_path / "b.json")]) == 0
+    assert "compiles" not in capsys.readouterr().err
+
+
+def test_the_planar_model_needs_its_own_kernels(tmp_path, monkeypatch):
+    import numba
+    import scenes
+
+    from vantage.app.cli.optimize import kernels_to_compile
+    from vantage.core import jit_cache
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "cache"))
+    ours = tmp_path / "cache" / jit_cache.numba_subdirectory(jit_cache._ROOT / "kernels")
+    ours.mkdir(parents=True)
+    walks = [scenes.Walk("w", (1.0, 1.0), (5.0, 1.0))]
+    planar, mounted = scenes.planar_scene(walks), scenes.mounted_scene(walks)
+    assert kernels_to_compile(planar) and kernels_to_compile(mounted)  # nothing cached
+    (ours / "best_yaw.best_yaw-410.py311.nbi").write_bytes(b"")  # set-up's mounted kernels
+    assert kernels_to_compile(planar) and not kernels_to_compile(mounted)
+    (ours / "planar.level_best_yaw-149.py311.nbi").write_bytes(b"")
+    assert not kernels_to_compile(planar)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from vantage.app.cli.args import EXIT_OK, camera_count, seed
 from vantage.app.cli.interrupt import EXIT_INTERRUPTED
@@ -14,6 +14,9 @@ from vantage.app.cli.tolerance_flags import (
     log_tolerance,
     scene_with_tolerance,
 )
+
+if TYPE_CHECKING:
+    from vantage.core.model.scene import Scene
 
 PROGRESS_AFTER_S = 1.0  # optimize prints its phases once it has run this long
 clock = time.perf_counter  # the run's clock (tests replace it to test the reporting rule)
@@ -68,6 +71,11 @@ def run(args: argparse.Namespace) -> int:
         )
     if not scene.walks:
         log(f"note: {args.scene}: paths is empty: every placement scores 0 (add walks)")
+    if kernels_to_compile(scene):
+        log(
+            "note: the first optimisation of this model after an install or an edit of core/ "
+            "compiles its kernels first (one to a few minutes on two cores, once)"
+        )
     started = clock()
 
     def progress(text: str) -> None:
@@ -99,3 +107,12 @@ def run(args: argparse.Namespace) -> int:
     log_tolerance(result)
     emit(placements_to_dict(result), args.output)
     return EXIT_OK
+
+
+def kernels_to_compile(scene: Scene) -> bool:
+    """True when optimising `scene` compiles numba kernels first: an empty cache, or the planar
+    model's own kernels, which set-up does not warm (it stays quiet for a minute otherwise)."""
+    from vantage.core import jit_cache
+    from vantage.core.kernels.problem import is_planar
+
+    return not jit_cache.is_warm(jit_cache.PLANAR_OPTIMIZER if is_planar(scene) else ())

@@ -164,8 +164,9 @@ def run(
     print(f"Vantage: {scene.name} ({origin}) at {app.url}; autosaving to {save}", file=sys.stderr)
     if app.ctx.cold_start:
         print(
-            "Vantage: first run after an install or an edit of core/: compiling the optimizer "
-            "(about 2 minutes on two cores, once); the page is usable meanwhile",
+            "Vantage: first run of this design's model after an install or an edit of core/: "
+            "compiling the optimizer (1 to 2 minutes on two cores, once); the page is usable "
+            "meanwhile",
             file=sys.stderr,
         )
     if ready is not None:

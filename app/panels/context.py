@@ -23,6 +23,7 @@ from vantage.app.render import SceneView
 from vantage.app.state import DesignState, Snapshot
 from vantage.app.viser_workarounds import UploadToasts
 from vantage.core.io import VantageInputError
+from vantage.core.model.scene import Scene
 
 log = logging.getLogger(__name__)
 
@@ -51,6 +52,9 @@ class AppContext:
     # `action(client, (x, y))` returns True when it used the click (a camera's Move).
     floor_actions: list[FloorAction] = field(default_factory=list)
     cold_start: bool = False  # the kernels are not compiled yet: the first result takes minutes
+    # The real engine's note for a design whose kernels compile first ("" when cached;
+    # `design.kernels_note`); None with a test's fake engine.
+    compile_note: Callable[[Scene], str] | None = None
     upload_toasts: UploadToasts | None = None  # the page's own upload toasts, to remove
 
     def on_snapshot(self, hook: Callable[[Snapshot], None]) -> None:

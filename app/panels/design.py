@@ -32,10 +32,11 @@ from vantage.app.panels.lens_presets import (
 from vantage.app.render import SceneView, legend_html, surface_peak
 from vantage.app.state import DesignState, Snapshot
 from vantage.app.viser_workarounds import set_value
+from vantage.core import jit_cache
 from vantage.core.io import VantageInputError
 from vantage.core.model import limits
 from vantage.core.model.margins import with_tolerance
-from vantage.core.model.scene import CameraRules, InstallTolerance, ObjectiveKind, Sensor
+from vantage.core.model.scene import CameraRules, InstallTolerance, ObjectiveKind, Scene, Sensor
 
 OBJECTIVES: dict[str, ObjectiveKind] = {"best camera": "best", "paper sum": "sum"}
 # The file reader's ranges (one set everywhere: vantage.core.model.limits).
@@ -51,6 +52,24 @@ COMPILING_NOTE = (
     "*First run: compiling the optimizer (about 2 minutes on two cores, once per install). "
     "The floor plan is ready to edit meanwhile.*"
 )
+# Set-up compiles the mounted model's kernels only (docs/benchmarks.md "CI time").
+PLANAR_COMPILING_NOTE = (
+    "*First design in the paper's planar model (cameras at aim height, path check): compiling "
+    "its kernels (1 to 2 minutes on two cores, once per install). The floor plan is ready to "
+    "edit meanwhile.*"
+)
+
+
+def kernels_note(scene: Scene) -> str:
+    """What the page says while optimising `scene` compiles kernels first ("" when the real
+    engine has them all cached)."""
+    from vantage.core.kernels.problem import is_planar
+
+    if not jit_cache.is_warm():
+        return COMPILING_NOTE
+    if is_planar(scene) and not jit_cache.is_warm(jit_cache.PLANAR_APP):
+        return PLANAR_COMPILING_NOTE
+    return ""
 
 
 class LensControls:
@@ -316,18 +335,37 @@ class StatusLine:
     phase while it runs (a result's snapshot replaces it).
     """
 
-    def __init__(self, gui: viser.GuiApi, *, cold_start: bool) -> None:
-        self._compiling = cold_start
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        *,
+        cold_start: bool,
+        note_for_design: Callable[[], str] | None = None,
+    ) -> None:
+        """`note_for_design()`: the compiling note the current design needs, asked as each
+        computation starts ("" when none: the real engine's `kernels_note`; None for fakes)."""
+        self._note_for_design = note_for_design
+        first = (note_for_design() if note_for_design else "") or COMPILING_NOTE
+        self._note = first if cold_start else ""
         self.busy = gui.add_progress_bar(100.0, animated=True, visible=False)
-        self.text = gui.add_markdown(COMPILING_NOTE if cold_start else "")
+        self.text = gui.add_markdown(self._note)
+
+    @property
+    def _compiling(self) -> bool:
+        return bool(self._note)
 
     def follow(self, snap: Snapshot) -> None:
-        self._compiling = self._compiling and snap.stage != "global"
-        note = COMPILING_NOTE if self._compiling else ""
-        self.text.content = f"*{snap.error}*" if snap.error else note
+        if snap.stage == "global":
+            self._note = ""
+        self.text.content = f"*{snap.error}*" if snap.error else self._note
 
     def show_busy(self, is_busy: bool) -> None:
         self.busy.visible = is_busy
+        if is_busy and not self._note and self._note_for_design is not None:
+            # E.g. the first planar design after set-up, which warmed the mounted kernels.
+            self._note = self._note_for_design()
+            if self._note:
+                self.text.content = self._note
 
     def show_progress(self, phase: str) -> None:
         if not self._compiling:
@@ -365,7 +403,12 @@ class DesignPanel:
             self.rules = CameraRuleControls(gui, ctx.state)
             self.tolerance = ToleranceControls(gui, ctx.state)
             self.optimize = OptimizeControls(gui, ctx.state)
-            self.status = StatusLine(gui, cold_start=ctx.cold_start)
+            note_for = ctx.compile_note
+            self.status = StatusLine(
+                gui,
+                cold_start=ctx.cold_start,
+                note_for_design=None if note_for is None else lambda: note_for(ctx.state.scene),
+            )
             self.surface = SurfaceControls(gui, ctx.view)
         self._synced_revision = ctx.state.loaded_revision
         ctx.on_snapshot(self.surface.follow)
