@@ -135,3 +135,64 @@ def test_a_robot_that_is_not_a_simulator_is_refused(capsys) -> None:
         thread.join(5.0)
     assert code == 2
     assert "not a Vantage simulator" in capsys.readouterr().err
+
+
+def test_ctrl_c_cancels_the_goal_the_robot_is_driving() -> None:
+    """An operator's Ctrl-C (the command's `should_cancel`) must stop the robot, not only the
+    program: the running goal is canceled and the robot confirms it before the experiment ends."""
+    from vantage.core.experiments.active_vision import ExperimentInterrupted
+    from vantage.core.robot import GoalStatus
+
+    setup = ExperimentSetup(trials=1, seed=SEED)
+    options = SimOptions(time_scale=1, seed=SEED)  # real time: the goal takes seconds
+    handles = []
+    with BackgroundSimulator(options, port=0) as sim, connect(sim.ws_url) as client:
+        send_goal = client.send_goal
+
+        def recording_send(*args, **kwargs):
+            handles.append(send_goal(*args, **kwargs))
+            return handles[-1]
+
+        client.send_goal = recording_send  # type: ignore[method-assign]
+
+        def pressed() -> bool:  # Ctrl-C once the robot drives its first goal
+            return bool(handles) and handles[0].state().status == GoalStatus.ACTIVE
+
+        with pytest.raises(ExperimentInterrupted, match="canceled on the robot"):
+            run_experiment(client, setup, should_cancel=pressed)
+        assert len(handles) == 1
+        assert handles[0].state().status == GoalStatus.CANCELED  # the robot's own report
+
+
+def test_ctrl_c_in_the_command_stops_the_robot_and_exits_130() -> None:
+    """The whole path: a real SIGINT to `vantage active-vision` while the robot drives a goal."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from vantage.core.robot import GoalStatus
+
+    with BackgroundSimulator(SimOptions(time_scale=1, seed=SEED), port=0) as sim:
+
+        def goal_statuses() -> list[GoalStatus]:
+            return sim.call(lambda: [g.status for g in sim.robot.goals.values()])  # type: ignore[return-value]
+
+        cmd = [sys.executable, "-m", "vantage.app.cli", "active-vision", "--trials", "1",
+               "--endpoint", sim.ws_url]  # fmt: skip
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            deadline = time.monotonic() + 120.0
+            while GoalStatus.ACTIVE not in goal_statuses():  # the robot is driving now
+                assert proc.poll() is None, proc.communicate()
+                assert time.monotonic() < deadline, "no goal reached the robot in 120 s"
+                time.sleep(0.05)
+            proc.send_signal(signal.SIGINT)
+            out, err = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        assert proc.returncode == 130, err
+        assert "canceled on the robot" in err.strip().splitlines()[-1], err
+        assert "Traceback" not in err and out == ""
+        assert goal_statuses() == [GoalStatus.CANCELED]

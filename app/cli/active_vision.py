@@ -66,8 +66,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     import dataclasses
 
+    from vantage.app.cli.interrupt import EXIT_INTERRUPTED
     from vantage.app.cli.output import emit
-    from vantage.core.experiments.active_vision import ExperimentSetup, run_experiment, table
+    from vantage.core.experiments.active_vision import (
+        ExperimentInterrupted,
+        ExperimentSetup,
+        run_experiment,
+        table,
+    )
     from vantage.core.robot import (
         ClientOptions,
         EndpointError,
@@ -103,7 +109,12 @@ def run(args: argparse.Namespace) -> int:
     try:
         with connect(url, options) as client:
             client.wait_connected()
-            result = run_experiment(client, setup, progress=log)
+            result = run_experiment(
+                client, setup, progress=log, should_cancel=getattr(args, "should_cancel", None)
+            )
+    except ExperimentInterrupted as exc:  # Ctrl-C: the running goal was canceled on the robot
+        log(str(exc))
+        return EXIT_INTERRUPTED
     except NotASimulator as exc:
         log(f"vantage active-vision: error: --endpoint: {exc} (the experiment resets the robot "
             "and reads its true pose: use sim:// or 'vantage robot-sim')")  # fmt: skip

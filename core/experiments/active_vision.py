@@ -36,6 +36,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from vantage.core.model.placements import Placements
 from vantage.core.model.scene import (
     CameraPose,
     CameraRules,
@@ -47,12 +48,13 @@ from vantage.core.model.scene import (
     Walk,
 )
 from vantage.core.objective import evaluate
-from vantage.core.optimize import optimize
+from vantage.core.optimize import Cancelled, optimize
 from vantage.core.robot import GoalStatus, Pose2D, RobotClient, RobotFrames, check_goal_in_scene
 from vantage.core.video.walks import fit_piece
 
 __all__ = [
     "METHODS",
+    "ExperimentInterrupted",
     "ExperimentResult",
     "ExperimentSetup",
     "MethodResult",
@@ -283,15 +285,55 @@ def make_trial(setup: ExperimentSetup, index: int) -> Trial:
     return Trial(index, true_walks, estimated, start)
 
 
-def _plan(scene: Scene) -> Pose2D:
-    best = optimize(scene, cameras=1).cameras[0].pose
+class ExperimentInterrupted(Exception):
+    """The caller's `should_cancel` said stop: the robot's goal (if one ran) was canceled."""
+
+
+CancelPoll = Callable[[], bool]
+POLL_S = 0.1  # how often a running goal looks at `should_cancel`
+CANCEL_WAIT_S = 1.0  # for the robot to confirm an interrupted goal's cancel (then we go anyway)
+
+
+def _never() -> bool:
+    return False
+
+
+def _optimize(scene: Scene, should_cancel: CancelPoll) -> Placements:
+    try:
+        return optimize(scene, cameras=1, should_cancel=should_cancel)
+    except Cancelled:
+        raise ExperimentInterrupted("interrupted while planning") from None
+
+
+def _plan(scene: Scene, should_cancel: CancelPoll = _never) -> Pose2D:
+    best = _optimize(scene, should_cancel).cameras[0].pose
     return Pose2D(best.position[0], best.position[1], best.yaw_deg)
 
 
-def _drive(client: RobotClient, goal: Pose2D, setup: ExperimentSetup) -> tuple[str, Pose2D]:
-    """Send one goal and wait; (status, the pose the robot believes it ended at)."""
+def _drive(
+    client: RobotClient,
+    goal: Pose2D,
+    setup: ExperimentSetup,
+    should_cancel: CancelPoll = _never,
+) -> tuple[str, Pose2D]:
+    """Send one goal and wait; (status, the pose the robot believes it ended at). Interrupted,
+    the goal is canceled on the robot before `ExperimentInterrupted` is raised: a robot must not
+    drive on after the operator pressed Ctrl-C."""
     handle = client.send_goal(goal, timeout_s=setup.goal_timeout_s)
-    state = handle.wait(setup.goal_timeout_s + 30.0)
+    waited, limit = 0.0, setup.goal_timeout_s + 30.0
+    state = handle.state()
+    while not state.status.terminal and waited < limit:
+        if should_cancel():
+            handle.cancel()
+            state = handle.wait(CANCEL_WAIT_S)
+            said = (
+                f"goal {handle.goal.goal_id} {state.status.value} on the robot"
+                if state.status.terminal
+                else f"a cancel of goal {handle.goal.goal_id} was sent, not yet confirmed"
+            )
+            raise ExperimentInterrupted(f"interrupted: {said}")
+        state = handle.wait(POLL_S)
+        waited += POLL_S
     if not state.status.terminal:
         handle.cancel()
         state = handle.wait(10.0)
@@ -308,6 +350,7 @@ def _run_method(
     true_scene: Scene,
     estimated_scene: Scene,
     maximum: float,
+    should_cancel: CancelPoll = _never,
 ) -> MethodResult:
     client.sim_reset(frames.base_for_camera(trial.start))
     initial = observability(true_scene, trial.start)
@@ -315,11 +358,11 @@ def _run_method(
     if method == "ours":
         cameras = replace(estimated_scene.cameras, tolerance=setup.tolerance)
         plan_scene = replace(estimated_scene, cameras=cameras)
-    planned = _plan(plan_scene)
+    planned = _plan(plan_scene, should_cancel)
     goal = frames.base_for_camera(planned)  # map frame
     # As `vantage send` does: the base and the camera on the floor (raises otherwise).
     check_goal_in_scene(true_scene, frames.base_in_scene(goal), planned)
-    status, believed = _drive(client, goal, setup)
+    status, believed = _drive(client, goal, setup, should_cancel)
     goals = 1
     if method == "ours":
         for _ in range(setup.rounds):
@@ -332,7 +375,7 @@ def _run_method(
             if off <= setup.settle_xy_m and abs(fix.yaw_error_deg(goal)) <= setup.settle_yaw_deg:
                 break
             correction = believed.compose(fix.inverse()).compose(goal)
-            status, believed = _drive(client, correction, setup)
+            status, believed = _drive(client, correction, setup, should_cancel)
             goals += 1
     reached = frames.camera_for_base(client.sim_true_pose())
     final = observability(true_scene, reached)
@@ -357,10 +400,14 @@ def run_experiment(
     setup: ExperimentSetup | None = None,
     *,
     progress: Callable[[str], None] | None = None,
+    should_cancel: CancelPoll | None = None,
 ) -> ExperimentResult:
     """Run every trial with both methods on `client` (a simulator: it needs `sim_reset` and
     `sim_true_pose`). The scene frame is the robot's map frame here; the camera sits at
-    `setup.camera_offset` on the robot."""
+    `setup.camera_offset` on the robot. `should_cancel` (Ctrl-C) is polled while planning and
+    every `POLL_S` while a goal runs; then the goal is canceled and `ExperimentInterrupted`
+    raised."""
+    poll = should_cancel or _never
     setup = setup or ExperimentSetup()
     frames = RobotFrames(camera_offset=setup.camera_offset)
     results: dict[str, list[MethodResult]] = {m: [] for m in METHODS}
@@ -368,10 +415,12 @@ def run_experiment(
         trial = make_trial(setup, index)
         true_scene = room_scene(setup, trial.true_walks, f"trial {index + 1} (true walks)")
         estimated_scene = room_scene(setup, trial.estimated_walks, f"trial {index + 1} (estimated)")
-        maximum = float(optimize(true_scene, cameras=1).normalized)
+        maximum = float(_optimize(true_scene, poll).normalized)
         for method in METHODS:
+            if poll():
+                raise ExperimentInterrupted("interrupted between trials")
             result = _run_method(
-                client, method, trial, setup, frames, true_scene, estimated_scene, maximum
+                client, method, trial, setup, frames, true_scene, estimated_scene, maximum, poll
             )
             results[method].append(result)
             if progress is not None:
