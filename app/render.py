@@ -60,6 +60,10 @@ VIDEO_WALK_LOW, VIDEO_WALK_HIGH = np.array([150, 210, 250]), np.array([20, 60, 1
 SELECTED_COLOR = (30, 200, 60)
 TRACK_COLOR = (150, 60, 170)  # raw video tracks: thin purple lines, apart from both walk ramps
 SURFACE_ALPHA = 150  # of 255: the floor plan stays readable under the heatmap
+# By "See-through walls" (on by default): solid walls hid the walks behind them as soon as the
+# view tilted (a review's finding); see-through, the walls still read as walls.
+WALL_OPACITY = {True: 0.35, False: 0.85}
+OBSTACLE_OPACITY = {True: 0.5, False: 0.9}
 
 # A perceptually ordered map (viridis, 9 stops); enough for a legend-backed heatmap.
 _VIRIDIS = np.array(
@@ -189,6 +193,8 @@ class SceneView:
         self._walks_key: object = None
         self._surface_obj: object = None
         self._surface_visible = True
+        self._see_through = True  # walls and columns let the walks behind them show
+        self._floor_scene: Scene | None = None  # the scene whose floor is drawn
         self._cameras: dict[str, dict[str, object]] = {}  # per camera: its nodes' keys
         self._colors: dict[str, int] = {}  # camera id -> colour index, kept while it is shown
         self._dragging: set[str] = set()
@@ -204,6 +210,21 @@ class SceneView:
             handle = self._scene.get_handle_by_name("/surface")
             if handle is not None:
                 handle.visible = visible
+
+    def set_walls_see_through(self, see_through: bool) -> None:
+        """Walls and columns drawn see-through (the walks and heatmap behind them show) or
+        solid (the room's massing reads better)."""
+        with self._lock:
+            if see_through == self._see_through:
+                return
+            self._see_through = see_through
+            if self._floor_scene is not None:
+                with self._server.atomic():
+                    self._draw_blockers(self._floor_scene)
+
+    @property
+    def walls_opacity(self) -> float:
+        return WALL_OPACITY[self._see_through]
 
     def set_dragging(self, camera_id: str, dragging: bool) -> None:
         """While a camera is dragged its handles are left alone: re-posing them fights the user."""
@@ -245,6 +266,7 @@ class SceneView:
             if floor_key != self._floor_key:
                 self._draw_floor(scene)
                 self._floor_key = floor_key
+                self._floor_scene = scene
             walks_key = (scene.walks, snap.selected_walk)
             if walks_key != self._walks_key:
                 self._draw_walks(scene, snap.selected_walk)
@@ -278,8 +300,14 @@ class SceneView:
             thickness=3.0,
             thickness_units="screen",
         )
+        self._draw_blockers(scene)
+
+    def _draw_blockers(self, scene: Scene) -> None:
+        """The walls and obstacles, at the opacity of the "See-through walls" toggle."""
         self._scene.remove_by_name("/floor/walls")
         self._scene.remove_by_name("/floor/obstacles")
+        wall_opacity = WALL_OPACITY[self._see_through]
+        obstacle_opacity = OBSTACLE_OPACITY[self._see_through]
         for i, wall in enumerate(scene.floor.walls):
             a, b = np.asarray(wall.a, dtype=float), np.asarray(wall.b, dtype=float)
             length = float(np.linalg.norm(b - a))
@@ -293,7 +321,7 @@ class SceneView:
                 dimensions=(length, 0.12, drawn_height(wall.height_m, scene)),
                 position=(float(mid[0]), float(mid[1]), drawn_height(wall.height_m, scene) / 2.0),
                 wxyz=tuple(rotation_to_wxyz(yaw_rotation(yaw))),
-                opacity=0.85,
+                opacity=wall_opacity,
             )
         for i, obstacle in enumerate(scene.floor.obstacles):
             vertices, faces = prism_mesh(obstacle.polygon, drawn_height(obstacle.height_m, scene))
@@ -304,7 +332,7 @@ class SceneView:
                     faces,
                     color=(150, 140, 130),
                     flat_shading=True,
-                    opacity=0.9,
+                    opacity=obstacle_opacity,
                 )
 
     def _draw_walks(self, scene: Scene, selected: str | None) -> None:

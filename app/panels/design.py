@@ -380,11 +380,20 @@ class SurfaceControls:
         self.show_surface = gui.add_checkbox("Show objective surface", True)
         self.legend = gui.add_html(legend_html())
         self.show_surface.on_update(self.on_show_surface_change)
+        self.see_through = gui.add_checkbox(
+            "See-through walls", True, hint="Draw walls and columns see-through, so that the "
+            "walks and heatmap behind them show; off: solid."
+        )  # fmt: skip
+        self.see_through.on_update(self.on_see_through_change)
 
     def follow(self, snap: Snapshot) -> None:
         self.legend.content = legend_html(
             surface_peak(snap.surface), locked=len(snap.scene.cameras.fixed)
         )
+
+    def on_see_through_change(self, _event: object) -> None:
+        # The 3D view is shared by every browser, as the checkbox is.
+        self._view.set_walls_see_through(bool(self.see_through.value))
 
     def on_show_surface_change(self, _event: object) -> None:
         # Not a `user_event`: the view follows the checkbox, whoever sets it.
@@ -448,6 +457,7 @@ class DesignPanel:
             "busy": self.status.busy,
             "status": self.status.text,
             "Show objective surface": self.surface.show_surface,
+            "See-through walls": self.surface.see_through,
         }
 
 

@@ -1,0 +1,86 @@
+"""The 3D view's toggles: see-through walls (the walks behind a wall stay visible)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+from vantage.app.render import OBSTACLE_OPACITY, WALL_OPACITY
+from vantage.app.server import VantageApp
+from vantage.app.state import Engine
+from vantage.core.model.placements import CameraReport, Placements
+from vantage.core.model.scene import (
+    CameraPose,
+    CameraRules,
+    Floor,
+    Obstacle,
+    Scene,
+    Sensor,
+    Walk,
+    Wall,
+)
+
+ROOM = Scene(
+    sensor=Sensor(),
+    floor=Floor(
+        outline=((0.0, 0.0), (10.0, 0.0), (10.0, 8.0), (0.0, 8.0)),
+        walls=(Wall((5.0, 0.0), (5.0, 5.0), height_m=3.0),),
+        obstacles=(Obstacle(((2.0, 6.0), (2.4, 6.0), (2.4, 6.4), (2.0, 6.4))),),
+    ),
+    walks=(Walk("w1", (6.0, 2.0), (9.0, 2.0)),),
+    cameras=CameraRules(count=1),
+)
+
+
+def _engine() -> Engine:
+    def placements(scene: Scene, poses) -> Placements:
+        reports = tuple(CameraReport(p, scene.sensor, 60.0, 40.0, 0.1, ()) for p in poses)
+        return Placements(scene.name, "best", 0.0, 0.0, reports, ())
+
+    def optimize(scene, *, quick=False, should_cancel=None, initial=None, seed=0, progress=None):
+        return placements(scene, [CameraPose("cam1", (1.0, 1.0, 2.7), 0.0)])
+
+    return Engine(optimize=optimize, evaluate=placements, surface=None)
+
+
+def _opacities(app: VantageApp) -> tuple[float, float]:
+    wall = app.server.scene.get_handle_by_name("/floor/walls/0")
+    column = app.server.scene.get_handle_by_name("/floor/obstacles/0")
+    assert wall is not None and column is not None
+    return wall.opacity, column.opacity
+
+
+def _wall_length(app: VantageApp) -> float | None:
+    wall = app.server.scene.get_handle_by_name("/floor/walls/0")
+    return None if wall is None else float(wall.dimensions[0])
+
+
+def _wait_for(condition, timeout_s: float = 30.0) -> bool:
+    """Poll `condition` until it holds (the view draws on the state's own thread)."""
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.02)
+    return True
+
+
+def test_walls_are_see_through_by_default_and_solid_on_request() -> None:
+    app = VantageApp(ROOM, port=0, env_map=False, engine=_engine())
+    try:
+        assert app.state.wait_idle(60)
+        toggle = app.ctx.handles["See-through walls"]
+        assert toggle.value is True
+        assert _opacities(app) == (WALL_OPACITY[True], OBSTACLE_OPACITY[True])
+        assert WALL_OPACITY[True] < 0.5 < WALL_OPACITY[False]
+        toggle.value = False
+        assert _opacities(app) == (WALL_OPACITY[False], OBSTACLE_OPACITY[False])
+        # A new floor is drawn the way the toggle says, not the default way.
+        taller = replace(ROOM.floor, walls=(Wall((5.0, 0.0), (5.0, 6.0), height_m=3.0),))
+        app.state.edit(lambda sc: replace(sc, floor=taller))
+        assert _wait_for(lambda: _wall_length(app) == 6.0), "the new floor was not drawn"
+        assert _opacities(app) == (WALL_OPACITY[False], OBSTACLE_OPACITY[False])
+        toggle.value = True
+        assert _opacities(app) == (WALL_OPACITY[True], OBSTACLE_OPACITY[True])
+    finally:
+        app.stop()
