@@ -71,8 +71,21 @@ def test_merge_spread_sets_which_repeats_merge(tmp_path, capsys) -> None:
             "still.png: (file): is a PNG image, not a video",
         ),
         (["still.jpg", "--calibration", "cal.json"], "is a JPEG image, not a video"),
-        # A text file is not a video that lacks a calibration.
-        (["notes.txt"], "notes.txt: (file): cannot be opened as a video"),
+        # A text file is not a video that lacks a calibration. OpenCV's FFmpeg "decodes" text
+        # as rendered characters: ETH's obsmat.txt ran 12 minutes into 3948 made-up walks.
+        (["notes.txt"], "notes.txt: (file): is a text file, not a video: give a video file"),
+        (["obsmat.txt", "--calibration", "cal.json"], "looks like an ETH obsmat.txt (8 columns"),
+        (["obsmat.txt"], "is a text file, not a video: it looks like an ETH obsmat.txt"),
+        (
+            ["zara.txt"],
+            "looks like a UCY trajectory file (4 columns: frame id x y); read it with --format ucy",
+        ),  # fmt: skip
+        (
+            ["gt.txt"],
+            "looks like a MOT gt.txt (10 columns, a 1 in the 7th); read it with --format mot",
+        ),  # fmt: skip
+        # ... and read with the wrong format, the columns say which one it is.
+        (["zara.txt", "--format", "eth"], "need >= 8; this looks like a UCY trajectory file"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(tmp_path, monkeypatch, capsys, args, needle) -> None:
@@ -87,6 +100,19 @@ def test_bad_input_exits_2_with_one_line(tmp_path, monkeypatch, capsys, args, ne
     cv2.imwrite("still.png", frame)
     cv2.imwrite("still.jpg", frame)
     (tmp_path / "notes.txt").write_text("not a video\n")
+    eth_row = (
+        "   {k}.0000000e+00   {i}.0000000e+00   1.39e+00   0.0e+00  -5.74e+00  -3.27e-01"
+        "   0.0e+00  -1.68e+00\r\n"
+    )
+    (tmp_path / "obsmat.txt").write_text(
+        "".join(eth_row.format(k=k, i=i) for k in range(1, 400) for i in (1, 2)), newline=""
+    )  # longer than the 4 kB sniffed: its last sampled row is cut
+    (tmp_path / "zara.txt").write_text(
+        "".join(f"{10 * k}.0\t1.0\t{k / 4}\t5.3\n" for k in range(9))
+    )
+    (tmp_path / "gt.txt").write_text(
+        "".join(f"{k},1,10,20,30,90,1,{k / 4},2.5,0\n" for k in range(1, 9))
+    )
     H = v.camera.homography
     doc = {"format": "vantage-calibration", "version": 1, "homography": H.tolist()}
     (tmp_path / "cal.json").write_text(json.dumps(doc))

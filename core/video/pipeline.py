@@ -136,6 +136,42 @@ def _still_image_kind(name: str) -> str | None:
     return next((kind for magic, kind in STILL_IMAGE_MAGIC if head.startswith(magic)), None)
 
 
+TEXT_SNIFF_BYTES = 4096
+
+
+def _text_file_problem(name: str) -> str | None:
+    """Why a text file is not a video, or None for a binary file. OpenCV's FFmpeg decodes a text
+    file as a "video" of rendered characters (ETH's obsmat.txt: 640x400, 4826 frames): it ran for
+    12 minutes and made 3948 walks out of it (a review, 2026-12-25)."""
+    from vantage.core.video.tracks import TRACK_LAYOUTS, guess_track_format
+
+    with open(name, "rb") as f:
+        head = f.read(TEXT_SNIFF_BYTES)
+    if not head or b"\x00" in head:
+        return None
+    try:
+        text = head.decode("utf-8")
+    except UnicodeDecodeError as e:
+        if e.start < len(head) - 4:  # not only a character cut at the end of the sample
+            return None
+        text = head[: e.start].decode("utf-8")
+    printable = sum(ch.isprintable() or ch in "\t\r\n" for ch in text)
+    if printable < 0.98 * len(text):
+        return None
+    if len(head) == TEXT_SNIFF_BYTES:
+        text = text[: text.rfind("\n") + 1]  # the sample's last row may be cut short
+    guess = guess_track_format(text)
+    if guess is not None:
+        return (
+            f"is a text file, not a video: it looks like {TRACK_LAYOUTS[guess]}; read it "
+            f"with --format {guess}"
+        )
+    return (
+        "is a text file, not a video: give a video file (mp4, avi, mov, ...), or a trajectory "
+        "file with --format eth|ucy|mot"
+    )
+
+
 def probe_video(path: str | os.PathLike[str]) -> tuple[int, int, float, int]:
     """(width, height, fps, frame count) of a video, or `VideoError` if OpenCV cannot decode it."""
     name = os.fspath(path)
@@ -148,6 +184,9 @@ def probe_video(path: str | os.PathLike[str]) -> tuple[int, int, float, int]:
             file=name,
             field="(file)",
         )
+    text = _text_file_problem(name)
+    if text is not None:
+        raise VideoError(text, file=name, field="(file)")
     cap = cv2.VideoCapture(name)
     try:
         if not cap.isOpened():

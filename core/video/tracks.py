@@ -179,6 +179,35 @@ def _check_not_another_format(path: Path, name: str, format: str) -> None:
         )
 
 
+TRACK_LAYOUTS = {
+    "mot": "a MOT gt.txt (10 columns, a 1 in the 7th)",
+    "eth": "an ETH obsmat.txt (8 columns: frame id x z y vx vz vy)",
+    "ucy": "a UCY trajectory file (4 columns: frame id x y)",
+}
+
+
+def guess_track_format(text: str) -> str | None:
+    """The trajectory format the first rows of `text` look like ("mot", "eth", "ucy"; see
+    `TRACK_LAYOUTS`), or None: all numeric rows with one column count, at least 3 of them."""
+    rows = []
+    for line in text.splitlines()[:60]:
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        parts = s.replace(",", " ").split()
+        try:
+            [float(p) for p in parts]
+        except ValueError:
+            return None
+        rows.append(parts)
+    if len(rows) < 3 or len({len(r) for r in rows}) != 1:
+        return None
+    columns = len(rows[0])
+    if columns == 10 and all(r[6] in ("1", "1.0") for r in rows):
+        return "mot"
+    return {8: "eth", 4: "ucy"}.get(columns)
+
+
 def _fast_table(text: str, min_cols: int) -> np.ndarray | None:
     """The first `min_cols` columns by numpy's C parser (a 13 MB file: seconds, not a minute),
     or None when any line needs the checked reader's message (too few columns, not numbers)."""
@@ -208,8 +237,13 @@ def _checked_table(text: str, name: str, min_cols: int) -> np.ndarray:
             continue
         parts = s.replace(",", " ").split()
         if len(parts) < min_cols:
+            guess = guess_track_format(text)
+            hint = f"; this looks like {TRACK_LAYOUTS[guess]}: use --format {guess}"
+            hint = hint if guess else ""
             raise TrackFileError(
-                f"has {len(parts)} columns, need >= {min_cols}", file=name, field=f"line {lineno}"
+                f"has {len(parts)} columns, need >= {min_cols}{hint}",
+                file=name,
+                field=f"line {lineno}",
             )
         try:
             rows.append([float(p) for p in parts[: max(min_cols, 10)]][:min_cols])
