@@ -238,8 +238,9 @@ def _checked_table(text: str, name: str, min_cols: int) -> np.ndarray:
         parts = s.replace(",", " ").split()
         if len(parts) < min_cols:
             guess = guess_track_format(text)
-            hint = f"; this looks like {TRACK_LAYOUTS[guess]}: use --format {guess}"
-            hint = hint if guess else ""
+            hint = ""
+            if guess is not None:
+                hint = f"; this looks like {TRACK_LAYOUTS[guess]}: use --format {guess}"
             raise TrackFileError(
                 f"has {len(parts)} columns, need >= {min_cols}{hint}",
                 file=name,
