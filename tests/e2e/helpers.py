@@ -22,14 +22,29 @@ def wait_for(condition: Callable[[], object], timeout: float = 60.0, interval: f
         time.sleep(interval)
 
 
-def close_notifications(page) -> None:
-    """Close every toast: they stack over the top left of the page, where the tests click."""
+CLOSE_ALL_NOTIFICATIONS = """() => {
+    const buttons = document.querySelectorAll(".mantine-Notification-closeButton");
+    buttons.forEach((button) => button.click());
+    return buttons.length;
+}"""
+
+
+def close_notifications(page, timeout: float = 60.0) -> None:
+    """Close every toast: they stack over the top left of the page, where the tests click.
+
+    The close buttons are clicked in the page (a DOM click, what the button's handler hears):
+    playwright's click waits for a button to stop moving, and a stack of toasts sliding in and
+    out on a loaded machine kept one moving for 30 s, until it was detached (a CI-like run).
+    """
     buttons = page.locator(".mantine-Notification-closeButton")
-    while buttons.count():
-        buttons.first.click()
-        # A notification closes with an animation: wait for it to go before the next.
-        n = buttons.count()
-        wait_for(lambda n=n: buttons.count() < n or buttons.count() == 0, timeout=10)
+
+    def closed() -> bool:
+        if buttons.count() == 0:
+            return True
+        page.evaluate(CLOSE_ALL_NOTIFICATIONS)
+        return False
+
+    wait_for(closed, timeout=timeout, interval=0.2)
 
 
 def click_canvas(page, x: float, y: float) -> None:
