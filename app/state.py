@@ -67,6 +67,7 @@ class Snapshot:
 
 
 Listener = Callable[[Snapshot], None]
+HistoryStep = tuple[Scene, tuple[CameraPose, ...]]  # a design, and its cameras as last shown
 
 
 @dataclass
@@ -132,8 +133,12 @@ class DesignState:
         self._progress_listeners: list[Callable[[str], None]] = []
         self._shown: Snapshot | None = None
         self._loaded_revision = 0  # bumped when a whole scene is swapped in (upload, undo)
-        self._undo: deque[Scene] = deque(maxlen=HISTORY_DEPTH)
-        self._redo: list[Scene] = []
+        # Each step: a design and the camera poses (with their names) last shown for it, so that
+        # going back to a design gives its cameras their names again. Matched only against the
+        # poses shown just before, an Undo past a 5-camera step swapped cam2 and cam3 of the
+        # design it came back to (a review), and the robot was sent to the other camera.
+        self._undo: deque[HistoryStep] = deque(maxlen=HISTORY_DEPTH)
+        self._redo: list[HistoryStep] = []
         self._last_edit: tuple[str, float] | None = None  # (key, time) of the last edit
         self._history_listeners: list[Callable[[bool, bool], None]] = []
         # The best result shown for the current design (the global search must not end below).
@@ -283,8 +288,11 @@ class DesignState:
         with self._lock:
             if not source:
                 return False
-            target.append(self._scene)
-            self._scene = source.pop()
+            target.append((self._scene, self._poses))
+            self._scene, poses = source.pop()
+            # The names of the poses last shown for this design; a pose of a camera the design
+            # no longer has (fixed ones differ) is left to the matching.
+            self._poses = poses
             self._last_edit = None  # the next edit starts a step of its own
             if self._selected_walk not in {w.id for w in self._scene.walks}:
                 self._selected_walk = None
@@ -307,7 +315,7 @@ class DesignState:
             and self._undo
         )
         if not coalesce:
-            self._undo.append(scene)
+            self._undo.append((scene, self._poses))
         self._redo.clear()
         self._last_edit = (key, now) if key is not None else None
 

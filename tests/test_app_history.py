@@ -198,3 +198,64 @@ def test_place_camera_moves_locks_and_shows_at_once(fake):
 
 def test_engine_default_is_a_real_engine():
     assert isinstance(Engine.default(), Engine)
+
+
+class SlotEngine:
+    """The global optimum of a design is a fixed set of slots; the quick refinement keeps the
+    cameras shown where they are (a local search started from them), the last ones when there
+    are more than the design has: a stand-in for the real one, whose quick result depends on
+    the poses it starts from."""
+
+    SLOTS = {
+        (4.0, 3): ((9.56, 9.48), (0.57, 0.85), (8.35, 7.36)),
+        (4.0, 5): ((6.70, 3.08), (6.06, 6.07), (5.81, 1.58), (4.31, 3.94), (7.23, 9.95)),
+        (12.0, 5): ((9.49, 5.44), (4.45, 2.68), (0.36, 0.27), (4.65, 3.18), (3.80, 8.92)),
+    }
+
+    @staticmethod
+    def _poses(xys) -> tuple[CameraPose, ...]:
+        return tuple(CameraPose(f"cam{k + 1}", (x, y, 2.7), 0.0) for k, (x, y) in enumerate(xys))
+
+    def evaluate(self, scene, poses) -> Placements:
+        reports = tuple(CameraReport(p, scene.sensor, 60.0, 40.0, 0.1, ()) for p in poses)
+        return Placements(scene.name, "best", 1.0, 1.0, reports, ())
+
+    def optimize(self, scene, *, quick=False, initial=(), **_):
+        slots = self.SLOTS[(scene.sensor.focal_length_mm, scene.cameras.count)]
+        if quick and initial:
+            kept = [p.position[:2] for p in initial][-scene.cameras.count :]
+            return self.evaluate(scene, self._poses([*kept, *slots[len(kept) :]]))
+        return self.evaluate(scene, self._poses(slots))
+
+    def engine(self) -> Engine:
+        return Engine(optimize=self.optimize, evaluate=self.evaluate, surface=None)
+
+
+def _named(state: DesignState) -> dict[str, tuple[float, float]]:
+    return {c.pose.id: c.pose.position[:2] for c in state.placements.cameras}
+
+
+def test_undo_gives_a_design_its_cameras_names_back():
+    """Names are what installers label hardware with and what the robot is sent to: going
+    back to a design must give each camera the name it had there, whatever was shown between.
+    The review's steps: 3 -> 5 cameras, a lens change, Undo, Undo, Redo, Undo (cam2 and cam3
+    had swapped: each result was named after the one shown just before, and the quick result
+    after an Undo started from the other design's cameras)."""
+    three = replace(_scene(), cameras=replace(_scene().cameras, count=3))
+    state = DesignState(three, engine=SlotEngine().engine())
+    try:
+        state.recompute()
+        assert state.wait_idle(5)
+        first = _named(state)
+        assert sorted(first) == ["cam1", "cam2", "cam3"]
+        state.edit(lambda sc: replace(sc, cameras=replace(sc.cameras, count=5)))
+        assert state.wait_idle(5)
+        five = _named(state)
+        state.edit(_focal(12.0))
+        assert state.wait_idle(5)
+        for step, expected in ((state.undo, five), (state.undo, first), (state.redo, five),
+                               (state.undo, first)):  # fmt: skip
+            assert step() and state.wait_idle(5)
+            assert _named(state) == expected
+    finally:
+        state.close()
