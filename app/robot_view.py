@@ -20,6 +20,7 @@ from vantage.app.robot_session import RobotView
 from vantage.core.floorplan.visible_region import region_mesh, visible_floor_region
 from vantage.core.model import camera_rotation, rotation_to_wxyz, yaw_rotation
 from vantage.core.model.scene import Scene
+from vantage.core.robot import GoalStatus
 
 ROBOT_NODE = "/robot"
 BASE_NODE = "/robot/base"
@@ -36,11 +37,17 @@ BASE_SIZE_M = (0.5, 0.4, 0.25)  # length, width, height: a small indoor platform
 FOOTPRINT_INTERVAL_S = 0.25  # the visible floor region is recomputed at most this often
 
 
+# Goals that ended without the robot's word on where it stopped.
+LOST_STATUSES = frozenset({GoalStatus.FAILED, GoalStatus.TIMED_OUT})
+
+
 def robot_label(view: RobotView) -> str:
     """The label over the robot's camera: "cam2 (robot): 0.412" (… while not yet scored; "robot,
     localised" once the localiser's final fix is drawn)."""
     value = "…" if view.observability is None else f"{view.observability:.3f}"
     where = "robot, localised" if view.localized else "robot"
+    if view.status in LOST_STATUSES and not view.localized:
+        where = "robot, last reported"  # the link or the goal failed: it may be elsewhere now
     return f"{view.camera_id} ({where}): {value}"
 
 

@@ -362,3 +362,41 @@ def test_status_lines_read_as_the_issue_shows() -> None:
     # The panel's markdown escapes what the robot says.
     odd = replace(timed, message="a_b *c* | d")
     assert "a\\_b \\*c\\* \\| d" in status_markdown(odd)
+
+
+def test_a_stopped_robot_is_not_drawn_on_another_floor_plan() -> None:
+    """Its map coordinates belong to the floor it drove on: a review found the demo's robot
+    standing beside the office plan after "Open scene", with a line to the office's cam3."""
+    from vantage.app.robot_view import ROBOT_NODE
+    from vantage.app.server import VantageApp
+
+    app = VantageApp(_scene(), port=0, env_map=False, engine=_engine())
+    try:
+        assert app.state.wait_idle(60)
+        session: RobotSession = app.ctx.handles["robot"]  # type: ignore[assignment]
+        session.send(FAST, "cam1")
+        assert session.wait(30).settled
+        drawn = app.server.scene.get_handle_by_name
+        wait_until(lambda: drawn(ROBOT_NODE + "/base") is not None, 10)
+        # An edit of the same floor keeps it ...
+        app.state.edit(lambda sc: replace(sc, walks=sc.walks[:1]))
+        assert app.state.wait_idle(60)
+        assert drawn(ROBOT_NODE + "/base") is not None
+        # ... another floor plan does not.
+        other = replace(_scene(), floor=Floor(outline=((0.0, 0.0), (30.0, 0.0), (30.0, 20.0),
+                                                        (0.0, 20.0))))  # fmt: skip
+        app.state.replace_scene(other)
+        wait_until(lambda: drawn(ROBOT_NODE + "/base") is None, 10)
+        assert "cam1: succeeded" in app.ctx.handles["Robot status"].content  # still said
+    finally:
+        app.stop()
+
+
+def test_a_robot_whose_goal_failed_is_labelled_last_reported() -> None:
+    from vantage.app.robot_view import robot_label
+
+    base = RobotView(camera_id="cam3", status=GoalStatus.ACTIVE, observability=0.4)
+    assert robot_label(base) == "cam3 (robot): 0.400"
+    failed = replace(base, status=GoalStatus.FAILED)
+    assert robot_label(failed) == "cam3 (robot, last reported): 0.400"
+    assert robot_label(replace(failed, localized=True)) == "cam3 (robot, localised): 0.400"

@@ -50,6 +50,11 @@ class RobotPanel:
         self._server, self._state, self.session = ctx.server, ctx.state, session
         self.view = RobotSceneView(ctx.server)
         self._lock = threading.Lock()
+        # The floor outline the robot was last drawn on, and a goal whose robot is no longer
+        # drawn because another floor replaced that one (its map coordinates mean nothing there:
+        # a review found the demo's robot standing beside the office plan).
+        self._drawn_outline: tuple[tuple[float, float], ...] | None = None
+        self._dropped_goal: str | None = None
         gui = ctx.server.gui
         with gui.add_folder("Robot", expand_by_default=False):
             gui.add_markdown(
@@ -92,14 +97,25 @@ class RobotPanel:
             notify(client, "Nothing to cancel", "No goal is running.")
 
     def follow(self, snap: Snapshot) -> None:
-        """The camera choices follow the design's cameras."""
+        """The camera choices follow the design's cameras; a robot that has stopped is no
+        longer drawn once another floor plan replaces the one it drove on."""
         ids = tuple(c.pose.id for c in snap.placements.cameras)
         options = (*ids,) if ids else (NO_CAMERA,)
+        view = self.session.view()  # before our lock: the session calls `show` under its own
         with self._lock:
             if tuple(self.camera.options) != options:
                 value = self.camera.value
                 self.camera.options = options
                 set_value(self.camera, value if value in ids else options[0])
+            outline = tuple(snap.scene.outline())
+            if (
+                self._drawn_outline is not None
+                and outline != self._drawn_outline
+                and not view.running
+            ):
+                self.view.draw(RobotView(), snap.scene)  # removes it
+                self._drawn_outline = None
+                self._dropped_goal = view.goal_id
 
     def show(self, view: RobotView) -> None:
         """Reflect the session's view (on the session's thread, or a callback's)."""
@@ -108,7 +124,12 @@ class RobotPanel:
                 self.status.content = status_markdown(view)
                 self.cancel.disabled = not view.running
                 self.send.disabled = view.running
-                self.view.draw(view, self._state.scene)
+                scene = self._state.scene
+                if view.goal_id is not None and view.goal_id == self._dropped_goal:
+                    return  # its floor was replaced: not drawn again
+                self.view.draw(view, scene)
+                if view.base is not None:
+                    self._drawn_outline = tuple(scene.outline())
         except Exception:
             log.exception("robot panel update failed")
 
