@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import logging
 import math
-import socket
 import threading
 from pathlib import Path
 
@@ -19,6 +18,7 @@ import viser
 from vantage.app.panels import PANELS, AppContext
 from vantage.app.panels.context import clear_problem_notes, track_problem_notes
 from vantage.app.panels.design import kernels_note
+from vantage.app.ports import port_is_free
 from vantage.app.render import SceneView
 from vantage.app.state import DesignState, Engine, Snapshot
 from vantage.app.viser_workarounds import UploadToasts
@@ -236,19 +236,3 @@ class VantageApp:
                 self.framed_clients.add(client.client_id)
 
         client.camera.on_update(on_camera)
-
-
-def port_is_free(host: str, port: int) -> bool:
-    """Whether `host:port` can be bound now (as viser's server will: address reuse on)."""
-    try:
-        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
-    except socket.gaierror:
-        return True  # let viser report the bad host
-    for family, kind, proto, _, address in infos[:1]:
-        with socket.socket(family, kind, proto) as probe:
-            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            try:
-                probe.bind(address)
-            except OSError:
-                return False
-    return True

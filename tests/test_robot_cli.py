@@ -188,7 +188,8 @@ def test_robot_sim_stops_cleanly_on_sigterm(robot_sim) -> None:
     assert proc.stderr is not None and "stopped" in proc.stderr.read()
 
 
-def test_robot_sim_on_a_busy_port_exits_2(capsys) -> None:
+@pytest.mark.parametrize("flag", ["--port", "--http-port"])
+def test_robot_sim_on_a_busy_port_exits_2_naming_the_option(capsys, flag) -> None:
     import socket
     import threading
 
@@ -197,15 +198,17 @@ def test_robot_sim_on_a_busy_port_exits_2(capsys) -> None:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
+        argv = ["robot-sim", "--port", str(port)] if flag == "--port" else [
+            "robot-sim", "--port", "0", "--http-port", str(port)]  # fmt: skip
         # On its own thread: the command runs its own asyncio loop, and the browser tests'
         # playwright may have left one running on the main thread of this process.
-        runner = threading.Thread(
-            target=lambda: codes.append(main(["robot-sim", "--port", str(port)]))
-        )
+        runner = threading.Thread(target=lambda: codes.append(main(argv)))
         runner.start()
         runner.join(30.0)
     assert codes == [2]
-    assert f"port {port}" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    # The taken one, not "port 0" (a review: --http-port taken was reported as port 0).
+    assert f"{flag}: port {port} on 127.0.0.1 is already in use" in err, err
 
 
 def test_robot_sim_requires_its_token_variable(monkeypatch, capsys) -> None:

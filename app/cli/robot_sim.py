@@ -123,10 +123,18 @@ def run(args: argparse.Namespace) -> int:
             log=log, ready=ready,
         )  # fmt: skip
 
+    from vantage.app.ports import port_is_free
+
+    for flag, port in (("--port", args.port), ("--http-port", args.http_port)):
+        if port and not port_is_free(args.host, port):  # say which option's port is taken
+            log(f"vantage robot-sim: error: {flag}: port {port} on {args.host} is already in use "
+                f"(choose another {flag}, or 0 for any free port)")  # fmt: skip
+            return EXIT_BAD_INPUT
     try:
         asyncio.run(main())
     except OSError as exc:
-        log(f"vantage robot-sim: error: cannot listen on {args.host} port {args.port}: "
+        ports = f"port {args.port}" + (f" or HTTP port {args.http_port}" if args.http_port else "")
+        log(f"vantage robot-sim: error: cannot listen on {args.host} {ports}: "
             f"{exc.strerror or exc}")  # fmt: skip
         return EXIT_BAD_INPUT
     except (KeyboardInterrupt, asyncio.CancelledError):
