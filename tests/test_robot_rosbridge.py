@@ -330,3 +330,26 @@ def test_a_malformed_feedback_fails_the_goal_and_sends_a_cancel() -> None:
             lambda: any(m["op"] == "cancel_action_goal" for m in bridge.received), 5.0,
             "a cancel",
         )  # fmt: skip
+
+
+def test_a_robot_gone_mid_goal_fails_saying_no_cancel_could_be_sent() -> None:
+    """The result must not promise a cancel the client could not deliver (a review found the
+    goal saying "a cancel is being sent" beside a note that it could not reconnect)."""
+    notes: list[str] = []
+    options = ClientOptions(connect_timeout_s=1.0, connect_attempts=1, log=notes.append)
+    sim = BackgroundSimulator(SimOptions(time_scale=1), port=0).start()
+    try:
+        with connect(sim.ws_url, options) as client:
+            handle = client.send_goal(Pose2D(5.0, 0.0, 0.0), timeout_s=60.0)
+            deadline = time.monotonic() + 30.0
+            while handle.state().status != GoalStatus.ACTIVE:
+                assert time.monotonic() < deadline, handle.state()
+                time.sleep(0.01)
+            sim.stop()  # the robot's server goes away mid-goal
+            state = handle.wait(30.0)
+    finally:
+        sim.stop()
+    assert state.status == GoalStatus.FAILED, state
+    assert "connection lost mid-goal" in state.message
+    assert "could not reconnect to send a cancel: the robot may still be moving" in state.message
+    assert "being sent" not in state.message

@@ -216,32 +216,41 @@ class RosbridgeClient(RobotClient):
         for future in self._pending.values():
             if not future.done():
                 future.set_exception(ConnectionError(f"connection lost ({reason})"))
-        for handle in in_flight:
-            handle.finish(
-                GoalStatus.FAILED,
-                f"connection lost mid-goal ({reason}); the robot may still be moving; a cancel "
-                "is being sent over a new connection",
-            )
         self._connected = False
-        self._connection_lost(reason)
-        if in_flight and not self._closed:
-            self._background(self._cancel_after_drop(in_flight))
+        if not in_flight or self._closed:
+            self._connection_lost(reason)  # ends the goals in flight: "may still be moving"
+            return
+        # The goals end once the cancel has been tried, saying whether it went.
+        self._background(self._cancel_after_drop(in_flight, reason))
 
-    async def _cancel_after_drop(self, handles: list[GoalHandle]) -> None:
+    async def _cancel_after_drop(self, handles: list[GoalHandle], reason: str) -> None:
+        """Send a cancel over a new connection, then end the goals saying whether it went: the
+        result must not promise a cancel that could not be sent (a review found the two lines
+        contradicting each other)."""
+        outcome = "could not reconnect to send a cancel: the robot may still be moving"
         try:
             ws = await asyncio.wait_for(self._dial(), self.options.connect_timeout_s)
-        except Exception:  # noqa: BLE001 - best effort; the user has been told
-            self.options.note("could not reconnect to send the cancel")
-            return
+        except Exception:  # noqa: BLE001 - best effort; the goal's message says it
+            ws = None
         try:
-            for handle in handles:
-                for message in self._cancel_messages(handle):
-                    await ws.send(json.dumps(message))
-            self.options.note(f"sent a cancel for {len(handles)} goal(s) after the drop")
-        except Exception:  # noqa: BLE001
-            pass
+            if ws is not None:
+                try:
+                    for handle in handles:
+                        for message in self._cancel_messages(handle):
+                            await ws.send(json.dumps(message))
+                    outcome = "a cancel was sent over a new connection"
+                except Exception:  # noqa: BLE001
+                    outcome = (
+                        "sending a cancel over a new connection failed: the robot may still be "
+                        "moving"
+                    )
+                finally:
+                    await ws.close()
         finally:
-            await ws.close()
+            self.options.note(outcome)
+            for handle in handles:
+                handle.finish(GoalStatus.FAILED, f"connection lost mid-goal ({reason}); {outcome}")
+            self._connection_lost(reason)
 
     def _malformed(self, what: str) -> None:
         in_flight = [h for h in self._active_handles() if h.goal_id in self._sent]
