@@ -25,6 +25,7 @@ import numpy as np
 import viser
 
 from vantage.app.state import Snapshot
+from vantage.core.exchange.palette import camera_color
 from vantage.core.floorplan.visible_region import region_mesh, visible_floor_region
 from vantage.core.model import (
     camera_rotation,
@@ -37,24 +38,6 @@ from vantage.core.model.scene import CameraPose, Scene, drawn_height
 # Distinct camera colours: Okabe-Ito's colour-blind-friendly eight, then Paul Tol's "muted" set (its
 # cyan and rose, too near Okabe-Ito's sky blue and pink, swapped for a brown and a sand), one
 # per camera up to the 16 a design may hold (eight were cycled: cam2 and cam10 were both orange).
-CAMERA_COLORS: tuple[tuple[int, int, int], ...] = (
-    (0, 114, 178),
-    (213, 94, 0),
-    (0, 158, 115),
-    (204, 121, 167),
-    (230, 159, 0),
-    (86, 180, 233),
-    (120, 94, 240),
-    (90, 90, 90),
-    (51, 34, 136),
-    (68, 170, 153),
-    (136, 34, 85),
-    (17, 119, 51),
-    (153, 153, 51),
-    (102, 51, 0),
-    (221, 204, 119),
-    (170, 68, 153),
-)
 USER_WALK_LOW, USER_WALK_HIGH = np.array([253, 190, 60]), np.array([200, 20, 30])  # weight 0 -> max
 VIDEO_WALK_LOW, VIDEO_WALK_HIGH = np.array([150, 210, 250]), np.array([20, 60, 170])
 SELECTED_COLOR = (30, 200, 60)
@@ -134,10 +117,6 @@ def walk_color(weight: float, max_weight: float, source: str) -> tuple[int, int,
     )
     c = low * (1 - t) + high * t
     return (int(c[0]), int(c[1]), int(c[2]))
-
-
-def camera_color(index: int) -> tuple[int, int, int]:
-    return CAMERA_COLORS[index % len(CAMERA_COLORS)]
 
 
 def draw_tracks(

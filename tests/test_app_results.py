@@ -132,7 +132,7 @@ def test_the_heatmap_legend_says_which_cameras_it_holds_fixed():
 
 
 def test_every_camera_a_design_may_hold_has_its_own_colour():
-    from vantage.app.render import CAMERA_COLORS, camera_color
+    from vantage.core.exchange.palette import CAMERA_COLORS, camera_color
     from vantage.core.model import limits
 
     count = int(limits.CAMERA_COUNT.high)

@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 import scenes
 import shapely
+from hypothesis import given
+from hypothesis import strategies as st
 from shapely.geometry import Point, Polygon
 
 from vantage.core.exchange import clip_to_outline, seen_floor_parts
@@ -252,3 +254,78 @@ def test_the_printed_plan_shades_the_floor_each_camera_sees():
     assert not drawn_seen(BEHIND_WALL) and not drawn_seen(BEHIND_COLUMN)
     labels = [t.get_text() for t in fig.axes[1].get_legend().get_texts()]
     assert any("mounting height" in text for text in labels)  # the camera labels are explained
+
+
+@given(
+    st.floats(1.0, 3000.0),
+    st.floats(1.0, 3000.0),
+    st.floats(-1e4, 1e4),
+    st.floats(-1e4, 1e4),
+)
+def test_the_plan_prints_at_the_largest_standard_scale_that_fits(width, height, x0, y0):
+    from vantage.core.exchange.plan_drawing import (
+        PLAN_BOX,
+        SHEET_IN,
+        STANDARD_SCALES,
+        print_scale,
+    )
+
+    outline = np.array([[x0, y0], [x0 + width, y0], [x0 + width, y0 + height], [x0, y0 + height]])
+    pad = 0.04 * max(width, height)
+    n = print_scale(outline, pad)
+    paper_m = np.array([PLAN_BOX[2] * SHEET_IN[0], PLAN_BOX[3] * SHEET_IN[1]]) * 0.0254
+    needed = np.array([width, height]) + 2 * pad
+    assert np.all(needed <= paper_m * n * (1 + 1e-9))  # it fits ...
+    smaller = [s for s in STANDARD_SCALES if s < n]
+    if n in STANDARD_SCALES and smaller:
+        assert np.any(needed > paper_m * smaller[-1])  # ... and one scale larger would not
+
+
+def test_the_sheet_is_drawn_at_its_stated_scale_with_a_title_block(office):
+    from matplotlib.figure import Figure
+
+    from vantage.core.exchange.plan_drawing import SHEET_IN, _draw_plan, print_scale
+
+    scene, placements = office
+    fig = Figure(figsize=SHEET_IN)
+    _draw_plan(fig, scene, placements, None, None)
+    ax = fig.axes[0]
+    fig.canvas.draw()  # the equal aspect is applied at drawing
+    width_in = ax.get_window_extent().width / fig.dpi
+    metres = np.diff(ax.get_xlim())[0]
+    outline = np.asarray(scene.outline())
+    n = print_scale(outline, 0.04 * float(np.ptp(outline, axis=0).max()))
+    assert metres / (width_in * 0.0254) == pytest.approx(n, rel=1e-3)
+    text = "\n".join(t.get_text() for t in fig.texts)
+    assert f"Scale 1:{n} at A3" in text and "Units: metres" in text
+
+
+def test_the_plan_and_the_dxf_use_the_apps_camera_colours():
+    from matplotlib.colors import to_rgb
+    from matplotlib.figure import Figure
+
+    from vantage.core.exchange.palette import camera_color
+    from vantage.core.exchange.plan_drawing import _draw_plan
+
+    scene, pose = _walled_room()
+    placements = evaluate(scene, [pose])
+    fig = Figure()
+    _draw_plan(fig, scene, placements, None, None)
+    shaded = [p for p in fig.axes[0].patches if p.get_gid() == "seen-floor-0"]
+    expected = tuple(c / 255 for c in camera_color(0))
+    assert shaded and to_rgb(shaded[0].get_facecolor()) == pytest.approx(expected, abs=1e-3)
+    doc = _read(placements_dxf(scene, placements, units="m"))
+    rings = doc.modelspace().query('LWPOLYLINE[layer=="VANTAGE-FOOTPRINT"]')
+    assert {tuple(r.rgb) for r in rings} == {camera_color(0)}
+
+
+def test_the_schedule_explains_its_columns(office):
+    from vantage.core.exchange.plan_drawing import _schedule_pages
+
+    scene, placements = office
+    first, *rest = _schedule_pages(scene, placements)
+    notes = "\n".join(t.get_text() for t in first.texts)
+    for term in ("Observability:", "Distance, angle:", "px/m:", "DORI class: EN 62676-4"):
+        assert term in notes
+    assert "identify ≥ 250" in notes
+    assert all("Notes" not in t.get_text() for page in rest for t in page.texts)  # once

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from vantage.core.exchange.footprints import seen_floor_parts
+from vantage.core.exchange.palette import camera_color
 from vantage.core.model.placements import Placements
 from vantage.core.model.scene import Scene
 
@@ -82,6 +83,7 @@ def placements_dxf(scene: Scene, placements: Placements, *, units: str | None = 
         units: "mm", "cm", "m", "in" or "ft" to override the floor's drawing unit.
     """
     import ezdxf
+    from ezdxf.colors import rgb2int
 
     name, metres, code = drawing_units(scene) if units is None else (units, *_UNITS[units])
     k = 1.0 / metres  # metres -> drawing units
@@ -135,12 +137,17 @@ def placements_dxf(scene: Scene, placements: Placements, *, units: str | None = 
             }
         )
         colour = 1 + index % 6
+        true_colour = rgb2int(camera_color(index))
         for part in seen_floor_parts(scene, pose, lens):
             for ring in [part.exterior, *part.interiors]:
                 msp.add_lwpolyline(
                     [xy(p) for p in ring.coords[:-1]],
                     close=True,
-                    dxfattribs={"layer": "VANTAGE-FOOTPRINT", "color": colour},
+                    dxfattribs={
+                        "layer": "VANTAGE-FOOTPRINT",
+                        "color": colour,  # for viewers without true colour
+                        "true_color": true_colour,  # the app's and the plan's colour
+                    },
                 )
 
     reports = {w.walk_id: w for w in placements.walks}

@@ -25,6 +25,7 @@ import numpy as np
 
 from vantage.core.exchange.footprints import seen_floor_parts
 from vantage.core.exchange.image_import import image_to_floor
+from vantage.core.exchange.palette import camera_hex
 from vantage.core.model.placements import Placements
 from vantage.core.model.scene import Scene
 
@@ -38,16 +39,6 @@ __all__ = ["DRAWING_FORMATS", "plan_drawing"]
 
 DRAWING_FORMATS = ("png", "pdf", "svg")
 SHEET_IN = (16.54, 11.69)  # A3 landscape
-CAMERA_COLOURS = (
-    "#d62728",
-    "#1f77b4",
-    "#2ca02c",
-    "#9467bd",
-    "#ff7f0e",
-    "#17becf",
-    "#8c564b",
-    "#e377c2",
-)
 ROWS_PER_PAGE = 38
 
 
@@ -112,15 +103,18 @@ def _draw_plan(
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch, PathPatch
     from matplotlib.path import Path
+    from matplotlib.patheffects import Normal, Stroke
 
-    ax = fig.add_axes((0.04, 0.06, 0.74, 0.86))
-    legend_ax = fig.add_axes((0.80, 0.06, 0.18, 0.86))
+    ax = fig.add_axes(PLAN_BOX)
+    legend_ax = fig.add_axes((0.80, 0.12, 0.18, 0.80))  # the title block below it
     legend_ax.axis("off")
     outline = np.asarray(scene.outline(), dtype=np.float64)
     ax.set_aspect("equal")
     pad = 0.04 * float(np.ptp(outline, axis=0).max())
-    ax.set_xlim(outline[:, 0].min() - pad, outline[:, 0].max() + pad)
-    ax.set_ylim(outline[:, 1].min() - pad, outline[:, 1].max() + pad)
+    scale = print_scale(outline, pad)
+    (x0, x1), (y0, y1) = _limits_at_scale(outline, scale)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.tick_params(labelsize=8)
@@ -197,15 +191,15 @@ def _draw_plan(
 
     span = float(np.ptp(outline, axis=0).max())
     for index, camera in enumerate(placements.cameras):
-        colour = CAMERA_COLOURS[index % len(CAMERA_COLOURS)]
+        colour = camera_hex(index)  # the app's colour for this camera
         pose = camera.pose
         for part in seen_floor_parts(scene, pose, camera.sensor):
             patch = PathPatch(
                 _polygon_path(part),
                 facecolor=colour,
                 edgecolor=colour,
-                alpha=0.16,
-                linewidth=1.0,
+                alpha=0.12,  # the heatmap and the walks must read through several views
+                linewidth=1.2,
                 zorder=3,
             )
             patch.set_gid(f"seen-floor-{index}")
@@ -259,11 +253,15 @@ def _draw_plan(
     if scene.walks:
         from matplotlib import colormaps
 
+        # Red to green as a reviewer reads it; each walk has a dark casing, so that it reads
+        # as a walk and not as one of the cameras' coloured areas (a review read a red walk as
+        # the red camera's, when the plan's palette was not the app's).
         cmap = colormaps["RdYlGn"]
         norm = Normalize(0.0, 1.0)
         segments = [(w.start, w.end) for w in scene.walks]
         values = [reports[w.id].observability if w.id in reports else 0.0 for w in scene.walks]
         walks = LineCollection(segments, cmap=cmap, norm=norm, linewidths=2.6, zorder=7)
+        walks.set_path_effects([Stroke(linewidth=4.2, foreground="#202020"), Normal()])
         walks.set_array(np.asarray(values))
         ax.add_collection(walks)
         starts = np.array([w.start for w in scene.walks])
@@ -283,6 +281,7 @@ def _draw_plan(
     )
     _scale_bar(ax, span)
     _summary(legend_ax, scene, placements)
+    _title_block(fig, scene, scale)
     fig.suptitle(
         f"{_plain(scene.name)}: {len(placements.cameras)} camera(s), {placements.objective_kind} "
         f"objective {placements.objective_value:.3f} (normalized {placements.normalized:.3f})",
@@ -334,6 +333,60 @@ def _underlay_pixels(
         return None
     image = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_COLOR)
     return None if image is None else image[:, :, ::-1]
+
+
+PLAN_BOX = (0.04, 0.06, 0.74, 0.86)  # the plan's axes on the sheet (figure fractions)
+# Architectural scales (1:N): the plan is drawn at the largest that fits the sheet.
+STANDARD_SCALES = (1, 2, 5, 10, 20, 25, 50, 75, 100, 125, 150, 200, 250, 300, 500, 750, 1000,
+                   1250, 1500, 2000, 2500, 5000)  # fmt: skip
+
+
+def print_scale(outline: np.ndarray, pad: float) -> int:
+    """The 1:N the plan is printed at on A3 (the largest standard scale at which the outline
+    and its margin fit the plan's box; past 1:5000, the next multiple of 1000)."""
+    width_in, height_in = PLAN_BOX[2] * SHEET_IN[0], PLAN_BOX[3] * SHEET_IN[1]
+    span = np.ptp(outline, axis=0) + 2.0 * pad
+    needed = max(span[0] / (width_in * 0.0254), span[1] / (height_in * 0.0254))
+    for n in STANDARD_SCALES:
+        if n >= needed * (1.0 - 1e-9):
+            return n
+    return int(math.ceil(needed / 1000.0) * 1000)
+
+
+def _limits_at_scale(outline: np.ndarray, scale: int) -> tuple[tuple[float, float], ...]:
+    """Axis limits that fill the plan's box at exactly 1:`scale`, centred on the outline."""
+    width_m = PLAN_BOX[2] * SHEET_IN[0] * 0.0254 * scale
+    height_m = PLAN_BOX[3] * SHEET_IN[1] * 0.0254 * scale
+    cx, cy = (outline.min(axis=0) + outline.max(axis=0)) / 2.0
+    return (cx - width_m / 2, cx + width_m / 2), (cy - height_m / 2, cy + height_m / 2)
+
+
+def _title_block(fig: Figure, scene: Scene, scale: int) -> None:
+    """What a drawing sheet says in its corner: the project, the scale it prints at, the units,
+    the date and what made it."""
+    import datetime
+    from importlib import metadata
+
+    try:
+        version = metadata.version("vantage")
+    except metadata.PackageNotFoundError:  # run from a source tree that is not installed
+        version = "(source)"
+
+    lines = [
+        _plain(scene.name),
+        f"Scale 1:{scale} at A3 (print at 100 %)",
+        "Units: metres; plan axes x, y as in the scene",
+        f"{datetime.date.today().isoformat()} · Vantage {version}",
+    ]
+    fig.text(
+        0.80,
+        0.015,
+        "\n".join(lines),
+        fontsize=7.5,
+        va="bottom",
+        ha="left",
+        bbox={"boxstyle": "square,pad=0.5", "fc": "white", "ec": "#444444", "lw": 0.8},
+    )
 
 
 def _scale_bar(ax: Axes, span: float) -> None:
@@ -498,8 +551,43 @@ def _schedule_pages(scene: Scene, placements: Placements) -> list[Figure]:
         if chunk:
             height = min(top - 0.04, 0.022 * (len(chunk) + 1))
             _table(fig, (0.04, top - height, 0.6, height), walk_head, chunk)
+        if number == 0:
+            fig.text(0.67, top, _notes(scene), fontsize=8, va="top", ha="left", linespacing=1.35)
         pages.append(fig)
     return pages
+
+
+SCHEDULE_NOTES = (
+    ("Observability", "the path observability of Bodor et al. for the walk's best camera: "
+     "(d0 / d)² × cos θ × cos φ, where d is the distance, θ the angle between the walk's normal "
+     "and the line of sight, φ the camera's angle off its view axis, and d0 the distance at "
+     "which the walk fills the image width. It is 0 when the walk is not in view ({check}), "
+     "nearer than d0, or hidden by a wall; 1 is the walk seen face-on filling the image."),
+    ("Distance, angle", "from the camera to the walk's centre at the aim height ({aim} m); "
+     "the angle is θ."),
+    ("px/m", "horizontal pixel density there: image width in pixels / (2 d tan(hfov / 2))."),
+    ("DORI class", "EN 62676-4 by px/m: identify ≥ 250, recognise ≥ 125, observe ≥ 62.5, "
+     "detect ≥ 25, monitor ≥ 12.5. It says how sharp the picture is; observability also says how "
+     "much of the walk is seen, and from which side: a walk can be sharp (observe) and still "
+     "score low, seen end-on or from far along its length."),
+    ("Camera", "\"(none)\": no camera sees the walk."),
+)  # fmt: skip
+
+
+def _notes(scene: Scene) -> str:
+    """The schedule's notes: what each column means (a review found none)."""
+    import textwrap
+
+    check = (
+        "its four body corners inside the image"
+        if scene.view_check == "body"
+        else "its two ends inside the horizontal field of view"
+    )
+    lines = ["Notes"]
+    for term, text in SCHEDULE_NOTES:
+        body = text.format(check=check, aim=f"{scene.subject.aim_height_m:g}")
+        lines += textwrap.wrap(f"{term}: {body}", 70, subsequent_indent="   ")
+    return "\n".join(_plain(line) for line in lines)
 
 
 def _table(
