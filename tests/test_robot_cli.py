@@ -215,3 +215,22 @@ def test_robot_sim_requires_its_token_variable(monkeypatch, capsys) -> None:
     monkeypatch.delenv("VANTAGE_ROBOT_TOKEN", raising=False)
     assert main(["robot-sim", "--port", "0", "--require-token"]) == 2
     assert "VANTAGE_ROBOT_TOKEN is not set" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("endpoint", "message"),
+    [
+        ("ws://127.0.0.1:9090?foo=1", "unknown rosbridge option(s) foo"),
+        ("sim://?time_scale=0", "time scale must be in (0, 1000]"),
+        ("ws://127.0.0.1", "names no port: rosbridge listens on 9090"),
+    ],
+)
+def test_a_bad_endpoint_is_refused_before_anything_is_said_to_be_sent(
+    files, capsys, endpoint, message
+) -> None:
+    scene, placements = files
+    code = main(["send", placements, "--scene", scene, "--endpoint", endpoint, "--camera", "c1"])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert message in err, err
+    assert "sending to" not in err  # a review saw "sending to ..." printed before the refusal

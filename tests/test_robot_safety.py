@@ -56,6 +56,7 @@ def test_other_hosts_need_to_be_allowed() -> None:
         parse_endpoint("ws://192.168.1.20:9090", how_to_allow=ALLOW_HOST_CLI)
     assert parse_endpoint("ws://192.168.1.20:9090", ["192.168.1.20"]).host == "192.168.1.20"
     assert parse_endpoint("wss://Robot.Local", ["robot.local"]).host == "robot.local"
+    assert parse_endpoint("ws://127.0.0.1:80").port == 80  # said in so many words: taken
 
 
 @pytest.mark.parametrize(
@@ -66,6 +67,10 @@ def test_other_hosts_need_to_be_allowed() -> None:
         ("ws://user:pw@127.0.0.1:9090", "must not carry credentials"),
         ("ws://:9090", "names no host"),
         ("ws://127.0.0.1:99999", "not a valid URL"),
+        # A review: port 0 was tried three times, no port quietly meant 80.
+        ("ws://127.0.0.1:0", "port 0 is no robot's port"),
+        ("ws://127.0.0.1", r"names no port: rosbridge listens on 9090 \(ws://127.0.0.1:9090/?\)"),
+        ("http://127.0.0.1/api", "names no port: give the JSON API's port"),
     ],
 )
 def test_bad_endpoints(url: str, problem: str) -> None:
@@ -97,8 +102,8 @@ def test_the_token_goes_only_over_tls_or_to_loopback() -> None:
     assert options.token_for(parse_endpoint("http://localhost:8081")) is not None
     assert options.token_for(parse_endpoint("wss://robot.local", ["robot.local"])) is not None
     assert options.token_for(parse_endpoint("https://robot.local", ["robot.local"])) is not None
-    assert options.token_for(parse_endpoint("ws://robot.local", ["robot.local"])) is None
-    assert options.token_for(parse_endpoint("http://robot.local", ["robot.local"])) is None
+    assert options.token_for(parse_endpoint("ws://robot.local:9090", ["robot.local"])) is None
+    assert options.token_for(parse_endpoint("http://robot.local:80", ["robot.local"])) is None
 
 
 def test_the_deadline_grows_with_the_distance() -> None:

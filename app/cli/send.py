@@ -168,10 +168,12 @@ def run(args: argparse.Namespace) -> int:
         connect_timeout_s=args.connect_timeout, goal_timeout_s=args.timeout, token=token,
         allowed_hosts=allowed, log=lambda text: log(f"note: {text}"),
     )  # fmt: skip
+    client = connect(args.endpoint, options)  # its options are checked before anything is said
+    given = ", ".join(f"{k}={v}" for k, v in endpoint.query.items())
     log(
         f"camera {camera.id} -> ({planned.x:.3f}, {planned.y:.3f}, {planned.yaw_deg:.1f} deg) "
         f"in the scene; base goal ({goal.x:.3f}, {goal.y:.3f}, {goal.yaw_deg:.1f} deg) in the "
-        f"map; sending to {endpoint.display}"
+        f"map; sending to {endpoint.display}" + (f" ({given})" if given else "")
     )
     shown: dict[str, Any] = {"status": "", "at": 0.0}
 
@@ -187,7 +189,6 @@ def run(args: argparse.Namespace) -> int:
         log(f"{state.status.value}{togo}{note}")
 
     interrupted = False
-    client = connect(args.endpoint, options)
     try:
         handle = client.send_goal(goal)
         handle.add_listener(progress)

@@ -154,6 +154,21 @@ def parse_endpoint(
     host = (parts.hostname or "").lower()
     if not host:
         raise EndpointError(f"endpoint {text!r} names no host, e.g. ws://127.0.0.1:9090")
+    if port == 0:
+        raise EndpointError(
+            f"endpoint {text!r}: port 0 is no robot's port (rosbridge listens on 9090, "
+            "e.g. ws://127.0.0.1:9090)"
+        )
+    if port is None and scheme in ("ws", "http"):
+        # urllib would take 80 without a word, and the user saw only "connection refused".
+        where = (
+            f"rosbridge listens on 9090 (ws://{parts.netloc}:9090{parts.path})"
+            if scheme == "ws"
+            else "give the JSON API's port, as `vantage robot-sim --http-port` prints it"
+        )
+        raise EndpointError(
+            f"endpoint {text!r} names no port: {where}; write :80 if it really is port 80"
+        )
     allowed = {h.strip("[]").lower() for h in allowed_hosts}
     if not is_loopback(host) and host not in allowed:
         raise EndpointError(
