@@ -106,8 +106,18 @@ def legend_html(peak: float = 1.0, locked: int = 0) -> str:
         f'<div style="height:10px;border-radius:3px;background:linear-gradient(to right, {stops})">'
         "</div>"
         '<div style="display:flex;justify-content:space-between"><span>0</span>'
-        f"<span>{peak / 2:.2f}</span><span>{peak:.2f}</span></div></div>"
+        f"<span>{tick_label(peak / 2, peak)}</span><span>{tick_label(peak, peak)}</span></div>"
+        "</div>"
     )
+
+
+def tick_label(value: float, peak: float) -> str:
+    """A colour-bar tick with the decimals the peak needs: 0.16 has two, 0.012 three (with two
+    a small peak read "0 / 0.01 / 0.01", a review's finding)."""
+    if peak <= 0 or not math.isfinite(peak):
+        return f"{value:.2f}"
+    decimals = max(2, 1 - math.floor(math.log10(peak)))
+    return f"{value:.{decimals}f}"
 
 
 def walk_color(weight: float, max_weight: float, source: str) -> tuple[int, int, int]:

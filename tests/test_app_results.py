@@ -8,6 +8,10 @@ import html
 import re
 from dataclasses import replace
 
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
 from vantage.app.panels.results import (
     CAMERA_COLUMNS,
     MAX_WALK_ROWS,
@@ -167,3 +171,14 @@ def test_a_refusal_is_cleared_by_the_next_edit_not_by_the_answer_to_the_one_befo
     assert note.text and note._html.visible
     clear_problem_notes(gui, 9)  # the next edit
     assert not note.text and not note._html.visible
+
+
+@given(st.floats(1e-4, 50.0))
+def test_the_colour_bar_ticks_keep_two_figures_of_small_peaks(peak):
+    """A peak of 0.012 read "0 / 0.01 / 0.01" (a review): the ticks keep the digits it needs."""
+    from vantage.app.render import tick_label
+
+    half, top = tick_label(peak / 2, peak), tick_label(peak, peak)
+    assert half != top
+    assert float(top) == pytest.approx(peak, rel=0.06)
+    assert float(half) == pytest.approx(peak / 2, rel=0.11)
