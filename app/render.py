@@ -19,7 +19,7 @@ from __future__ import annotations
 import html
 import math
 import threading
-from collections.abc import Awaitable, Callable
+from collections.abc import Awaitable, Callable, Sequence
 
 import numpy as np
 import viser
@@ -109,6 +109,26 @@ def legend_html(peak: float = 1.0, locked: int = 0) -> str:
         f"<span>{tick_label(peak / 2, peak)}</span><span>{tick_label(peak, peak)}</span></div>"
         "</div>"
     )
+
+
+LABEL_HEIGHT_M = 0.45  # a camera's label above it
+LABEL_STEP_M = 0.4  # ... and one more step up per camera nearer than LABEL_NEAR_M before it
+LABEL_NEAR_M = 2.0
+
+
+def stacked_label_heights(poses: Sequence[CameraPose]) -> dict[str, float]:
+    """How high above each camera its label sits: cameras crowded together (a long lens puts
+    them in one corner; a review saw three labels printed over each other) stack their labels,
+    in the design's order, so that each reads on its own line."""
+    steps: list[int] = []
+    for i, pose in enumerate(poses):
+        taken = {
+            steps[j]
+            for j, other in enumerate(poses[:i])
+            if math.dist(pose.position[:2], other.position[:2]) < LABEL_NEAR_M
+        }
+        steps.append(next(k for k in range(len(poses) + 1) if k not in taken))  # lowest free
+    return {p.id: LABEL_HEIGHT_M + LABEL_STEP_M * k for p, k in zip(poses, steps, strict=True)}
 
 
 def tick_label(value: float, peak: float) -> str:
@@ -396,6 +416,7 @@ class SceneView:
         locked = {p.id for p in scene.cameras.fixed}
         centres = {w.id: (*w.centre, scene.subject.aim_height_m) for w in scene.walks}
         colors = self._color_index([r.pose.id for r in reports])
+        label_heights = stacked_label_heights([r.pose for r in reports])
         floor_key = (scene.outline(), scene.floor, scene.subject, scene.cameras.mount)
         seen_ids = set()
         for report in reports:
@@ -439,18 +460,20 @@ class SceneView:
             tag = " (locked)" if is_locked else ""
             idle = " adds nothing" if report.adds_nothing else ""
             text = f"{cid}{tag}: {report.observability:.3f}{idle}"
-            if nodes.get("label") != text:
+            label_at = (0.0, 0.0, label_heights[cid])
+            if nodes.get("label") != (text, label_at):
                 label = nodes.get("label_handle")
                 if label is None:
                     nodes["label_handle"] = self._scene.add_label(
                         f"/cameras/{cid}/label",
                         text,
-                        position=(0.0, 0.0, 0.45),
+                        position=label_at,
                         anchor="bottom-center",
                     )
                 else:
                     label.text = text  # type: ignore[attr-defined]
-                nodes["label"] = text
+                    label.position = label_at  # type: ignore[attr-defined]
+                nodes["label"] = (text, label_at)
             if nodes.get("lock") != is_locked:
                 # A locked camera carries a dark pin at its centre (and a thicker frustum).
                 if is_locked:

@@ -16,6 +16,7 @@ import time
 import numpy as np
 import viser
 
+from vantage.app.render import LABEL_HEIGHT_M, LABEL_STEP_M
 from vantage.app.robot_session import RobotView
 from vantage.core.floorplan.visible_region import region_mesh, visible_floor_region
 from vantage.core.model import camera_rotation, rotation_to_wxyz, yaw_rotation
@@ -130,7 +131,11 @@ class RobotSceneView:
                 wxyz=tuple(rotation_to_wxyz(camera_rotation(0.0, camera.pitch_deg))),
             )
         self._scene.add_label(
-            LABEL_NODE, robot_label(view), position=(0.0, 0.0, 0.45), anchor="bottom-center"
+            # One step above a planned camera's label: the robot ends beside its camera.
+            LABEL_NODE,
+            robot_label(view),
+            position=(0.0, 0.0, LABEL_HEIGHT_M + LABEL_STEP_M),
+            anchor="bottom-center",
         )
 
     def _draw_footprint(self, view: RobotView, scene: Scene) -> None:

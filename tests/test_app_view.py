@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import replace
+
+from hypothesis import given
+from hypothesis import strategies as st
 
 from vantage.app.render import OBSTACLE_OPACITY, WALL_OPACITY
 from vantage.app.server import VantageApp
@@ -84,3 +88,18 @@ def test_walls_are_see_through_by_default_and_solid_on_request() -> None:
         assert _opacities(app) == (WALL_OPACITY[True], OBSTACLE_OPACITY[True])
     finally:
         app.stop()
+
+
+@given(st.lists(st.tuples(st.floats(0.0, 12.0), st.floats(0.0, 12.0)), min_size=1, max_size=16))
+def test_labels_of_cameras_close_together_never_share_a_height(xys) -> None:
+    """Crowded cameras (a long lens puts them in one corner) printed their labels over each
+    other (a review); each camera within 2 m of another now has its label on its own step."""
+    from vantage.app.render import LABEL_HEIGHT_M, LABEL_NEAR_M, stacked_label_heights
+
+    poses = [CameraPose(f"cam{k + 1}", (x, y, 2.7), 0.0) for k, (x, y) in enumerate(xys)]
+    heights = stacked_label_heights(poses)
+    assert heights[poses[0].id] == LABEL_HEIGHT_M
+    for i, a in enumerate(poses):
+        for b in poses[i + 1 :]:
+            if math.dist(a.position[:2], b.position[:2]) < LABEL_NEAR_M:
+                assert heights[a.id] != heights[b.id]
