@@ -242,3 +242,14 @@ def test_bad_meshes_are_one_line_errors(tmp_path):
     with pytest.raises(VantageInputError) as err:
         read_mesh(broken)
     assert "\n" not in str(err.value)
+
+
+def test_a_mesh_read_along_the_wrong_up_axis_is_warned(tmp_path):
+    """A review: a room read with --up-axis y gave a 10 m "storey" on a 3 m floor, no word."""
+    _building().export(tmp_path / "room.stl")  # z up
+    _, right = read_mesh(tmp_path / "room.stl", up_axis="z")
+    assert not any("up axis" in w for w in right.warnings)
+    _, wrong = read_mesh(tmp_path / "room.stl", up_axis="y")  # the 8 m deep room stands up
+    assert any("is the up axis right? Try --up-axis z, x" in w for w in wrong.warnings), (
+        wrong.warnings
+    )

@@ -48,6 +48,9 @@ MIN_AREA_M2 = 0.005
 MAX_SECTIONS = 24
 
 
+TALL_STOREY_M = 6.0  # taller than a hall's storey: worth a word when the floor is narrower
+
+
 def up_rotation(up_axis: str) -> np.ndarray:
     """The 3x3 rotation taking `up_axis` ("x", "-y", ...) to +z, right-handed (column vectors)."""
     axis = up_axis.strip().lower()
@@ -195,6 +198,15 @@ def read_mesh(
         report.warn(
             f"the floor is {size[0]:.6g} x {size[1]:.6g} m, implausible for a building: check "
             "--units (meshes from CAD are often in mm)"
+        )
+    tall = top - floor_z
+    if tall > min(size) and tall > TALL_STOREY_M:
+        # A building lying on its side: read along the wrong axis, a 10 m "storey" stands on a
+        # floor 3 m across (a review found it imported without a word).
+        others = ", ".join(a for a in ("z", "y", "x") if a != up_axis.lstrip("-"))
+        report.warn(
+            f"the mesh is {tall:.3g} m tall above its floor, more than the floor is wide "
+            f"({min(size):.3g} m): is the up axis right? Try --up-axis {others}"
         )
     return (
         Floor(
