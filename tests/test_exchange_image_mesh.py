@@ -120,6 +120,9 @@ def test_bad_images_are_one_line_errors(tmp_path):
         read_image(tmp_path / "plan.png", scale_points=None, distance_m=None)
     with pytest.raises(VantageInputError, match="0 pixels apart"):
         read_image(tmp_path / "plan.png", scale_points=(5, 5, 5, 5), distance_m=1.0)
+    # A point off the image cannot have been picked on it (a review: a 3.6 m floor, no word).
+    with pytest.raises(VantageInputError, match=r"\(5000, 50\) lies outside the \d+ x \d+ px"):
+        read_image(tmp_path / "plan.png", scale_points=(50, 50, 5000, 50), distance_m=10.0)
     dxf = tmp_path / "plan2.png"
     dxf.write_text("  0\nSECTION\n  2\nHEADER\n  0\nENDSEC\n  0\nEOF\n")
     with pytest.raises(VantageInputError, match="is a DXF drawing, not a PNG or JPG image"):

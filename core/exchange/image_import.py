@@ -137,6 +137,14 @@ def read_image(
             f"the two points are {pixels:.3g} pixels apart",
             "pick two points at least a pixel apart, e.g. the ends of a dimension line",
         )
+    for px, py in ((x1, y1), (x2, y2)):
+        if not (0.0 <= px <= width and 0.0 <= py <= height):
+            raise VantageInputError(
+                plan.name,
+                "--scale-points",
+                f"({px:g}, {py:g}) lies outside the {width} x {height} px image",
+                "pick both points on the image (pixels from its top-left corner)",
+            )
     if not (math.isfinite(distance_m) and distance_m > 0):
         raise VantageInputError(plan.name, "--distance-m", "must be a positive distance")
     s = float(distance_m) / pixels
