@@ -199,3 +199,18 @@ def test_a_broken_tsai_file_names_the_parameter():
     xml = _tsai_xml(_synthetic_tsai()).replace('focal="4.0"', 'focal="four"')
     with pytest.raises(CalibrationError, match="Camera.Intrinsic.focal: must be a number"):
         calibration_from_bytes(xml.encode(), file="bad.xml")
+
+
+def test_a_tsai_calibration_for_other_frames_is_refused():
+    """Tsai's parameters are in the pixels of the frames it was made for (a review ran PETS's
+    768 x 576 calibration on a 640 x 400 "video" without a word)."""
+    xml = _tsai_xml(_synthetic_tsai()).encode()
+    assert calibration_from_bytes(xml, file="cam.xml", image_size=(640, 480)).image_size == (
+        640,
+        480,
+    )
+    with pytest.raises(
+        CalibrationError,
+        match=r"cam.xml: Geometry: made for 640 x 480 frames; this video's are 320 x 240",
+    ):
+        calibration_from_bytes(xml, file="cam.xml", image_size=(320, 240))

@@ -84,6 +84,11 @@ def test_merge_spread_sets_which_repeats_merge(tmp_path, capsys) -> None:
             ["gt.txt"],
             "looks like a MOT gt.txt (10 columns, a 1 in the 7th); read it with --format mot",
         ),  # fmt: skip
+        # A calibration made for other frames: every floor point would be wrong.
+        (
+            ["clip.avi", "--calibration", "sized.json"],
+            "made for 768 x 576 frames; this video's are 640 x 480",
+        ),  # fmt: skip
         # ... and read with the wrong format, the columns say which one it is.
         (["zara.txt", "--format", "eth"], "need >= 8; this looks like a UCY trajectory file"),
     ],
@@ -116,6 +121,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, monkeypatch, capsys, args, ne
     H = v.camera.homography
     doc = {"format": "vantage-calibration", "version": 1, "homography": H.tolist()}
     (tmp_path / "cal.json").write_text(json.dumps(doc))
+    (tmp_path / "sized.json").write_text(json.dumps({**doc, "image_size": [768, 576]}))
     doc["homography"] = (np.array([[0, 1, 0], [1, 0, 0], [0, 0, 1.0]]) @ H).tolist()
     (tmp_path / "mirror.json").write_text(json.dumps(doc))
     rc = main(["paths", *args, "-q"])

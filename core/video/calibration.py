@@ -118,6 +118,16 @@ class Calibration:
         """`check_homography` where the homography is used: along the image's bottom row as
         the lens maps it (undistorted, when the calibration knows its lens)."""
         w, h = image_size
+        if self.image_size is not None and tuple(self.image_size) != (int(w), int(h)):
+            # A homography holds for the pixels of one frame size (a review ran PETS's
+            # 768 x 576 calibration on 640 x 400 frames without a word).
+            cw, ch = self.image_size
+            raise CalibrationError(
+                f"made for {cw} x {ch} frames; this video's are {w} x {h}: give the "
+                "calibration of this camera at this size",
+                file=file,
+                field="image_size",
+            )
         bottom = np.column_stack([np.linspace(0, w - 1, 9), np.full(9, h - 1.0)])
         if self.distortion is None:
             check_homography(self.homography, image_size=image_size, file=file)

@@ -219,7 +219,18 @@ def calibration_from_text(
         CalibrationError: unreadable, or a camera that does not look down at the floor.
     """
     camera = read_tsai(text, file=file)
-    size = image_size or (int(round(camera.width)), int(round(camera.height)))
+    own = (int(round(camera.width)), int(round(camera.height)))
+    if image_size is not None and tuple(image_size) != own:
+        # Tsai's parameters are in the pixels of the frames it was made for: on frames of
+        # another size every floor point is wrong (a review ran PETS's 768 x 576 calibration on
+        # a 640 x 400 "video" without a word).
+        raise CalibrationError(
+            f"made for {own[0]} x {own[1]} frames; this video's are {image_size[0]} x "
+            f"{image_size[1]}: give the calibration of this camera at this size",
+            file=file,
+            field="Geometry",
+        )
+    size = image_size or own
     distortion = camera.distortion
     w, h = size
     bottom = distortion.undistort(np.column_stack([np.linspace(0, w - 1, 9), np.full(9, h - 1.0)]))
