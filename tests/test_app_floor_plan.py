@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import trimesh
 from exchange_helpers import lines, new_drawing, room_segments
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vantage.app.floor_plan_session import (
@@ -313,6 +313,7 @@ def test_an_opened_floor_is_framed_as_a_page_is_on_opening() -> None:
     assert unsized.look_at == VantageApp.framed_view(office, math.radians(75.0), 1400, 900)[1]
 
 
+@settings(deadline=None)  # pure Python, but a loaded CI machine stalls it
 @given(st.lists(st.text(alphabet="ab '-:;()", min_size=0, max_size=140), max_size=6))
 def test_the_report_lines_fit_the_panel_and_keep_every_word(lines) -> None:
     """The panel's code box cut off long lines (a review's finding): they are wrapped, with

@@ -9,7 +9,7 @@ import re
 from dataclasses import replace
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vantage.app.panels.results import (
@@ -173,6 +173,7 @@ def test_a_refusal_is_cleared_by_the_next_edit_not_by_the_answer_to_the_one_befo
     assert not note.text and not note._html.visible
 
 
+@settings(deadline=None)  # pure Python, but a loaded CI machine stalls it
 @given(st.floats(1e-4, 50.0))
 def test_the_colour_bar_ticks_keep_two_figures_of_small_peaks(peak):
     """A peak of 0.012 read "0 / 0.01 / 0.01" (a review): the ticks keep the digits it needs."""

@@ -6,7 +6,7 @@ import math
 import time
 from dataclasses import replace
 
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vantage.app.render import OBSTACLE_OPACITY, WALL_OPACITY
@@ -90,6 +90,7 @@ def test_walls_are_see_through_by_default_and_solid_on_request() -> None:
         app.stop()
 
 
+@settings(deadline=None)  # pure Python, but a loaded CI machine stalls it
 @given(st.lists(st.tuples(st.floats(0.0, 12.0), st.floats(0.0, 12.0)), min_size=1, max_size=16))
 def test_labels_of_cameras_close_together_never_share_a_height(xys) -> None:
     """Crowded cameras (a long lens puts them in one corner) printed their labels over each

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import scenes
 import shapely
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point, Polygon
 
@@ -256,6 +256,7 @@ def test_the_printed_plan_shades_the_floor_each_camera_sees():
     assert any("mounting height" in text for text in labels)  # the camera labels are explained
 
 
+@settings(deadline=None)  # pure Python, but a loaded CI machine stalls it
 @given(
     st.floats(1.0, 3000.0),
     st.floats(1.0, 3000.0),
