@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import replace
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from robot_helpers import wait_until
 
 from vantage.app.render import OBSTACLE_OPACITY, WALL_OPACITY
 from vantage.app.server import VantageApp
@@ -59,16 +59,6 @@ def _wall_length(app: VantageApp) -> float | None:
     return None if wall is None else float(wall.dimensions[0])
 
 
-def _wait_for(condition, timeout_s: float = 30.0) -> bool:
-    """Poll `condition` until it holds (the view draws on the state's own thread)."""
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.02)
-    return True
-
-
 def test_walls_are_see_through_by_default_and_solid_on_request() -> None:
     app = VantageApp(ROOM, port=0, env_map=False, engine=_engine())
     try:
@@ -82,7 +72,7 @@ def test_walls_are_see_through_by_default_and_solid_on_request() -> None:
         # A new floor is drawn the way the toggle says, not the default way.
         taller = replace(ROOM.floor, walls=(Wall((5.0, 0.0), (5.0, 6.0), height_m=3.0),))
         app.state.edit(lambda sc: replace(sc, floor=taller))
-        assert _wait_for(lambda: _wall_length(app) == 6.0), "the new floor was not drawn"
+        wait_until(lambda: _wall_length(app) == 6.0, 30, "the new floor drawn")
         assert _opacities(app) == (WALL_OPACITY[False], OBSTACLE_OPACITY[False])
         toggle.value = True
         assert _opacities(app) == (WALL_OPACITY[True], OBSTACLE_OPACITY[True])

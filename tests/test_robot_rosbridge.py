@@ -341,10 +341,7 @@ def test_a_robot_gone_mid_goal_fails_saying_no_cancel_could_be_sent() -> None:
     try:
         with connect(sim.ws_url, options) as client:
             handle = client.send_goal(Pose2D(5.0, 0.0, 0.0), timeout_s=60.0)
-            deadline = time.monotonic() + 30.0
-            while handle.state().status != GoalStatus.ACTIVE:
-                assert time.monotonic() < deadline, handle.state()
-                time.sleep(0.01)
+            wait_until(lambda: handle.state().status == GoalStatus.ACTIVE, 30, "the goal active")
             sim.stop()  # the robot's server goes away mid-goal
             state = handle.wait(30.0)
     finally:
