@@ -118,6 +118,8 @@ class RobotView:
         localized: `base` and `camera` are the localiser's fix after the goal ended, not the
             pose the robot navigated by.
         settled: The goal has ended and the final fix was asked for: nothing more will change.
+        outline: The floor outline of the design the goal was planned on (its map coordinates
+            mean nothing on another floor plan).
     """
 
     camera_id: str | None = None
@@ -137,6 +139,7 @@ class RobotView:
     localized: bool = False
     settled: bool = False
     caution: str | None = None  # sent, but the goal is closer to a wall than the robot's radius
+    outline: tuple[tuple[float, float], ...] | None = None
 
     @property
     def running(self) -> bool:
@@ -595,6 +598,7 @@ class RobotSession:
             localized=localized and base is not None,
             settled=settled,
             caution=plan.caution,
+            outline=tuple(plan.scene.outline()),
         )
 
     def _observability(

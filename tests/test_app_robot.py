@@ -386,10 +386,54 @@ def test_a_stopped_robot_is_not_drawn_on_another_floor_plan() -> None:
         other = replace(_scene(), floor=Floor(outline=((0.0, 0.0), (30.0, 0.0), (30.0, 20.0),
                                                         (0.0, 20.0))))  # fmt: skip
         app.state.replace_scene(other)
-        wait_until(lambda: drawn(ROBOT_NODE + "/base") is None, 10)
+        assert app.state.wait_idle(60)
+        wait_until(lambda: drawn(ROBOT_NODE + "/base") is None, 10, "the robot removed")
+        # A late report of the stopped goal (the session's thread) does not draw it again.
+        session.wait(1)
+        app.ctx.handles["robot"]._publish_now()  # type: ignore[attr-defined]
+        assert drawn(ROBOT_NODE + "/base") is None
         assert "cam1: succeeded" in app.ctx.handles["Robot status"].content  # still said
     finally:
         app.stop()
+
+
+def test_a_late_report_racing_the_new_floor_plan_does_not_draw_the_robot_there() -> None:
+    """CI once saw the robot stay on the new floor plan: the session's thread published a last
+    report of the stopped goal after the scene was replaced but before the panel heard of the
+    new design, and drew it there. Replayed here: a report published just before the panel's
+    own snapshot hook runs."""
+    from vantage.app.robot_view import ROBOT_NODE
+    from vantage.app.server import VantageApp
+
+    app = VantageApp(_scene(), port=0, env_map=False, engine=_engine())
+    try:
+        assert app.state.wait_idle(60)
+        session: RobotSession = app.ctx.handles["robot"]  # type: ignore[assignment]
+        session.send(FAST, "cam1")
+        assert session.wait(30).settled
+        drawn = app.server.scene.get_handle_by_name
+        wait_until(lambda: drawn(ROBOT_NODE + "/base") is not None, 10, "the robot drawn")
+        app.ctx.snapshot_hooks.insert(0, lambda _snap: session._publish_now())
+        other = replace(_scene(), floor=Floor(outline=((0.0, 0.0), (30.0, 0.0), (30.0, 20.0),
+                                                        (0.0, 20.0))))  # fmt: skip
+        app.state.replace_scene(other)
+        assert app.state.wait_idle(60)
+        wait_until(lambda: drawn(ROBOT_NODE + "/base") is None, 10, "the robot removed")
+    finally:
+        app.stop()
+
+
+def test_a_stopped_robot_belongs_to_the_floor_plan_its_goal_was_planned_on() -> None:
+    from vantage.app.panels.robot import drawn_on
+
+    scene = _scene()
+    other = replace(scene, floor=Floor(outline=((0.0, 0.0), (5.0, 0.0), (5.0, 5.0))))
+    stopped = RobotView(goal_id="g", status=GoalStatus.SUCCEEDED, outline=scene.outline())
+    assert drawn_on(stopped, scene)
+    assert drawn_on(stopped, replace(scene, walks=scene.walks[:1]))  # same floor, other walks
+    assert not drawn_on(stopped, other)
+    assert drawn_on(replace(stopped, status=GoalStatus.ACTIVE), other)  # still driving
+    assert drawn_on(RobotView(), other)  # nothing sent: nothing to keep off
 
 
 def test_a_robot_whose_goal_failed_is_labelled_last_reported() -> None:

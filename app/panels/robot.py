@@ -29,6 +29,7 @@ from vantage.app.robot_session import (
 from vantage.app.robot_view import RobotSceneView
 from vantage.app.state import Snapshot
 from vantage.app.viser_workarounds import set_value
+from vantage.core.model.scene import Scene
 
 log = logging.getLogger(__name__)
 
@@ -50,11 +51,6 @@ class RobotPanel:
         self._server, self._state, self.session = ctx.server, ctx.state, session
         self.view = RobotSceneView(ctx.server)
         self._lock = threading.Lock()
-        # The floor outline the robot was last drawn on, and a goal whose robot is no longer
-        # drawn because another floor replaced that one (its map coordinates mean nothing there:
-        # a review found the demo's robot standing beside the office plan).
-        self._drawn_outline: tuple[tuple[float, float], ...] | None = None
-        self._dropped_goal: str | None = None
         gui = ctx.server.gui
         with gui.add_folder("Robot", expand_by_default=False):
             gui.add_markdown(
@@ -107,15 +103,8 @@ class RobotPanel:
                 value = self.camera.value
                 self.camera.options = options
                 set_value(self.camera, value if value in ids else options[0])
-            outline = tuple(snap.scene.outline())
-            if (
-                self._drawn_outline is not None
-                and outline != self._drawn_outline
-                and not view.running
-            ):
+            if not drawn_on(view, snap.scene):
                 self.view.draw(RobotView(), snap.scene)  # removes it
-                self._drawn_outline = None
-                self._dropped_goal = view.goal_id
 
     def show(self, view: RobotView) -> None:
         """Reflect the session's view (on the session's thread, or a callback's)."""
@@ -125,11 +114,7 @@ class RobotPanel:
                 self.cancel.disabled = not view.running
                 self.send.disabled = view.running
                 scene = self._state.scene
-                if view.goal_id is not None and view.goal_id == self._dropped_goal:
-                    return  # its floor was replaced: not drawn again
-                self.view.draw(view, scene)
-                if view.base is not None:
-                    self._drawn_outline = tuple(scene.outline())
+                self.view.draw(view if drawn_on(view, scene) else RobotView(), scene)
         except Exception:
             log.exception("robot panel update failed")
 
@@ -144,6 +129,14 @@ class RobotPanel:
         }
 
 
+def drawn_on(view: RobotView, scene: Scene) -> bool:
+    """Whether the robot belongs in the 3D view of `scene`: a stopped robot's map coordinates
+    belong to the floor plan its goal was planned on, not to another one opened since (a review
+    found the demo's robot standing beside the office plan after "Open scene"). A running one
+    stays drawn: it is still driving, and its status says where to."""
+    return view.running or view.outline is None or view.outline == tuple(scene.outline())
+
+
 def status_markdown(view: RobotView) -> str:
     """The status lines as the panel shows them (one per line, markdown-escaped)."""
     return "  \n".join(_markdown_text(line) for line in view.lines())
@@ -153,4 +146,4 @@ def _markdown_text(text: str) -> str:
     return text.replace("|", "\\|").replace("*", "\\*").replace("_", "\\_")
 
 
-__all__ = ["RobotPanel", "robot_panel", "status_markdown"]
+__all__ = ["RobotPanel", "drawn_on", "robot_panel", "status_markdown"]
