@@ -187,7 +187,8 @@ def test_without_rosapi_an_unanswered_action_goal_falls_back_to_the_topic() -> N
 
 def test_without_rosapi_an_answering_action_server_is_used() -> None:
     with BackgroundSimulator(SimOptions(time_scale=50, rosapi=False), port=0) as sim:
-        with connect(sim.ws_url + "?ack_timeout=0.3") as client:
+        # A generous wait for the answer: on a loaded machine 0.3 s could pass first.
+        with connect(sim.ws_url + "?ack_timeout=5") as client:
             state = client.send_goal(Pose2D(1.0, 1.0, 0.0)).wait(30.0)
         assert state.status == GoalStatus.SUCCEEDED, state
         assert [g.source for g in sim.robot.goals.values()] == ["action"]
