@@ -47,11 +47,18 @@ def _engine() -> Engine:
     return Engine(optimize=optimize, evaluate=placements, surface=None)
 
 
-def _opacities(app: VantageApp) -> tuple[float, float]:
+def _opacities(app: VantageApp) -> tuple[float, float] | None:
+    """The first wall's and column's opacities; None while the floor is being (re)drawn (the
+    renderer's thread removes and adds them one by one; browsers see it in one message)."""
     wall = app.server.scene.get_handle_by_name("/floor/walls/0")
     column = app.server.scene.get_handle_by_name("/floor/obstacles/0")
-    assert wall is not None and column is not None
+    if wall is None or column is None:
+        return None
     return wall.opacity, column.opacity
+
+
+def _drawn_see_through(app: VantageApp, see_through: bool) -> bool:
+    return _opacities(app) == (WALL_OPACITY[see_through], OBSTACLE_OPACITY[see_through])
 
 
 def _wall_length(app: VantageApp) -> float | None:
@@ -65,17 +72,20 @@ def test_walls_are_see_through_by_default_and_solid_on_request() -> None:
         assert app.state.wait_idle(60)
         toggle = app.ctx.handles["See-through walls"]
         assert toggle.value is True
-        assert _opacities(app) == (WALL_OPACITY[True], OBSTACLE_OPACITY[True])
+        assert _drawn_see_through(app, True)
         assert WALL_OPACITY[True] < 0.5 < WALL_OPACITY[False]
         toggle.value = False
-        assert _opacities(app) == (WALL_OPACITY[False], OBSTACLE_OPACITY[False])
+        wait_until(lambda: _drawn_see_through(app, False), 30, "solid walls")
         # A new floor is drawn the way the toggle says, not the default way.
         taller = replace(ROOM.floor, walls=(Wall((5.0, 0.0), (5.0, 6.0), height_m=3.0),))
         app.state.edit(lambda sc: replace(sc, floor=taller))
-        wait_until(lambda: _wall_length(app) == 6.0, 30, "the new floor drawn")
-        assert _opacities(app) == (WALL_OPACITY[False], OBSTACLE_OPACITY[False])
+        assert app.state.wait_idle(60)
+        wait_until(
+            lambda: _wall_length(app) == 6.0 and _opacities(app) is not None, 30, "new floor drawn"
+        )
+        assert _drawn_see_through(app, False)
         toggle.value = True
-        assert _opacities(app) == (WALL_OPACITY[True], OBSTACLE_OPACITY[True])
+        wait_until(lambda: _drawn_see_through(app, True), 30, "see-through walls")
     finally:
         app.stop()
 
