@@ -120,6 +120,8 @@ class DesignState:
         self._engine = engine or Engine.default()
         self._scene = scene
         self._save_path = save_path
+        self._save_problem: str | None = None  # why the last autosave failed (None: it worked)
+        self._save_listeners: list[Callable[[str | None], None]] = []
         self._live = live
         self._surface_resolution = surface_resolution
         self._quick_surface_resolution = min(QUICK_SURFACE_RESOLUTION, surface_resolution)
@@ -201,6 +203,16 @@ class DesignState:
 
     def add_busy_listener(self, listener: Callable[[bool], None]) -> None:
         self._busy_listeners.append(listener)
+
+    def add_save_listener(self, listener: Callable[[str | None], None]) -> None:
+        """`listener(problem)` hears when autosaving starts failing (why) or works again
+        (None): a failed autosave must reach the user, not only the server's log."""
+        self._save_listeners.append(listener)
+
+    @property
+    def save_problem(self) -> str | None:
+        """Why the last autosave failed (None: it worked, or there is no autosave)."""
+        return self._save_problem
 
     def add_history_listener(self, listener: Callable[[bool, bool], None]) -> None:
         """`listener(can_undo, can_redo)` hears every change of the undo history."""
@@ -683,10 +695,19 @@ class DesignState:
             return
         from vantage.core.io import save_scene
 
+        problem: str | None = None
         try:
             save_scene(scene, self._save_path)
         except Exception as exc:  # a full disk must not stop the design session
             log.warning("autosave to %s failed: %s", self._save_path, exc)
+            problem = f"autosave to {self._save_path} failed: {exc}"
+        if problem != self._save_problem:
+            self._save_problem = problem
+            for listener in list(self._save_listeners):
+                try:
+                    listener(problem)
+                except Exception:
+                    log.exception("autosave listener failed")
 
 
 def _with_fixed(scene: Scene, pose: CameraPose) -> Scene:

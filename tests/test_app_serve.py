@@ -124,3 +124,54 @@ def test_serve_starts_on_a_bad_save_file_on_any_free_port(tmp_path, capsys):
         thread.join(60)
     assert result == [0]
     assert "warning: the save file does not read" in err and "project.json.bad" in err
+
+
+# --- what --save may touch (a review gave `--save /tmp`, and the folder was renamed) ---------
+
+
+def test_a_folder_as_save_file_is_refused_and_left_alone(tmp_path, capsys):
+    folder = tmp_path / "work"
+    folder.mkdir()
+    (folder / "notes.txt").write_text("mine")
+    assert run(_args("--port", "0", "--save", str(folder))) == 2
+    err = capsys.readouterr().err
+    assert "is a folder" in err and "vantage-project.json" in err
+    assert (folder / "notes.txt").read_text() == "mine"
+    assert not (tmp_path / "work.bad").exists()
+
+
+def test_a_file_of_another_kind_is_refused_and_left_alone(tmp_path, capsys):
+    for name, content in (
+        ("plan.pdf", b"%PDF-1.7\n\x00\x01\xff binary"),
+        ("notes.txt", b"not a scene at all"),
+        ("other.json", b'{"format": "vantage-placements", "version": 1, "cameras": []}'),
+    ):
+        path = tmp_path / name
+        path.write_bytes(content)
+        assert run(_args("--port", "0", "--save", str(path))) == 2, name
+        err = capsys.readouterr().err
+        assert "is not a Vantage scene" in err and "autosaving would overwrite it" in err, err
+        assert path.read_bytes() == content, name
+        assert not list(tmp_path.glob(name + ".bad*")), name
+
+
+def test_nothing_is_moved_aside_before_the_other_arguments_are_checked(tmp_path, capsys):
+    save = tmp_path / "broken.json"
+    save.write_text("{not json")
+    assert run(_args("--port", "99999", "--save", str(save))) == 2
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        assert run(_args("--port", str(taken.getsockname()[1]), "--save", str(save))) == 2
+    assert save.read_text() == "{not json" and not list(tmp_path.glob("*.bad*"))
+    capsys.readouterr()
+
+
+def test_a_save_file_that_cannot_be_written_is_refused_up_front(tmp_path, capsys):
+    missing = tmp_path / "no" / "such" / "p.json"
+    assert run(_args("--port", "0", "--save", str(missing))) == 2
+    assert "does not exist" in capsys.readouterr().err
+    afile = tmp_path / "pl.json"
+    afile.write_text("{}")
+    assert run(_args("--port", "0", "--save", str(afile / "x.json"))) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err

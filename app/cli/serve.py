@@ -6,6 +6,10 @@ bundled demo. Every change is then saved atomically to the save file.
 A save file that does not read (written by an older version that let a bad value through, or
 edited by hand) does not stop the server: it is kept aside as `FILE.bad` (never overwritten:
 `FILE.bad.1`, ... if that exists) and the session starts from SCENE or the demo, saying so.
+Only a file that is, or was meant to be, a Vantage scene is moved: a folder, or a file of
+another kind (a review gave `--save /tmp`, and the folder was renamed), is refused before
+anything is read or moved, as is a save file in a folder that does not exist or cannot be
+written (the session's autosaves would all fail).
 
 The page is lit without viser's environment map unless `--env-map` asks for it: in a
 software-rendered browser (headless, a remote desktop, no GPU) the map made every frame
@@ -16,6 +20,7 @@ the server cannot tell what renders the page. `--no-env-map` is still accepted.
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import os
 import sys
@@ -24,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 DEFAULT_SAVE = "vantage-project.json"
+MEANT_AS_SCENE_BYTES = 4096  # read to tell text from a binary file
 
 log = logging.getLogger(__name__)
 
@@ -87,6 +93,13 @@ def choose_scene(scene_arg: str | None, save: Path, *, warn=None):
         try:
             return load_scene(save), f"restored {save}"
         except VantageInputError as exc:
+            if not meant_as_scene(save):
+                raise VantageInputError(
+                    None,
+                    f"--save {save}",
+                    f"is not a Vantage scene ({exc}), and autosaving would overwrite it",
+                    "choose another file for --save, or move this one away",
+                ) from None
             kept = set_aside(save)
             if warn is not None:
                 warn(
@@ -101,6 +114,50 @@ def choose_scene(scene_arg: str | None, save: Path, *, warn=None):
                 warn(note)
         return scene, scene_arg
     return load_scene(demo_scene_path()), "bundled demo"
+
+
+def save_path_problem(save: Path) -> str | None:
+    """Why `save` cannot be the autosave file (None: it can), checked before anything is
+    read or moved: otherwise every autosave of the session would fail, in the log only."""
+    folder = save.parent
+    if save.is_dir():
+        return f"--save {save}: is a folder; give a file in it, e.g. --save {save / DEFAULT_SAVE}"
+    if save.exists() and not save.is_file():
+        return f"--save {save}: is not a regular file; choose a .json file"
+    if not folder.exists():
+        return f"--save {save}: the folder {folder} does not exist; create it or choose another"
+    if not folder.is_dir():
+        return f"--save {save}: {folder} is a file, not a folder"
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return (
+            f"--save {save}: cannot write in {folder} (permission denied); choose a folder "
+            "you can write"
+        )
+    if save.exists() and not os.access(save, os.W_OK):
+        return f"--save {save}: the file is read-only; make it writable or choose another"
+    return None
+
+
+def meant_as_scene(path: Path) -> bool:
+    """Whether an unreadable save file is one of ours to move aside: a JSON file that says it
+    is a `vantage-scene`, or a `.json` text file that does not parse (a slip made by hand).
+    Anything else is the user's other file, and is left where it is."""
+    from vantage.core.io._jsonfile import MAX_FILE_BYTES
+    from vantage.core.io.scene_file import SCENE_FORMAT
+
+    try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            return False  # far larger than any scene: a video, an archive
+        raw = path.read_bytes()
+    except OSError:
+        return False
+    try:
+        data = json.loads(raw.decode("utf-8-sig"))
+    except UnicodeDecodeError:
+        return False  # not text: a binary file of another kind
+    except ValueError:
+        return path.suffix.lower() == ".json" and b"\x00" not in raw[:MEANT_AS_SCENE_BYTES]
+    return isinstance(data, dict) and data.get("format") == SCENE_FORMAT
 
 
 def set_aside(path: Path) -> Path:
@@ -121,6 +178,7 @@ def run(
     stop: threading.Event | None = None,
 ) -> int:
     """Serve until interrupted (or `stop` is set); 2 on bad input or a busy port."""
+    from vantage.app.ports import port_is_free
     from vantage.app.server import PortInUseError, VantageApp
     from vantage.core.io import VantageInputError
 
@@ -135,17 +193,29 @@ def run(
     def warn(text: str) -> None:
         print(f"vantage serve: warning: {text}", file=sys.stderr)
 
-    try:
-        scene, origin = choose_scene(args.scene, save, warn=warn)
-    except VantageInputError as exc:
-        print(f"vantage serve: {exc}", file=sys.stderr)
-        return 2
+    # Every argument is checked before the save file is read or moved aside.
     if not 0 <= args.port < 65536:
         print(
             f"vantage serve: --port: {args.port} is not a port number (1..65535, or 0 for any "
             "free port)",
             file=sys.stderr,
         )
+        return 2
+    if args.port and not port_is_free(args.host, args.port):
+        print(
+            f"vantage serve: port {args.port} on {args.host} is already in use (try another "
+            "--port or stop the other server)",
+            file=sys.stderr,
+        )
+        return 2
+    problem = save_path_problem(save)
+    if problem is not None:
+        print(f"vantage serve: {problem}", file=sys.stderr)
+        return 2
+    try:
+        scene, origin = choose_scene(args.scene, save, warn=warn)
+    except VantageInputError as exc:
+        print(f"vantage serve: {exc}", file=sys.stderr)
         return 2
     try:
         app = VantageApp(

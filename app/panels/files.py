@@ -13,11 +13,15 @@ from __future__ import annotations
 import viser
 
 from vantage.app.files import download_name, placements_bytes, scene_bytes, scene_from_upload
-from vantage.app.panels.context import AppContext, user_event
+from vantage.app.panels.context import AppContext, notify, user_event
 from vantage.app.panels.floor_plan import frame_floor
 from vantage.core.io import VantageInputError, unknown_field_notes
 
 MAX_NOTES_SHOWN = 5  # of the unknown-field notes, in the notification
+KEEP_IT = (
+    "Edits are kept in this server only until it stops: use Download scene to keep the design "
+    "(and free the disk or fix the folder; the next edit saves again)"
+)
 
 
 class FilePanel:
@@ -33,9 +37,28 @@ class FilePanel:
             self.upload = gui.add_upload_button(
                 "Open scene", icon=viser.Icon.UPLOAD, mime_type="application/json"
             )
+            self.autosave = gui.add_markdown("", visible=False)
         self.placements.on_click(user_event(self.on_download_placements))
         self.scene.on_click(user_event(self.on_download_scene))
         self.upload.on_upload(user_event(self.on_scene_upload))
+        ctx.state.add_save_listener(self.on_save_problem)
+        ctx.server.on_client_connect(self._tell_new_page)
+
+    def on_save_problem(self, problem: str | None) -> None:
+        """Autosaving failed (or works again): every page is told, and the File folder says it
+        until it works again; a page opened meanwhile is told too (`_tell_new_page`)."""
+        self.autosave.content = f"**Not saved:** {_escaped(problem)}. {KEEP_IT}" if problem else ""
+        self.autosave.visible = problem is not None
+        for client in self._ctx.server.get_clients().values():
+            if problem is None:
+                notify(client, "Autosave works again", "The design is saved again.")
+            else:
+                notify(client, "Autosave failed", f"{problem}. {KEEP_IT}", error=True)
+
+    def _tell_new_page(self, client: viser.ClientHandle) -> None:
+        problem = self._state.save_problem
+        if problem is not None:
+            notify(client, "Autosave failed", f"{problem}. {KEEP_IT}", error=True)
 
     def on_download_placements(self, client: viser.ClientHandle) -> None:
         data = placements_bytes(self._state.placements)
@@ -72,6 +95,10 @@ class FilePanel:
         self._ctx.upload_outcome(client, self.upload, "Scene opened", opened)
 
 
+def _escaped(text: str) -> str:
+    return text.replace("*", "\\*").replace("_", "\\_")
+
+
 def file_panel(ctx: AppContext) -> None:
     """Download the placements and the scene; open a scene file."""
     panel = FilePanel(ctx)
@@ -80,6 +107,7 @@ def file_panel(ctx: AppContext) -> None:
             "Download placements": panel.placements,
             "Download scene": panel.scene,
             "Open scene": panel.upload,
+            "Autosave problem": panel.autosave,
         }
     )
 

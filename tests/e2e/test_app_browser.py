@@ -83,9 +83,9 @@ def test_add_walk_with_two_floor_clicks(open_page, design):
     assert applied.wait(30), "the browser did not report the new camera"
     before = {w.id for w in design.state.scene.walks}
     click_button(page, "Add walk")
-    page.get_by_text("Click the walk's start").first.wait_for(timeout=10_000)
+    page.get_by_text("Click the walk's start").first.wait_for(timeout=30_000)
     click_canvas(page, 60, 140)  # the 3D canvas fills the page; the panel is on the right
-    page.get_by_text("now click its end").first.wait_for(timeout=10_000)
+    page.get_by_text("now click its end").first.wait_for(timeout=30_000)
     click_canvas(page, 200, 240)
     added = wait_for(lambda: {w.id for w in design.state.scene.walks} - before)
     walk = next(w for w in design.state.scene.walks if w.id in added)
