@@ -330,3 +330,41 @@ def test_the_schedule_explains_its_columns(office):
         assert term in notes
     assert "identify ≥ 250" in notes
     assert all("Notes" not in t.get_text() for page in rest for t in page.texts)  # once
+
+
+@pytest.mark.parametrize("units", ["m", "mm"])
+def test_dxf_export_reads_back_with_the_walls_and_columns_heights(units, tmp_path):
+    """A review found every wall and column full height after export and import (the export
+    writes heights as DXF thickness; the import did not read it): the view they block, and so
+    the score, changed (0.304 -> 0.257 on the demo with cameras 8 m up)."""
+    outline = ((0.0, 0.0), (12.0, 0.0), (12.0, 8.0), (0.0, 8.0))
+    walls = (
+        Wall((4.0, 0.0), (4.0, 5.0), height_m=1.1),  # a low partition
+        Wall((8.0, 3.0), (8.0, 8.0)),  # full height
+        Wall((0.0, 4.0), (2.5, 4.0), height_m=2.4, transparent=True),
+    )
+    obstacles = (
+        Obstacle(((6.0, 1.0), (6.5, 1.0), (6.5, 1.5), (6.0, 1.5)), height_m=0.9),
+        Obstacle(((10.0, 6.0), (10.4, 6.0), (10.4, 6.4), (10.0, 6.4))),
+    )
+    scene = Scene(
+        sensor=Sensor(),
+        floor=Floor(outline=outline, walls=walls, obstacles=obstacles),
+        walks=(Walk("w1", (1.0, 1.0), (3.0, 1.0)),),
+    )
+    placements = evaluate(scene, [CameraPose("cam1", (11.0, 1.0, 2.8), 150.0, -15.0)])
+    (tmp_path / "out.dxf").write_bytes(placements_dxf(scene, placements, units=units))
+    floor, report = read_dxf(tmp_path / "out.dxf")
+
+    def key(wall: Wall) -> tuple:
+        return tuple(sorted((tuple(np.round(wall.a, 3)), tuple(np.round(wall.b, 3)))))
+
+    back = {key(w): w for w in floor.walls}
+    assert set(back) == {key(w) for w in walls}
+    for wall in walls:
+        got = back[key(wall)]
+        assert got.height_m == (None if wall.height_m is None else pytest.approx(wall.height_m))
+        assert got.transparent == wall.transparent
+    heights = sorted((Polygon(o.polygon).centroid.x, o.height_m) for o in floor.obstacles)
+    assert [h for _, h in heights] == [pytest.approx(0.9), None]
+    assert any("took their height from the drawing" in n for n in report.notes)

@@ -55,7 +55,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         type=bounded_float(0.01, 1000.0, "metres"),
         default=None,
         metavar="H",
-        help="height of the imported walls (default: full height)",
+        help="height of the imported walls the drawing gives none (DXF thickness 0; default: "
+        "full height)",
     )
     imp.add_argument(
         "--max-wall-thickness-m",

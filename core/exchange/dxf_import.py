@@ -176,6 +176,7 @@ class _Curve:
     kind: str  # the entity type it came from
     points: np.ndarray  # (n, 3) in the space it was read in
     closed: bool
+    thickness: float = 0.0  # the entity's extrusion (drawing units): a wall's or column's height
 
 
 @dataclass
@@ -313,6 +314,16 @@ def _entity_curves(entity: Any, flatten_distance: float) -> list[tuple[np.ndarra
     )
 
 
+def _thickness(entity: Any) -> float:
+    """DXF's thickness (group code 39): how far a line or polyline is extruded, i.e. the
+    height of the wall or column it draws (what `dxf_export` writes; 0 or absent: none)."""
+    try:
+        value = float(entity.dxf.thickness) if entity.dxf.hasattr("thickness") else 0.0
+    except (TypeError, ValueError, AttributeError):
+        return 0.0
+    return abs(value) if math.isfinite(value) else 0.0
+
+
 class _Reader:
     """Walks model space, exploding block references, and collects curves per layer."""
 
@@ -337,8 +348,9 @@ class _Reader:
             if isinstance(curves, str):
                 out.skipped.append((layer, kind, curves))
                 continue
+            thickness = _thickness(entity)
             for points, closed in curves:
-                out.curves.append(_Curve(layer, kind, points, closed))
+                out.curves.append(_Curve(layer, kind, points, closed, thickness))
         return out
 
     def _block(self, name: str, depth: int) -> _Block | str:
@@ -369,7 +381,7 @@ class _Reader:
             for curve in block.curves:
                 pts = curve.points @ matrix[:3, :3] + matrix[3, :3]
                 own = layer if curve.layer == "0" else curve.layer
-                out.curves.append(_Curve(own, curve.kind, pts, curve.closed))
+                out.curves.append(_Curve(own, curve.kind, pts, curve.closed, curve.thickness))
             for item_layer, kind in block.counts:
                 out.counts.append((layer if item_layer == "0" else item_layer, kind))
             for item_layer, kind, reason in block.skipped:
@@ -490,7 +502,8 @@ def read_dxf(
         units: "mm", "cm", "m", "in" or "ft" to override $INSUNITS.
         layers: Which layers are what (`parse_layer_rules` items or `LayerRules`); default
             `DEFAULT_LAYER_RULES`.
-        wall_height_m: The walls' height; None: full height.
+        wall_height_m: The height of walls the drawing gives none (DXF thickness 0, or absent);
+            None: full height. A line's or polyline's thickness is its wall's or column's height.
         max_wall_thickness_m: The thickest wall whose two faces are merged into a centre line.
 
     Returns:
@@ -540,11 +553,13 @@ def read_dxf(
     wall_pts: list[np.ndarray] = []  # each curve's points, closed curves with the first again
     wall_group: list[int] = []
     wall_layer: list[int] = []
+    wall_thickness: list[float] = []
     layer_index: dict[str, int] = {}
     closed_outline: list[tuple[Polygon, str]] = []
     closed_walls: list[tuple[np.ndarray, str]] = []
     column_polygons: list[tuple[Polygon, str]] = []
     column_lines: list[tuple[np.ndarray, str]] = []
+    column_heights: list[float] = []  # per closed column shape (0: none drawn)
     for curve in space.curves:
         role, _ = role_of(curve.layer)
         if role in ("ignored", "unknown"):
@@ -559,11 +574,13 @@ def read_dxf(
             wall_pts.append(np.concatenate([pts, pts[:1]]) if curve.closed else pts)
             wall_group.append(1 if role == "glazing" else 0)
             wall_layer.append(layer_index.setdefault(curve.layer, len(layer_index)))
+            wall_thickness.append(curve.thickness * scale)
             if curve.closed and len(pts) >= 3:
                 closed_walls.append((pts * scale, curve.layer))
         elif role == "columns":
             if curve.closed and len(pts) >= 3:
                 column_polygons.append((_polygon(pts * scale), curve.layer))
+                column_heights.append(curve.thickness * scale)
             else:
                 column_lines.append((pts * scale, curve.layer))
         elif role == "outline":
@@ -590,23 +607,28 @@ def read_dxf(
     a, b = points[inner], points[np.flatnonzero(inner) + 1]
     group = np.repeat(np.array(wall_group), sizes - 1)
     src_layer = np.repeat(np.array(wall_layer), sizes - 1)
+    src_height = np.repeat(np.array(wall_thickness), sizes - 1)
     merged = merge_wall_lines(a, b, group, max_thickness_m=max_wall_thickness_m)
     names = {i: n for n, i in layer_index.items()}
+    heights: list[float | None] = [wall_height_m] * merged.count
     if merged.count:
         tree = shapely.STRtree(shapely.linestrings(np.stack([a, b], axis=1)))
         mids = shapely.points((merged.a + merged.b) / 2.0)
         nearest = tree.query_nearest(mids, all_matches=False)[1]
-        for k in nearest:
+        for i, k in enumerate(nearest):
             report.layer(names[int(src_layer[k])]).walls += 1
+            if src_height[k] > 0:  # the drawing's own height wins over the default
+                heights[i] = _round(src_height[k])
     walls = tuple(
         Wall(
             a=(_round(p[0]), _round(p[1])),
             b=(_round(q[0]), _round(q[1])),
-            height_m=wall_height_m,
+            height_m=h,
             transparent=bool(g == 1),
         )
-        for p, q, g in zip(merged.a, merged.b, merged.group, strict=True)
+        for p, q, g, h in zip(merged.a, merged.b, merged.group, heights, strict=True)
     )
+    drawn_heights = int(np.count_nonzero(src_height[nearest] > 0)) if merged.count else 0
     report.walls = len(walls)
     report.double_line_walls = int(np.count_nonzero(merged.thickness > 0))
     report.notes.append(
@@ -614,7 +636,11 @@ def read_dxf(
         f"and {merged.short} piece(s) under 1 cm dropped"
     )
 
-    obstacles = _columns(column_polygons, column_lines, report)
+    if drawn_heights:
+        report.notes.append(
+            f"{drawn_heights} wall(s) took their height from the drawing's thickness"
+        )
+    obstacles = _columns(column_polygons, column_lines, report, column_heights)
     outline = _outline(
         closed_outline, closed_walls, merged, obstacles, max_wall_thickness_m, report
     )
@@ -652,10 +678,15 @@ def _columns(
     polygons: list[tuple[Polygon, str]],
     lines: list[tuple[np.ndarray, str]],
     report: ImportReport,
+    drawn_heights: Sequence[float] = (),
 ) -> tuple[Obstacle, ...]:
     """Closed shapes on column layers, and what their open lines enclose, as obstacles
-    (overlapping outlines, e.g. a square drawn around a circle, become one)."""
-    shapes = [(p, layer) for p, layer in polygons if p.area > 1e-6]
+    (overlapping outlines, e.g. a square drawn around a circle, become one). A column drawn
+    with a thickness has that height (the tallest of its shapes); otherwise full height."""
+    heights = list(drawn_heights) + [0.0] * (len(polygons) - len(drawn_heights))
+    kept = [k for k, (p, _) in enumerate(polygons) if p.area > 1e-6]
+    shapes = [polygons[k] for k in kept]
+    shape_heights = [heights[k] for k in kept]
     if lines:
         strings = shapely.linestrings([pts for pts, _ in lines]) if len(lines) else []
         faces = shapely.get_parts(
@@ -667,6 +698,7 @@ def _columns(
             hits = tree.query(face.boundary, predicate="intersects")
             used[hits] = True
             shapes.append((face, lines[int(hits[0])][1] if len(hits) else lines[0][1]))
+            shape_heights.append(0.0)
         for k in np.flatnonzero(~used):
             report.layer(lines[k][1]).skip("open lines on a column layer that enclose nothing")
     if not shapes:
@@ -679,7 +711,14 @@ def _columns(
             continue
         layer = shapes[int(tree.query(part.representative_point())[0])][1]
         report.layer(layer).obstacles += 1
-        obstacles.append(Obstacle(polygon=polygon_points(Polygon(part.exterior))))
+        inside = tree.query(part, predicate="intersects")
+        height = max((shape_heights[int(k)] for k in inside), default=0.0)
+        obstacles.append(
+            Obstacle(
+                polygon=polygon_points(Polygon(part.exterior)),
+                height_m=_round(height) if height > 0 else None,
+            )
+        )
     report.obstacles = len(obstacles)
     return tuple(obstacles)
 
