@@ -399,3 +399,28 @@ def test_the_planar_model_needs_its_own_kernels(tmp_path, monkeypatch):
     assert kernels_to_compile(planar) and not kernels_to_compile(mounted)
     (ours / "planar.level_best_yaw-149.py311.nbi").write_bytes(b"")
     assert not kernels_to_compile(planar)
+
+
+def test_an_output_that_cannot_be_written_is_refused_before_the_work(tmp_path, capsys, monkeypatch):
+    """A review waited out an optimisation to learn that -o could not be written (and that
+    /proc/version "does not exist"): the output is tried first, each case named."""
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the optimisation ran before the output was checked")
+
+    monkeypatch.setattr("vantage.core.optimize.optimize", no_work)
+    scene = write(tmp_path / "scene.json", SCENE)
+    afile = write(tmp_path / "pl.json", SCENE)
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    cases = [
+        (f"{afile}/x.json", f"{afile} is a file, not a folder"),
+        (str(tmp_path / "no" / "such" / "x.json"), "no such folder"),
+        (str(tmp_path), "is a folder, not a file"),
+    ]
+    if Path("/proc/version").exists():  # a folder that takes no new file, even for root
+        cases.append(("/proc/version", "cannot write in /proc"))
+    for out, words in cases:
+        assert main(["optimize", scene, "-o", out]) == 2, out
+        err = capsys.readouterr().err
+        assert words in err and out in err, err

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import sys
+import tempfile
 from collections.abc import Iterator
 
 
@@ -40,14 +42,31 @@ def emit(document: dict, out: str | None) -> None:
 
 
 def check_output(out: str | None) -> None:
-    """Fail before minutes of work when `-o` cannot be written: its folder must exist."""
+    """Fail before minutes of work when `-o` cannot be written (a review waited out an
+    optimisation to learn that /sys was read-only): its folder must exist and take a file.
+
+    Raises:
+        OSError: naming `out`, with what is wrong as the message (a path through a file, a
+            missing folder, a folder given as the file, a folder that takes no new file).
+    """
     if not out:
         return
-    folder = os.path.dirname(os.path.abspath(out))
+    path = os.path.abspath(out)
+    folder = os.path.dirname(path)
     if not os.path.isdir(folder):
-        raise OSError(2, "no such folder", out)
-    if os.path.isdir(out):
-        raise OSError(21, "is a folder, not a file", out)
+        ancestor = folder
+        while not os.path.exists(ancestor) and os.path.dirname(ancestor) != ancestor:
+            ancestor = os.path.dirname(ancestor)
+        if os.path.exists(ancestor) and not os.path.isdir(ancestor):
+            raise OSError(errno.ENOTDIR, f"{ancestor} is a file, not a folder", out)
+        raise OSError(errno.ENOENT, f"no such folder: {folder} (create it first)", out)
+    if os.path.isdir(path):
+        raise OSError(errno.EISDIR, "is a folder, not a file", out)
+    try:  # the writer's own way: a temporary file beside the output, then a rename
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=f".{os.path.basename(path)}."):
+            pass
+    except OSError as exc:
+        raise OSError(exc.errno, f"cannot write in {folder} ({exc.strerror})", out) from None
 
 
 def failed_path(exc: OSError, out: str | None) -> str:
