@@ -92,8 +92,9 @@ def legend_title(locked: int) -> str:
         return "Objective surface: the normalized observability of one camera placed there alone"
     cameras = "camera" if locked == 1 else "cameras"
     return (
-        f"Objective surface: the normalized observability a camera placed there adds to the "
-        f"{locked} locked {cameras} (the optimised ones not counted)"
+        f"Objective surface: at most what a camera placed there adds to the {locked} locked "
+        f"{cameras} (the optimised ones not counted), normalized: walks they see count for "
+        "what they leave"
     )
 
 

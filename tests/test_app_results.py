@@ -130,7 +130,8 @@ def test_the_heatmap_legend_says_which_cameras_it_holds_fixed():
 
     assert "one camera placed there alone" in legend_html(0.5, locked=0)
     one = legend_html(0.5, locked=1)
-    assert "adds to the 1 locked camera (the optimised ones not counted)" in one
+    assert "at most what a camera placed there adds to the 1 locked camera" in one
+    assert "(the optimised ones not counted)" in one
     assert "2 locked cameras" in legend_html(0.5, locked=2)
     assert "<span>0.50</span>" in one  # scaled to the map's peak
 

@@ -12,7 +12,10 @@ import math
 from dataclasses import replace
 from itertools import combinations
 
+import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vantage.core.io import placements_to_dict, validate_against_schema
 from vantage.core.io.demo import demo_scene
@@ -95,3 +98,34 @@ def test_evaluate_flags_a_twin_camera_and_locked_cameras():
     cams = {c["id"]: c for c in data["cameras"]}
     assert cams["f"]["locked"] is True and "locked" not in cams["a"]
     assert cams["b"]["adds_nothing"] is True and "adds_nothing" not in cams["a"]
+
+
+def test_sixteen_cameras_on_the_demo_beat_twelve_placed_by_hand():
+    """A review set the demo to 16 cameras: 4 were credited with nothing (3 stacked on one
+    spot) and the team scored 0.573, while the 11 useful ones plus one camera placed by hand at
+    (17, 15.5, 3) m, yaw 0°, pitch -10° scored 0.621. The residual weighting the search moves
+    an idle camera with overstates what it adds (`_idle_weights`); the focused ones do not."""
+    scene = _with_count(demo_scene(), 16)
+    result = optimize(scene, seed=0)
+    assert result.normalized > 0.6208
+    assert sum(1 for c in result.cameras if c.adds_nothing) <= 1
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.0, 5.0), st.floats(0.0, 1.0)), min_size=1, max_size=30))
+def test_an_idle_camera_is_offered_the_residual_and_its_focused_parts(pairs):
+    from vantage.core.optimize.placement import IDLE_FOCUS, _idle_weights
+
+    weight = np.array([w for w, _ in pairs])
+    seen = np.array([s for _, s in pairs])
+    residual = weight * (1.0 - seen)
+    out = _idle_weights(weight, seen)
+    if residual.sum() > 0:
+        np.testing.assert_array_equal(out[0], residual)
+    supports = [tuple(w > 0) for w in out]
+    assert len(set(supports)) == len(supports)  # no weighting tried twice
+    for w in out:
+        assert w.sum() > 0
+        assert np.all((w == residual) | (w == 0.0))  # a part of the residual, walk by walk
+    for w in out[1:]:
+        assert np.all(seen[w > 0] < max(IDLE_FOCUS))  # only walks seen less than a threshold

@@ -6,8 +6,10 @@ outline, minus the walls' and obstacles' shadows, as the app draws it), the walk
 their observability, the cameras with their labels, a legend and a scale bar.
 
 The heatmap is `vantage.core.objective.objective_surface` with the placed cameras as fixed:
-what one more camera standing at each spot would add (walk weights scaled by what the placed
-cameras leave to gain). It shows where the layout is thin, which is what a reviewer asks; the
+at most what one more camera standing at each spot adds (walk weights scaled by what the placed
+cameras leave to gain: (1 - b) q, an upper bound of the best-camera gain max(0, q - b), which
+is lower where a placed camera sees a walk better than this one would). It shows where the
+layout is thin, which is what a reviewer asks; the
 placed cameras' own coverage is what the walks' colours show. The PDF adds pages with the camera
 schedule (id, position, height, yaw, pitch, lens, field of view, pixel density at its walks) and
 the per-walk table.
@@ -148,7 +150,7 @@ def _draw_plan(
             Patch(
                 facecolor="#6a51a3",
                 alpha=0.6,
-                label=f"what one more camera there would\nadd to these (peak {peak:.2f})",
+                label=f"at most what one more camera\nthere adds to these (peak {peak:.2f})",
             )
         )
     ax.add_patch(PathPatch(outline_path, facecolor="none", edgecolor="black", lw=1.4, zorder=5))

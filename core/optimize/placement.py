@@ -685,6 +685,28 @@ def _open_spot(scene, problem, fixed, others, cam_id, height) -> CameraPose:
     return _pose(cam_id, cand, height)
 
 
+IDLE_FOCUS = (0.5, 0.25, 0.1)  # a camera that adds nothing also tries the walks seen below these
+
+
+def _idle_weights(weight: np.ndarray, seen: np.ndarray) -> list[np.ndarray]:
+    """The walk weightings a camera that adds nothing is placed for, each tried exactly.
+
+    The residual `w (1 - seen)` is what the team search uses, but it is only an upper bound of
+    what a camera adds under the best-camera objective ((1 - b) q >= max(0, q - b)): it draws
+    the camera to busy walks it cannot see better than their camera does (a review found 4 of
+    16 cameras credited with nothing on the demo, 3 stacked on one spot). The same residual
+    restricted to the walks seen less than 0.5, 0.25, 0.1 aims it at walks it can win."""
+    residual = weight * np.maximum(0.0, 1.0 - seen)
+    out: list[np.ndarray] = []
+    tried: set[bytes] = set()
+    for w in (residual, *(residual * (seen < t) for t in IDLE_FOCUS)):
+        support = (w > 0).tobytes()
+        if w.sum() > 0 and support not in tried:  # the same walks: the same proposal
+            tried.add(support)
+            out.append(w)
+    return out
+
+
 def _without_idle(scene, problem, q_fixed, poses, height, resolution, check):
     """No camera is left credited with nothing where another spot could use it, and none
     stays on another camera's pose.
@@ -704,16 +726,20 @@ def _without_idle(scene, problem, q_fixed, poses, height, resolution, check):
             continue
         check()
         value = _best_value(q_all, problem.weight)
-        w = problem.weight * np.maximum(0.0, 1.0 - _others_best(q_all, nf + i))
-        if w.sum() > 0:
+        seen = _others_best(q_all, nf + i)
+        best_trial: tuple[float, CameraPose] | None = None
+        for w in _idle_weights(problem.weight, seen):
             res = max(24, resolution * 3 // 4)
             cand, _ = best_single_camera(scene, problem, w, resolution=res, peaks=2, check=check)
             pose = _pose(poses[i].id, cand, height)
             trial = q_all.copy()
             trial[nf + i] = _q_rows(scene, [pose])[0]
-            if _best_value(trial, problem.weight) > value * (1.0 + 1e-12):
-                poses[i] = pose
-                continue
+            v = _best_value(trial, problem.weight)
+            if v > value * (1.0 + 1e-12) and (best_trial is None or v > best_trial[0]):
+                best_trial = (v, pose)
+        if best_trial is not None:
+            poses[i] = best_trial[1]
+            continue
         others = poses[:i] + poses[i + 1 :]
         if _duplicates(poses[i], [*scene.cameras.fixed, *others]):
             poses[i] = _open_spot(scene, problem, scene.cameras.fixed, others, poses[i].id, height)
