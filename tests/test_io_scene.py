@@ -690,3 +690,11 @@ def test_schema_violation_is_a_one_line_input_error() -> None:
     with pytest.raises(VantageInputError) as info:
         validate_against_schema(data, "vantage-scene", file="s.json")
     assert info.value.field == "paths[0].start[1]" and "\n" not in str(info.value)
+
+
+def test_a_count_written_as_a_decimal_says_how_to_write_it() -> None:
+    """Many JSON writers print 3 as 3.0 (a review); the contract keeps counts integers, and the
+    message says what to write."""
+    e = error_of(_with("cameras.count", 3.0))
+    assert e.field == "cameras.count" and "got 3.0" in e.problem
+    assert e.hint is not None and "write 3" in e.hint

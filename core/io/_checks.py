@@ -195,6 +195,11 @@ def as_number(
 
 def as_int(node: Node, *, minimum: int | None = None, maximum: int | None = None) -> int:
     value = node.value
+    if isinstance(value, float) and math.isfinite(value) and value.is_integer():
+        # Many JSON writers print 3 as 3.0; the file contract keeps counts integers.
+        raise node.error(
+            f"expected a whole number, got {value!r}", f"write {int(value)}, without the '.0'"
+        )
     if isinstance(value, bool) or not isinstance(value, int):
         raise node.error(f"expected a whole number, got {describe(value)}")
     if minimum is not None and value < minimum:
