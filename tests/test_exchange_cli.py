@@ -220,3 +220,65 @@ def test_scene_with_floor_names_what_falls_outside():
     ]
     fresh, none = scene_with_floor(floor, name="Plan")
     assert fresh.name == "Plan" and fresh.walks == () and none == []
+
+
+def _partly_off_floor_scene():
+    from vantage.core.model.scene import (
+        CameraPose,
+        CameraRules,
+        Floor,
+        Scene,
+        Sensor,
+        Walk,
+        Wall,
+    )  # fmt: skip
+
+    return Scene(
+        sensor=Sensor(),
+        floor=Floor(
+            outline=((0, 0), (10, 0), (10, 10), (0, 10)),
+            walls=(
+                Wall((2.0, 2.0), (2.0, 6.0)),  # inside
+                Wall((-5.0, 5.0), (15.0, 5.0)),  # ends outside, crosses the floor: fine
+                Wall((40.0, 40.0), (45.0, 40.0)),  # wholly outside
+            ),
+        ),
+        walks=(Walk("in", (1, 1), (3, 1)), Walk("far", (100, 100), (120, 110))),
+        cameras=CameraRules(count=2, fixed=(CameraPose("far", (100.0, 100.0, 3.0), 0.0),)),
+    )
+
+
+def test_a_scene_partly_off_its_floor_is_said_to_be():
+    """A review's walk 150 m off the demo's floor was credited 0.01 and lowered the score, and a
+    fixed camera there used up one of the cameras, without a word."""
+    from vantage.core.exchange import off_floor_warnings
+
+    assert off_floor_warnings(_partly_off_floor_scene()) == [
+        "1 walk(s) of 2 fall outside the floor: far",
+        "fixed camera(s) outside the floor: far",
+        "wall(s) wholly outside the floor: floor.walls[2]",
+    ]
+
+
+def test_optimize_and_the_app_say_what_is_off_the_floor(tmp_path, capsys):
+    from dataclasses import replace
+
+    from vantage.app.cli import main
+    from vantage.app.panels.files import opened_message
+    from vantage.core.io import save_scene
+
+    scene = _partly_off_floor_scene()
+    path = tmp_path / "scene.json"
+    save_scene(scene, path)
+    assert main(["optimize", str(path), "-o", str(tmp_path / "pl.json")]) == 0
+    err = capsys.readouterr().err
+    assert f"warning: {path}: 1 walk(s) of 2 fall outside the floor: far" in err
+    assert f"warning: {path}: fixed camera(s) outside the floor: far" in err
+    title, body, warning = opened_message(scene, [])
+    assert warning and title == "Scene opened, partly off its floor"
+    assert "fall outside the floor: far." in body and "floor.walls[2]" in body
+    title, _, warning = opened_message(scene, ["scene.json: sensr: not a field"])
+    assert warning and title == "Scene opened: check these"
+    inside = replace(scene, walks=scene.walks[:1], floor=replace(scene.floor, walls=()),
+                     cameras=replace(scene.cameras, fixed=()))  # fmt: skip
+    assert opened_message(inside, [])[::2] == ("Scene opened", False)

@@ -60,8 +60,12 @@ def run(args: argparse.Namespace) -> int:
     from vantage.core.optimize.placement import Cancelled
 
     check_output(args.output)
+    from vantage.core.exchange.floor_swap import off_floor_warnings
+
     with unknown_fields_warned():
         scene = scene_with_tolerance(load_scene(args.scene), args)
+    for warning in off_floor_warnings(scene):
+        log(f"warning: {args.scene}: {warning}")
     total = args.cameras or scene.cameras.count
     fixed = len(scene.cameras.fixed)
     if fixed >= total:

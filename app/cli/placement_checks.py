@@ -54,6 +54,10 @@ def read_scene_and_placements(
         poses, kind, tolerance, made_for = load_placements_input(
             placements_file, default_sensor=scene.sensor
         )
+    from vantage.core.exchange.floor_swap import off_floor_warnings
+
+    for warning in off_floor_warnings(scene):
+        log(f"warning: {scene_file}: {warning}")
     for warning in placement_warnings(scene, poses, made_for, placements_file=placements_file):
         log(f"warning: {warning}")
     return scene, poses, kind, tolerance

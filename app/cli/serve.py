@@ -217,6 +217,10 @@ def run(
     except VantageInputError as exc:
         print(f"vantage serve: {exc}", file=sys.stderr)
         return 2
+    from vantage.core.exchange.floor_swap import off_floor_warnings
+
+    for text in off_floor_warnings(scene):
+        warn(f"{origin}: {text}")
     try:
         app = VantageApp(
             scene,

@@ -15,7 +15,9 @@ import viser
 from vantage.app.files import download_name, placements_bytes, scene_bytes, scene_from_upload
 from vantage.app.panels.context import AppContext, notify, user_event
 from vantage.app.panels.floor_plan import frame_floor
+from vantage.core.exchange.floor_swap import off_floor_warnings
 from vantage.core.io import VantageInputError, unknown_field_notes
+from vantage.core.model.scene import Scene
 
 MAX_NOTES_SHOWN = 5  # of the unknown-field notes, in the notification
 KEEP_IT = (
@@ -80,19 +82,32 @@ class FilePanel:
             return
         self._state.replace_scene(scene)
         frame_floor(client, scene)  # another design may stand elsewhere, or be larger
-        opened = (
-            f"{scene.name}: {len(scene.walks)} walks. Undo (Ctrl+Z) goes back to the design "
-            "it replaced."
-        )
-        if notes:  # a misspelt field leaves a default in the design: said until closed
-            shown = notes[:MAX_NOTES_SHOWN]
-            more = len(notes) - len(shown)
-            body = " ".join([opened, *shown]) + (f" (and {more} more)" if more else "")
-            self._ctx.upload_outcome(
-                client, self.upload, "Scene opened, with fields not used", body, warning=True
-            )
-            return
-        self._ctx.upload_outcome(client, self.upload, "Scene opened", opened)
+        title, body, warning = opened_message(scene, notes)
+        self._ctx.upload_outcome(client, self.upload, title, body, warning=warning)
+
+
+def opened_message(scene: Scene, notes: list[str]) -> tuple[str, str, bool]:
+    """(title, body, whether a warning) for a scene just opened with `notes` on its fields.
+
+    Said until closed, not refused: a misspelt field leaves a default in the design, and a
+    walk or camera off the floor counts in the score (a what-if may mean either; a review's
+    walk 150 m off the demo's floor lowered the score without a word)."""
+    opened = (
+        f"{scene.name}: {len(scene.walks)} walks. Undo (Ctrl+Z) goes back to the design it "
+        "replaced."
+    )
+    off_floor = [f"{text}." for text in off_floor_warnings(scene)]
+    said = [*off_floor, *notes]
+    if not said:
+        return "Scene opened", opened, False
+    shown = said[:MAX_NOTES_SHOWN]
+    more = len(said) - len(shown)
+    body = " ".join([opened, *shown]) + (f" (and {more} more)" if more else "")
+    if off_floor and notes:
+        return "Scene opened: check these", body, True
+    if off_floor:
+        return "Scene opened, partly off its floor", body, True
+    return "Scene opened, with fields not used", body, True
 
 
 def _escaped(text: str) -> str:
@@ -112,4 +127,4 @@ def file_panel(ctx: AppContext) -> None:
     )
 
 
-__all__ = ["FilePanel", "file_panel"]
+__all__ = ["FilePanel", "file_panel", "opened_message"]

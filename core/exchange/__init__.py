@@ -19,7 +19,7 @@ bytes. Heavy libraries (ezdxf, OpenCV, trimesh, matplotlib) load when a function
 
 from __future__ import annotations
 
-from vantage.core.exchange.floor_swap import scene_with_floor
+from vantage.core.exchange.floor_swap import off_floor_warnings, scene_with_floor
 from vantage.core.exchange.footprints import clip_to_outline, seen_floor_parts
 from vantage.core.exchange.plan_import import read_floor_plan
 from vantage.core.exchange.report import ImportReport, LayerReport
@@ -30,5 +30,6 @@ __all__ = [
     "clip_to_outline",
     "seen_floor_parts",
     "read_floor_plan",
+    "off_floor_warnings",
     "scene_with_floor",
 ]

@@ -5,12 +5,12 @@
 from __future__ import annotations
 
 import shapely
-from shapely.geometry import Polygon
+from shapely.geometry import LineString, Polygon
 
 from vantage.core.model.scene import Floor, Scene, Sensor
 from vantage.core.model.walk_merge import FIT_TOLERANCE_M, off_floor_warning, walks_off_floor
 
-__all__ = ["scene_with_floor"]
+__all__ = ["off_floor_warnings", "scene_with_floor"]
 
 
 def scene_with_floor(
@@ -29,11 +29,23 @@ def scene_with_floor(
     scene = into.with_changes(floor=floor)
     if floor.outline is None:
         return scene, []
-    region = Polygon(floor.outline).buffer(FIT_TOLERANCE_M)
+    return scene, off_floor_warnings(scene, now=True)
+
+
+def off_floor_warnings(scene: Scene, *, now: bool = False) -> list[str]:
+    """Walks, fixed cameras, camera zones and walls outside the scene's floor, a line each.
+
+    Said, not refused (a what-if may mean it), but never silent: a review's walk 150 m off the
+    demo's floor was credited 0.01 and lowered the score, and a fixed camera there used up one
+    of the design's cameras, without a word. `now`: the floor was just replaced (the import's
+    wording)."""
+    if scene.floor.outline is None:
+        return []
+    region = Polygon(scene.floor.outline).buffer(FIT_TOLERANCE_M)
     warnings = []
     outside = walks_off_floor(scene)
     if outside:
-        warnings.append(off_floor_warning(outside, len(scene.walks), now=True))
+        warnings.append(off_floor_warning(outside, len(scene.walks), now=now))
     cams = [
         p.id
         for p in scene.cameras.fixed
@@ -44,4 +56,12 @@ def scene_with_floor(
     zones = [str(k) for k, z in enumerate(scene.cameras.zones) if not Polygon(z).intersects(region)]
     if zones:
         warnings.append(f"camera zone(s) outside the floor: cameras.zones[{'], ['.join(zones)}]")
-    return scene, warnings
+    walls = [
+        str(k)
+        for k, w in enumerate(scene.floor.walls)
+        if not LineString([w.a, w.b]).intersects(region)
+    ]
+    if walls:
+        shown = ", ".join(walls[:12]) + (f" and {len(walls) - 12} more" if len(walls) > 12 else "")
+        warnings.append(f"wall(s) wholly outside the floor: floor.walls[{shown}]")
+    return warnings
