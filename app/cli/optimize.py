@@ -64,8 +64,6 @@ def run(args: argparse.Namespace) -> int:
 
     with unknown_fields_warned():
         scene = scene_with_tolerance(load_scene(args.scene), args)
-    for warning in off_floor_warnings(scene):
-        log(f"warning: {args.scene}: {warning}")
     total = args.cameras or scene.cameras.count
     fixed = len(scene.cameras.fixed)
     if fixed >= total:
@@ -97,6 +95,10 @@ def run(args: argparse.Namespace) -> int:
         log("interrupted")
         return EXIT_INTERRUPTED
     result = with_tolerance_report(scene, result)
+    # After the run, beside its figures (an error stays one line: a zone off the floor is
+    # refused as "no legal camera position", and that says it).
+    for warning in off_floor_warnings(scene):
+        log(f"warning: {args.scene}: {warning}")
     log(
         f"{len(result.cameras)} camera(s), {len(scene.walks)} walks: objective "
         f"{result.objective_kind} = {result.objective_value:.4f} "

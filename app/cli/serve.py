@@ -142,7 +142,7 @@ def meant_as_scene(path: Path) -> bool:
     """Whether an unreadable save file is one of ours to move aside: a JSON file that says it
     is a `vantage-scene`, or a `.json` text file that does not parse (a slip made by hand).
     Anything else is the user's other file, and is left where it is."""
-    from vantage.core.io._jsonfile import MAX_FILE_BYTES
+    from vantage.core.io import MAX_FILE_BYTES
     from vantage.core.io.scene_file import SCENE_FORMAT
 
     try:
