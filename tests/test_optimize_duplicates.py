@@ -100,15 +100,15 @@ def test_evaluate_flags_a_twin_camera_and_locked_cameras():
     assert cams["b"]["adds_nothing"] is True and "adds_nothing" not in cams["a"]
 
 
-def test_sixteen_cameras_on_the_demo_beat_twelve_placed_by_hand():
+def test_twelve_cameras_on_the_demo_beat_twelve_placed_partly_by_hand():
     """A review set the demo to 16 cameras: 4 were credited with nothing (3 stacked on one
-    spot) and the team scored 0.573, while the 11 useful ones plus one camera placed by hand at
+    spot) and the team scored 0.573, while its 11 useful cameras plus one placed by hand at
     (17, 15.5, 3) m, yaw 0°, pitch -10° scored 0.621. The residual weighting the search moves
-    an idle camera with overstates what it adds (`_idle_weights`); the focused ones do not."""
-    scene = _with_count(demo_scene(), 16)
-    result = optimize(scene, seed=0)
+    cameras with overstates what a camera adds; idle and weak cameras are now also offered the
+    walks seen least (`_idle_weights`, `_weak_replaced`). Twelve cameras scored 0.567 then."""
+    result = optimize(_with_count(demo_scene(), 12), seed=0)
     assert result.normalized > 0.6208
-    assert sum(1 for c in result.cameras if c.adds_nothing) <= 1
+    assert not any(c.adds_nothing for c in result.cameras)
 
 
 @settings(max_examples=60, deadline=None)

@@ -354,6 +354,8 @@ def optimize(
     best_poses = _legalised(scene, problem, q_fixed, best_poses, height)
     if free > 1:
         best_poses = _without_idle(scene, problem, q_fixed, best_poses, height, resolution, check)
+        phase("re-placing the weakest cameras")
+        best_poses = _weak_replaced(scene, problem, q_fixed, best_poses, height, resolution, check)
     result = evaluate(scene, list(fixed) + list(best_poses), objective=kind)
     return _with_proof(result, first, fixed) if free == 1 else result
 
@@ -744,6 +746,54 @@ def _without_idle(scene, problem, q_fixed, poses, height, resolution, check):
         if _duplicates(poses[i], [*scene.cameras.fixed, *others]):
             poses[i] = _open_spot(scene, problem, scene.cameras.fixed, others, poses[i].id, height)
     return poses
+
+
+WEAK_SHARE = 0.5  # a camera credited with less than this share of the mean is offered a move
+
+
+def _weak_replaced(scene, problem, q_fixed, poses, height, resolution, check):
+    """Cameras credited with little (under `WEAK_SHARE` of the mean) are offered the same
+    proposals as an idle one (`_idle_weights`), weakest first, each kept when the exact
+    objective rises; the team is then re-balanced (`_alternate`) and legalised.
+
+    The search's moves all use the residual weighting, whose overstatement keeps a weak camera
+    near walks it can hardly win. On the demo this raised 10 to 16 cameras by 6-11 % (12
+    cameras: 0.581 -> 0.644), at 0.01 s where no camera is that weak (the benchmark floors;
+    a share of 1.0 also gained 1-2 % at 4-6 cameras, for 2 s more on the mounted benchmark).
+    """
+    nf = q_fixed.shape[0]
+    before = list(poses)
+    poses = list(poses)
+    q_all = np.vstack([q_fixed, _q_rows(scene, poses)])
+    start = _best_value(q_all, problem.weight)
+    credit = _credits(q_all, problem.weight)[nf:]
+    if not len(credit) or not credit.mean() > 0:
+        return poses
+    weak = [int(k) for k in np.argsort(credit) if 0 < credit[k] < WEAK_SHARE * credit.mean()]
+    moved = False
+    res = max(24, resolution * 3 // 4)
+    for i in weak:
+        check()
+        value = _best_value(q_all, problem.weight)
+        best: tuple[float, CameraPose, np.ndarray] | None = None
+        for w in _idle_weights(problem.weight, _others_best(q_all, nf + i)):
+            cand, _ = best_single_camera(scene, problem, w, resolution=res, peaks=2, check=check)
+            pose = _pose(poses[i].id, cand, height)
+            trial = q_all.copy()
+            trial[nf + i] = _q_rows(scene, [pose])[0]
+            v = _best_value(trial, problem.weight)
+            if v > value * (1.0 + 1e-9) and (best is None or v > best[0]):
+                best = (v, pose, trial)
+        if best is not None:
+            poses[i], q_all, moved = best[1], best[2], True
+    if not moved:
+        return poses
+    poses = _alternate(scene, problem, q_fixed, poses, height, check)
+    poses = _legalised(scene, problem, q_fixed, poses, height)
+    poses = _without_idle(scene, problem, q_fixed, poses, height, resolution, check)
+    # Never worse than the team it was given (the legal-position guard may move a camera).
+    end = _best_value(np.vstack([q_fixed, _q_rows(scene, poses)]), problem.weight)
+    return poses if end >= start else before
 
 
 def _centre_pose(scene: Scene, cam_id: str) -> CameraPose:
