@@ -363,7 +363,8 @@ def test_optimize_reports_its_phases_on_long_runs_only(tmp_path, capsys, monkeyp
     phases = [line for line in capsys.readouterr().err.splitlines() if line.startswith("... ")]
     assert phases[0].startswith("... placing camera 1 of 2")
     assert any("restart 1 of 3 (best so far" in line for line in phases)
-    assert phases[-1].startswith("... checking the team against the best single camera")
+    assert any(line.startswith("... checking the team against the best") for line in phases)
+    assert phases[-1].startswith("... re-placing the weakest cameras")
     # Reporting changes nothing about the result.
     assert (tmp_path / "quiet.json").read_text() == (tmp_path / "loud.json").read_text()
 
