@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import socket
 from dataclasses import replace
@@ -170,8 +171,11 @@ def test_nothing_is_moved_aside_before_the_other_arguments_are_checked(tmp_path,
 def test_a_save_file_that_cannot_be_written_is_refused_up_front(tmp_path, capsys):
     missing = tmp_path / "no" / "such" / "p.json"
     assert run(_args("--port", "0", "--save", str(missing))) == 2
-    assert "does not exist" in capsys.readouterr().err
+    assert "no such folder" in capsys.readouterr().err
     afile = tmp_path / "pl.json"
     afile.write_text("{}")
     assert run(_args("--port", "0", "--save", str(afile / "x.json"))) == 2
     assert "is a file, not a folder" in capsys.readouterr().err
+    if os.path.isdir("/proc"):  # a folder that takes no new file, even for root
+        assert run(_args("--port", "0", "--save", "/proc/p.json")) == 2
+        assert "cannot write in /proc" in capsys.readouterr().err

@@ -119,20 +119,16 @@ def choose_scene(scene_arg: str | None, save: Path, *, warn=None):
 def save_path_problem(save: Path) -> str | None:
     """Why `save` cannot be the autosave file (None: it can), checked before anything is
     read or moved: otherwise every autosave of the session would fail, in the log only."""
-    folder = save.parent
+    from vantage.app.cli.output import check_output
+
     if save.is_dir():
         return f"--save {save}: is a folder; give a file in it, e.g. --save {save / DEFAULT_SAVE}"
     if save.exists() and not save.is_file():
         return f"--save {save}: is not a regular file; choose a .json file"
-    if not folder.exists():
-        return f"--save {save}: the folder {folder} does not exist; create it or choose another"
-    if not folder.is_dir():
-        return f"--save {save}: {folder} is a file, not a folder"
-    if not os.access(folder, os.W_OK | os.X_OK):
-        return (
-            f"--save {save}: cannot write in {folder} (permission denied); choose a folder "
-            "you can write"
-        )
+    try:  # the folder exists and takes a new file (the autosave writes one, then renames it)
+        check_output(str(save))
+    except OSError as exc:
+        return f"--save {save}: {exc.strerror}; choose another file"
     if save.exists() and not os.access(save, os.W_OK):
         return f"--save {save}: the file is read-only; make it writable or choose another"
     return None
