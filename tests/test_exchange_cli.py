@@ -252,6 +252,10 @@ def test_a_scene_partly_off_its_floor_is_said_to_be():
     """A review's walk 150 m off the demo's floor was credited 0.01 and lowered the score, and a
     fixed camera there used up one of the cameras, without a word."""
     from vantage.core.exchange import off_floor_warnings
+    from vantage.core.io.demo import demo_scene
+
+    # Walks that enter by a door start a step outside (the demo's, 6-9 cm): not warned.
+    assert off_floor_warnings(demo_scene()) == []
 
     assert off_floor_warnings(_partly_off_floor_scene()) == [
         "1 walk(s) of 2 fall outside the floor: far",

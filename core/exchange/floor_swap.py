@@ -8,7 +8,7 @@ import shapely
 from shapely.geometry import LineString, Polygon
 
 from vantage.core.model.scene import Floor, Scene, Sensor
-from vantage.core.model.walk_merge import FIT_TOLERANCE_M, off_floor_warning, walks_off_floor
+from vantage.core.model.walk_merge import FIT_TOLERANCE_M, off_floor_warning
 
 __all__ = ["off_floor_warnings", "scene_with_floor"]
 
@@ -29,21 +29,30 @@ def scene_with_floor(
     scene = into.with_changes(floor=floor)
     if floor.outline is None:
         return scene, []
-    return scene, off_floor_warnings(scene, now=True)
+    return scene, off_floor_warnings(scene, now=True, slack_m=FIT_TOLERANCE_M)
 
 
-def off_floor_warnings(scene: Scene, *, now: bool = False) -> list[str]:
+OFF_FLOOR_SLACK_M = 0.5  # a walk entering by a door starts a step outside (the demo's: 6-9 cm)
+
+
+def off_floor_warnings(
+    scene: Scene, *, now: bool = False, slack_m: float = OFF_FLOOR_SLACK_M
+) -> list[str]:
     """Walks, fixed cameras, camera zones and walls outside the scene's floor, a line each.
 
     Said, not refused (a what-if may mean it), but never silent: a review's walk 150 m off the
     demo's floor was credited 0.01 and lowered the score, and a fixed camera there used up one
     of the design's cameras, without a word. `now`: the floor was just replaced (the import's
-    wording)."""
+    wording). `slack_m`: how far outside the outline still counts as on it."""
     if scene.floor.outline is None:
         return []
-    region = Polygon(scene.floor.outline).buffer(FIT_TOLERANCE_M)
+    region = Polygon(scene.floor.outline).buffer(slack_m)
     warnings = []
-    outside = walks_off_floor(scene)
+    outside = [
+        w.id
+        for w in scene.walks
+        if not shapely.contains_xy(region, [w.start[0], w.end[0]], [w.start[1], w.end[1]]).all()
+    ]
     if outside:
         warnings.append(off_floor_warning(outside, len(scene.walks), now=now))
     cams = [
