@@ -3,6 +3,7 @@ rosbridge simulator, live views, the localiser's final fix, cancel, faults as cl
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Iterator
 from dataclasses import replace
@@ -364,44 +365,9 @@ def test_status_lines_read_as_the_issue_shows() -> None:
     assert "a\\_b \\*c\\* \\| d" in status_markdown(odd)
 
 
-def test_a_stopped_robot_is_not_drawn_on_another_floor_plan() -> None:
-    """Its map coordinates belong to the floor it drove on: a review found the demo's robot
-    standing beside the office plan after "Open scene", with a line to the office's cam3."""
-    from vantage.app.robot_view import ROBOT_NODE
-    from vantage.app.server import VantageApp
-
-    app = VantageApp(_scene(), port=0, env_map=False, engine=_engine())
-    try:
-        assert app.state.wait_idle(60)
-        session: RobotSession = app.ctx.handles["robot"]  # type: ignore[assignment]
-        session.send(FAST, "cam1")
-        assert session.wait(30).settled
-        drawn = app.server.scene.get_handle_by_name
-        wait_until(lambda: drawn(ROBOT_NODE + "/base") is not None, 10)
-        # An edit of the same floor keeps it ...
-        app.state.edit(lambda sc: replace(sc, walks=sc.walks[:1]))
-        assert app.state.wait_idle(60)
-        assert drawn(ROBOT_NODE + "/base") is not None
-        # ... another floor plan does not.
-        other = replace(_scene(), floor=Floor(outline=((0.0, 0.0), (30.0, 0.0), (30.0, 20.0),
-                                                        (0.0, 20.0))))  # fmt: skip
-        app.state.replace_scene(other)
-        assert app.state.wait_idle(60)
-        wait_until(lambda: drawn(ROBOT_NODE + "/base") is None, 10, "the robot removed")
-        # A late report of the stopped goal (the session's thread) does not draw it again.
-        session.wait(1)
-        app.ctx.handles["robot"]._publish_now()  # type: ignore[attr-defined]
-        assert drawn(ROBOT_NODE + "/base") is None
-        assert "cam1: succeeded" in app.ctx.handles["Robot status"].content  # still said
-    finally:
-        app.stop()
-
-
-def test_a_late_report_racing_the_new_floor_plan_does_not_draw_the_robot_there() -> None:
-    """CI once saw the robot stay on the new floor plan: the session's thread published a last
-    report of the stopped goal after the scene was replaced but before the panel heard of the
-    new design, and drew it there. Replayed here: a report published just before the panel's
-    own snapshot hook runs."""
+@contextlib.contextmanager
+def _app_with_a_stopped_robot():
+    """An app whose robot drove to cam1 and stopped, drawn: (app, session, handle lookup)."""
     from vantage.app.robot_view import ROBOT_NODE
     from vantage.app.server import VantageApp
 
@@ -413,14 +379,49 @@ def test_a_late_report_racing_the_new_floor_plan_does_not_draw_the_robot_there()
         assert session.wait(30).settled
         drawn = app.server.scene.get_handle_by_name
         wait_until(lambda: drawn(ROBOT_NODE + "/base") is not None, 10, "the robot drawn")
-        app.ctx.snapshot_hooks.insert(0, lambda _snap: session._publish_now())
-        other = replace(_scene(), floor=Floor(outline=((0.0, 0.0), (30.0, 0.0), (30.0, 20.0),
-                                                        (0.0, 20.0))))  # fmt: skip
-        app.state.replace_scene(other)
-        assert app.state.wait_idle(60)
-        wait_until(lambda: drawn(ROBOT_NODE + "/base") is None, 10, "the robot removed")
+        yield app, session, drawn
     finally:
         app.stop()
+
+
+def _another_floor_plan() -> Scene:
+    return replace(_scene(), floor=Floor(outline=((0.0, 0.0), (30.0, 0.0), (30.0, 20.0),
+                                                   (0.0, 20.0))))  # fmt: skip
+
+
+def test_a_stopped_robot_is_not_drawn_on_another_floor_plan() -> None:
+    """Its map coordinates belong to the floor it drove on: a review found the demo's robot
+    standing beside the office plan after "Open scene", with a line to the office's cam3."""
+    from vantage.app.robot_view import ROBOT_NODE
+
+    with _app_with_a_stopped_robot() as (app, session, drawn):
+        # An edit of the same floor keeps it ...
+        app.state.edit(lambda sc: replace(sc, walks=sc.walks[:1]))
+        assert app.state.wait_idle(60)
+        assert drawn(ROBOT_NODE + "/base") is not None
+        # ... another floor plan does not.
+        app.state.replace_scene(_another_floor_plan())
+        assert app.state.wait_idle(60)
+        wait_until(lambda: drawn(ROBOT_NODE + "/base") is None, 10, "the robot removed")
+        # A late report of the stopped goal (the session's thread) does not draw it again.
+        session.wait(1)
+        session._publish_now()
+        assert drawn(ROBOT_NODE + "/base") is None
+        assert "cam1: succeeded" in app.ctx.handles["Robot status"].content  # still said
+
+
+def test_a_late_report_racing_the_new_floor_plan_does_not_draw_the_robot_there() -> None:
+    """CI once saw the robot stay on the new floor plan: the session's thread published a last
+    report of the stopped goal after the scene was replaced but before the panel heard of the
+    new design, and drew it there. Replayed here: a report published just before the panel's
+    own snapshot hook runs."""
+    from vantage.app.robot_view import ROBOT_NODE
+
+    with _app_with_a_stopped_robot() as (app, session, drawn):
+        app.ctx.snapshot_hooks.insert(0, lambda _snap: session._publish_now())
+        app.state.replace_scene(_another_floor_plan())
+        assert app.state.wait_idle(60)
+        wait_until(lambda: drawn(ROBOT_NODE + "/base") is None, 10, "the robot removed")
 
 
 def test_a_stopped_robot_belongs_to_the_floor_plan_its_goal_was_planned_on() -> None:

@@ -727,25 +727,33 @@ def _without_idle(scene, problem, q_fixed, poses, height, resolution, check):
         if i not in _idle(q_all, problem.weight, nf):
             continue
         check()
-        value = _best_value(q_all, problem.weight)
-        seen = _others_best(q_all, nf + i)
-        best_trial: tuple[float, CameraPose] | None = None
-        for w in _idle_weights(problem.weight, seen):
-            res = max(24, resolution * 3 // 4)
-            cand, _ = best_single_camera(scene, problem, w, resolution=res, peaks=2, check=check)
-            pose = _pose(poses[i].id, cand, height)
-            trial = q_all.copy()
-            trial[nf + i] = _q_rows(scene, [pose])[0]
-            v = _best_value(trial, problem.weight)
-            if v > value * (1.0 + 1e-12) and (best_trial is None or v > best_trial[0]):
-                best_trial = (v, pose)
-        if best_trial is not None:
-            poses[i] = best_trial[1]
+        move = _focused_move(scene, problem, q_all, nf + i, poses[i].id, height, resolution,
+                             check, margin=1e-12)  # fmt: skip
+        if move is not None:
+            poses[i] = move[0]
             continue
         others = poses[:i] + poses[i + 1 :]
         if _duplicates(poses[i], [*scene.cameras.fixed, *others]):
             poses[i] = _open_spot(scene, problem, scene.cameras.fixed, others, poses[i].id, height)
     return poses
+
+
+def _focused_move(scene, problem, q_all, row, cam_id, height, resolution, check, *, margin):
+    """The best of `_idle_weights`' proposals for the camera in row `row` of `q_all` that
+    raises the exact objective by more than `margin` (relative): (pose, the rows with it), or
+    None when none does."""
+    value = _best_value(q_all, problem.weight)
+    res = max(24, resolution * 3 // 4)
+    best: tuple[float, CameraPose, np.ndarray] | None = None
+    for w in _idle_weights(problem.weight, _others_best(q_all, row)):
+        cand, _ = best_single_camera(scene, problem, w, resolution=res, peaks=2, check=check)
+        pose = _pose(cam_id, cand, height)
+        trial = q_all.copy()
+        trial[row] = _q_rows(scene, [pose])[0]
+        v = _best_value(trial, problem.weight)
+        if v > value * (1.0 + margin) and (best is None or v > best[0]):
+            best = (v, pose, trial)
+    return None if best is None else (best[1], best[2])
 
 
 WEAK_SHARE = 0.5  # a camera credited with less than this share of the mean is offered a move
@@ -771,21 +779,12 @@ def _weak_replaced(scene, problem, q_fixed, poses, height, resolution, check):
         return poses
     weak = [int(k) for k in np.argsort(credit) if 0 < credit[k] < WEAK_SHARE * credit.mean()]
     moved = False
-    res = max(24, resolution * 3 // 4)
     for i in weak:
         check()
-        value = _best_value(q_all, problem.weight)
-        best: tuple[float, CameraPose, np.ndarray] | None = None
-        for w in _idle_weights(problem.weight, _others_best(q_all, nf + i)):
-            cand, _ = best_single_camera(scene, problem, w, resolution=res, peaks=2, check=check)
-            pose = _pose(poses[i].id, cand, height)
-            trial = q_all.copy()
-            trial[nf + i] = _q_rows(scene, [pose])[0]
-            v = _best_value(trial, problem.weight)
-            if v > value * (1.0 + 1e-9) and (best is None or v > best[0]):
-                best = (v, pose, trial)
-        if best is not None:
-            poses[i], q_all, moved = best[1], best[2], True
+        move = _focused_move(scene, problem, q_all, nf + i, poses[i].id, height, resolution,
+                             check, margin=1e-9)  # fmt: skip
+        if move is not None:
+            (poses[i], q_all), moved = move, True
     if not moved:
         return poses
     poses = _alternate(scene, problem, q_fixed, poses, height, check)
